@@ -1,0 +1,1 @@
+"""Benchmark runner, reports and the `pathlife` command line."""

@@ -1,0 +1,237 @@
+"""RobotModel: a URDF (kinematics, inertials) plus a TOML (drives, reducers, limits), via pinocchio.
+
+Two torques per joint, kept apart on purpose (DESIGN.md section 1):
+    tau_out = rnea(q, qd, qdd)                 reducer output torque, links + payload [N m]
+    tau_drv = tau_out + N^2 J_rotor qdd + fc sign(qd) + fv qd      drive torque [N m]
+Reducer life uses tau_out; the torque limit |tau_drv| <= torque_max_nm applies to tau_drv.
+With zero rotor inertia and zero friction the two coincide (the paper's single u).
+Speed limit: |qd| <= min(motor_max_rpm / gear_ratio, reducer_max_rpm), converted to rad/s.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import IKError, ModelError
+from .reducer import Reducer
+
+RPM_TO_RAD_S = 2.0 * math.pi / 60.0
+
+
+@dataclass(frozen=True)
+class JointDrive:
+    """The drive train of one joint: motor, gear, reducer, friction (joint side)."""
+
+    name: str
+    torque_max_nm: float
+    motor_max_rpm: float
+    gear_ratio: float
+    rotor_inertia_kgm2: float
+    coulomb_friction_nm: float
+    viscous_friction_nm_s_per_rad: float
+    reducer_max_rpm: float | None = None
+    reducer: Reducer | None = None
+
+    @property
+    def speed_max_rad_s(self) -> float:
+        rpm = self.motor_max_rpm / self.gear_ratio
+        if self.reducer_max_rpm is not None:
+            rpm = min(rpm, self.reducer_max_rpm)
+        return rpm * RPM_TO_RAD_S
+
+    @property
+    def reflected_inertia_kgm2(self) -> float:
+        """Rotor inertia seen at the joint: gear_ratio^2 * rotor_inertia."""
+        return self.gear_ratio ** 2 * self.rotor_inertia_kgm2
+
+
+def _number(table: dict, key: str, where: str, unit: str, *, positive: bool = True,
+            required: bool = True) -> float | None:
+    if key not in table:
+        if required:
+            raise ModelError(f"{where}: missing field '{key}' (a number in {unit})")
+        return None
+    value = table[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ModelError(f"{where}: field '{key}' must be a finite number in {unit}, got {value!r}")
+    if (value <= 0) if positive else (value < 0):
+        raise ModelError(f"{where}: field '{key}' must be {'> 0' if positive else '>= 0'} ({unit}), got {value!r}")
+    return float(value)
+
+
+def _drive_from_table(table: dict, where: str) -> JointDrive:
+    name = table.get("name")
+    if not isinstance(name, str):
+        raise ModelError(f"{where}: missing field 'name' (the URDF joint name)")
+    where = f"{where} ('{name}')"
+    reducer = None
+    if "reducer" in table:
+        rt = table["reducer"]
+        reducer = Reducer(
+            life_lambda=_number(rt, "life_lambda", where + ".reducer", "h*(rad/s)*(N m)^c"),
+            life_exponent=_number(rt, "life_exponent", where + ".reducer", "1 (10/3 for RV reducers)"),
+            model=str(rt.get("model", "")))
+    return JointDrive(
+        name=name,
+        torque_max_nm=_number(table, "torque_max_nm", where, "N m"),
+        motor_max_rpm=_number(table, "motor_max_rpm", where, "rpm at the motor"),
+        gear_ratio=_number(table, "gear_ratio", where, "motor turns per joint turn"),
+        rotor_inertia_kgm2=_number(table, "rotor_inertia_kgm2", where, "kg m^2", positive=False),
+        coulomb_friction_nm=_number(table, "coulomb_friction_nm", where, "N m", positive=False),
+        viscous_friction_nm_s_per_rad=_number(table, "viscous_friction_nm_s_per_rad", where,
+                                              "N m s/rad", positive=False),
+        reducer_max_rpm=_number(table, "reducer_max_rpm", where, "rpm at the joint", required=False),
+        reducer=reducer)
+
+
+class RobotModel:
+    """A serial robot: pinocchio model (no armature, no friction) plus per-joint drive data.
+
+    Array arguments are (n_joints,) for one state or (n_samples, n_joints) for many.
+    """
+
+    def __init__(self, model: pin.Model, drives: list[JointDrive], tool_frame: str, name: str = ""):
+        if len(drives) != model.nq or model.nq != model.nv:
+            raise ModelError(f"{name or 'robot'}: the URDF has {model.nq} joints but the drive data "
+                             f"lists {len(drives)}; give one [[joint]] table per URDF joint")
+        urdf_names = [model.names[i] for i in range(1, model.njoints)]
+        for drive, urdf_name in zip(drives, urdf_names):
+            if drive.name != urdf_name:
+                raise ModelError(f"{name or 'robot'}: joint '{drive.name}' does not match the URDF's "
+                                 f"joint '{urdf_name}' in that position (order must follow the URDF)")
+        if not model.existFrame(tool_frame):
+            raise ModelError(f"{name or 'robot'}: tool frame '{tool_frame}' is not a frame of the URDF")
+        model.armature[:] = 0.0  # tau_out is link-side: reflected inertia is added in tau_drv only
+        self.model = model
+        self.data = model.createData()
+        self.name = name
+        self.drives = tuple(drives)
+        self.tool_frame = tool_frame
+        self.tool_frame_id = model.getFrameId(tool_frame)
+        self.joint_names = tuple(urdf_names)
+        self.q_lower = np.array(model.lowerPositionLimit, dtype=float)
+        self.q_upper = np.array(model.upperPositionLimit, dtype=float)
+        self.torque_max_nm = np.array([d.torque_max_nm for d in drives])
+        self.speed_max_rad_s = np.array([d.speed_max_rad_s for d in drives])
+        self.reflected_inertia_kgm2 = np.array([d.reflected_inertia_kgm2 for d in drives])
+        self.coulomb_friction_nm = np.array([d.coulomb_friction_nm for d in drives])
+        self.viscous_friction_nm_s_per_rad = np.array([d.viscous_friction_nm_s_per_rad for d in drives])
+        self.reducers = tuple(d.reducer for d in drives)
+        self.life_joints = tuple(i for i, r in enumerate(self.reducers) if r is not None)
+
+    # --- loading -------------------------------------------------------------------------
+    @classmethod
+    def from_toml(cls, toml_path: str | Path) -> RobotModel:
+        """Load a robot from a TOML file that names its URDF (path relative to the TOML)."""
+        toml_path = Path(toml_path)
+        try:
+            spec = tomllib.loads(toml_path.read_text())
+        except FileNotFoundError:
+            raise ModelError(f"{toml_path}: robot file not found") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ModelError(f"{toml_path}: not valid TOML ({exc})") from None
+        robot = spec.get("robot", {})
+        for key in ("urdf", "tool_frame"):
+            if not isinstance(robot.get(key), str):
+                raise ModelError(f"{toml_path}: [robot] needs '{key}' (a string)")
+        urdf_path = toml_path.parent / robot["urdf"]
+        if not urdf_path.is_file():
+            raise ModelError(f"{toml_path}: [robot] urdf = '{robot['urdf']}' not found at {urdf_path}")
+        try:
+            model = pin.buildModelFromUrdf(str(urdf_path))
+        except (RuntimeError, ValueError) as exc:
+            raise ModelError(f"{urdf_path}: pinocchio could not read the URDF ({exc})") from None
+        joints = spec.get("joint")
+        if not isinstance(joints, list) or not joints:
+            raise ModelError(f"{toml_path}: no [[joint]] tables (one per URDF joint, in URDF order)")
+        drives = [_drive_from_table(t, f"{toml_path} [[joint]] #{i + 1}") for i, t in enumerate(joints)]
+        return cls(model, drives, robot["tool_frame"], str(robot.get("name", toml_path.stem)))
+
+    @classmethod
+    def m16ib(cls) -> RobotModel:
+        """The embedded FANUC M-16iB/20 (estimated inertials, see models/m16ib/README.md)."""
+        with resources.as_file(resources.files(__package__) / "m16ib" / "m16ib.toml") as path:
+            return cls.from_toml(path)
+
+    def without_drive_losses(self) -> RobotModel:
+        """The same robot with zero rotor inertia and friction: tau_drv == tau_out (the paper's u)."""
+        drives = [dataclasses.replace(d, rotor_inertia_kgm2=0.0, coulomb_friction_nm=0.0,
+                                      viscous_friction_nm_s_per_rad=0.0) for d in self.drives]
+        return RobotModel(self.model.copy(), drives, self.tool_frame, self.name + " (no drive losses)")
+
+    @property
+    def n_joints(self) -> int:
+        return self.model.nq
+
+    # --- dynamics ------------------------------------------------------------------------
+    def rnea(self, q, v, a) -> np.ndarray:
+        """pinocchio RNEA row by row: M(q) a + C(q, v) v + g(q) [N m]; broadcast over samples."""
+        q, v, a = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (q, v, a)))
+        if q.ndim == 1:
+            return np.array(pin.rnea(self.model, self.data, q, v, a))
+        out = np.empty(q.shape)
+        for k in range(q.shape[0]):
+            out[k] = pin.rnea(self.model, self.data, q[k], v[k], a[k])
+        return out
+
+    def gravity_nm(self, q) -> np.ndarray:
+        zero = np.zeros_like(np.asarray(q, dtype=float))
+        return self.rnea(q, zero, zero)
+
+    def tau_out(self, q, qd, qdd) -> np.ndarray:
+        """Reducer output torque: link-side inverse dynamics, no armature, no friction [N m]."""
+        return self.rnea(q, qd, qdd)
+
+    def drive_losses_nm(self, qd, qdd) -> np.ndarray:
+        """tau_drv - tau_out = N^2 J_rotor qdd + fc sign(qd) + fv qd [N m]."""
+        qd, qdd = np.asarray(qd, dtype=float), np.asarray(qdd, dtype=float)
+        return (self.reflected_inertia_kgm2 * qdd + self.coulomb_friction_nm * np.sign(qd)
+                + self.viscous_friction_nm_s_per_rad * qd)
+
+    def tau_drv(self, q, qd, qdd) -> np.ndarray:
+        """Drive torque, the one the torque limit applies to [N m]."""
+        return self.tau_out(q, qd, qdd) + self.drive_losses_nm(qd, qdd)
+
+    # --- kinematics ----------------------------------------------------------------------
+    def tool_pose(self, q) -> pin.SE3:
+        """Pose of the tool frame in the base frame (positions in m)."""
+        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        return pin.SE3(self.data.oMf[self.tool_frame_id])
+
+    def inverse_kinematics(self, target: pin.SE3, q_init, *, tol: float = 1e-10,
+                           max_iter: int = 500, damping: float = 1e-6) -> np.ndarray:
+        """Damped least squares on the 6-D pose error log6(oMtool^-1 target), LOCAL frame.
+
+        Converged when the error norm is below tol (m and rad). Raises IKError if it does not
+        converge (unreachable pose) or if the solution leaves the URDF's joint limits.
+        """
+        q = np.array(q_init, dtype=float)
+        err_norm = math.inf
+        for _ in range(max_iter):
+            pose = self.tool_pose(q)
+            err = pin.log6(pose.actInv(target)).vector
+            err_norm = float(np.linalg.norm(err))
+            if err_norm < tol:
+                break
+            jac = pin.computeFrameJacobian(self.model, self.data, q, self.tool_frame_id, pin.LOCAL)
+            step = jac.T @ np.linalg.solve(jac @ jac.T + damping * np.eye(6), err)
+            step_norm = np.linalg.norm(step)
+            if step_norm > 0.5:
+                step *= 0.5 / step_norm
+            q = pin.integrate(self.model, q, step)
+        else:
+            raise IKError(f"inverse kinematics did not converge (pose error {err_norm:.2e} after "
+                          f"{max_iter} iterations): the pose is probably out of reach")
+        outside = np.flatnonzero((q < self.q_lower - 1e-9) | (q > self.q_upper + 1e-9))
+        if outside.size:
+            names = ", ".join(f"{self.joint_names[i]}={q[i]:.3f} rad" for i in outside)
+            raise IKError(f"inverse kinematics solution is outside the joint limits ({names})")
+        return q

@@ -1,0 +1,73 @@
+"""Embedded cases. `load_problem(name)` builds (once per process) and returns a Problem.
+
+m16ib-xz, the paper's case study (section V, Fig. 1) rebuilt on our M-16iB model:
+  - TCP (tool0, at the flange) in the vertical plane y = 0.4 m, tool pointing straight down
+    (tool z = -z of the base; tool x = +x of the base), fixed along the path;
+  - up then down like Fig. 1: (x, z) = (0.9, 0.3) -> (1.2, 1.1) -> (1.5, 0.3) m, the corner
+    blended over 0.35 m on each side by a curvature-continuous quintic Bezier;
+  - original timing: a controller-style linear move (problems/cartesian.py), constant TCP
+    speed 0.75 m/s, S-curve ramps with 2.5 m/s^2 and 25 m/s^3, sampled at 1 kHz.
+  Why these numbers: the issue asks for a peak drive-torque ratio over J1-J3 of 0.85 +- 0.05
+  with no joint above 0.95. Gravity alone already takes J2 and J3 to 0.67 of their limits
+  here (the arm reaches forward with an 18.37 kg payload). With the ramps fixed, J2's peak
+  (0.83, set by the start ramp) does not depend on the speed; J3's peak is set by the
+  corner's centripetal acceleration and rises steeply with speed (0.77 at 0.7 m/s, 0.85 at
+  0.75 m/s, 1.07 at 0.8 m/s, where the corner swings J3's torque negative). 0.75 m/s gives
+  0.850 (J3), J5 0.54, cycle time 2.404 s (measured; tests/test_catalog.py checks the window).
+  J3 has the shortest life, as in the paper's Table II.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Callable
+
+import numpy as np
+
+from ..models.errors import ProblemError
+from ..models.robot import RobotModel
+from .cartesian import LinearMove, linear_move_path
+from .problem import Problem
+
+TOOL_DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])  # columns: tool x, y, z
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    description: str
+    build: Callable[[], Problem]
+
+
+def _m16ib_xz() -> Problem:
+    robot = RobotModel.m16ib()
+    move = LinearMove(
+        waypoints_m=np.array([[0.9, 0.4, 0.3], [1.2, 0.4, 1.1], [1.5, 0.4, 0.3]]),
+        tool_rotation=TOOL_DOWN, speed_m_s=0.75, accel_m_s2=2.5, jerk_m_s3=25.0, blend_m=0.35)
+    q_start = np.array([0.4, 0.3, 0.0, 0.0, -1.5, 0.0])  # elbow up, wrist flipped down
+    path = linear_move_path(robot, move, q_start, rate_hz=1000.0)
+    return Problem(robot, path, name="m16ib-xz")
+
+
+CATALOG: dict[str, Case] = {case.name: case for case in (
+    Case("m16ib-xz", "FANUC M-16iB, 18.37 kg payload: up-and-down TCP move in the plane y = 0.4 m, "
+                     "tool down (the paper's case study, Fig. 1)", _m16ib_xz),
+)}
+
+
+def available_problems() -> list[str]:
+    return sorted(CATALOG)
+
+
+@lru_cache(maxsize=None)
+def _cached(name: str) -> Problem:
+    return CATALOG[name].build()
+
+
+def load_problem(name: str, **changes) -> Problem:
+    """The embedded case `name`; keyword changes go to Problem.replace (e.g. cycle_time_s)."""
+    if name not in CATALOG:
+        raise ProblemError(f"unknown problem {name!r}; the catalog has: {', '.join(available_problems())}")
+    problem = _cached(name)
+    return problem.replace(**changes) if changes else problem

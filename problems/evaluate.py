@@ -1,0 +1,140 @@
+"""The common evaluator: the only judge of a trajectory (DESIGN.md section 4).
+
+It samples s(t) at the controller rate over the whole cycle [0, T] (a motion that ends early
+rests at s = 1 until T), maps it through the path f, and runs pinocchio RNEA directly (not
+the projected-dynamics splines):
+    q = f(s), qd = f'(s) sd, qdd = f''(s) sd^2 + f'(s) sdd,
+    tau_out = rnea(q, qd, qdd), tau_drv = tau_out + Ir qdd + fc sign(qd) + fv qd.
+Lives come from models/reducer.py on tau_out; limit ratios are |tau_drv| / torque_max and
+|qd| / speed_max. A solver's own objective value is never used here.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ..models.errors import ProblemError
+from ..models.reducer import life_h
+from .problem import Problem
+from .retiming import Retiming
+
+#: A trajectory passes when every limit ratio is at most 1 + LIMIT_TOLERANCE.
+LIMIT_TOLERANCE = 1e-3
+#: s may decrease by at most this much per sample, and must start at 0 and end at 1 within it.
+S_TOLERANCE = 1e-6
+DEFAULT_RATE_HZ = 1000.0
+
+
+def joint_label(index: int) -> str:
+    return f"J{index + 1}"
+
+
+@dataclass(frozen=True)
+class Trace:
+    """The sampled trajectory behind an Evaluation: arrays over time (n_samples[, n_joints])."""
+
+    t_s: np.ndarray
+    s: np.ndarray
+    sd: np.ndarray
+    sdd: np.ndarray
+    q_rad: np.ndarray
+    qd_rad_s: np.ndarray
+    qdd_rad_s2: np.ndarray
+    tau_out_nm: np.ndarray
+    tau_drv_nm: np.ndarray
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """What the evaluator measured. Lives in kilo-hours, ratios as fractions of the limits."""
+
+    cycle_time_s: float
+    motion_time_s: float
+    life_kh: dict[str, float]
+    worst_life_kh: float
+    worst_joint: str
+    sum_life_kh: float
+    max_torque_ratio: list[float]
+    max_speed_ratio: list[float]
+    s_start: float
+    s_end: float
+    min_sd: float
+    end_speed_ratio: float
+    rate_hz: float
+    violations: list[str]
+    trace: Trace = field(repr=False, compare=False)
+
+    @property
+    def feasible(self) -> bool:
+        return not self.violations
+
+    def objective_life_kh(self, objective: str) -> float:
+        return self.worst_life_kh if objective == "worst" else self.sum_life_kh
+
+    def to_dict(self) -> dict:
+        """JSON-ready: the keys of `pathlife evaluate --json` (inf lives become None)."""
+        out = {k: v for k, v in asdict(self).items() if k != "trace"}
+        out["feasible"] = self.feasible
+        return _finite_or_none(out)
+
+
+def _finite_or_none(value):
+    if isinstance(value, dict):
+        return {k: _finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite_or_none(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def evaluate(problem: Problem, retiming: Retiming, rate_hz: float = DEFAULT_RATE_HZ) -> Evaluation:
+    """Judge `retiming` on `problem` by dense resampling at rate_hz and direct RNEA."""
+    if not (math.isfinite(rate_hz) and rate_hz > 0):
+        raise ProblemError(f"rate_hz must be positive, got {rate_hz!r}")
+    robot, path = problem.robot, problem.path
+    horizon = max(problem.cycle_time_s, retiming.duration_s)
+    t = np.linspace(0.0, horizon, int(math.ceil(horizon * rate_hz - 1e-9)) + 1)
+    s, sd, sdd = retiming.sample(t)
+    d1, d2 = path.dq_ds(s), path.d2q_ds2(s)
+    q = path.q(s)
+    qd = d1 * sd[:, None]
+    qdd = d2 * sd[:, None] ** 2 + d1 * sdd[:, None]
+    tau_out = robot.tau_out(q, qd, qdd)
+    tau_drv = tau_out + robot.drive_losses_nm(qd, qdd)
+
+    life_kh = {}
+    for j in problem.life_joints:
+        damage = robot.reducers[j].damage(t, qd[:, j], tau_out[:, j])
+        life_kh[joint_label(j)] = life_h(problem.cycle_time_s, damage) / 1000.0
+    worst_joint = min(life_kh, key=life_kh.get)
+    torque_ratio = np.abs(tau_drv).max(axis=0) / robot.torque_max_nm
+    speed_ratio = np.abs(qd).max(axis=0) / robot.speed_max_rad_s
+    end_speed_ratio = float(np.max(np.abs(qd[[0, -1]]) / robot.speed_max_rad_s))
+    min_sd = float(sd.min())
+
+    violations = []
+    for kind, ratio in (("torque", torque_ratio), ("speed", speed_ratio)):
+        for j in np.flatnonzero(ratio > 1.0 + LIMIT_TOLERANCE):
+            violations.append(f"{joint_label(j)} {kind} at {ratio[j]:.4f} of its limit")
+    if retiming.duration_s > problem.cycle_time_s * (1 + 1e-9):
+        violations.append(f"motion takes {retiming.duration_s:.4f} s, longer than the cycle time "
+                          f"{problem.cycle_time_s:.4f} s")
+    if np.any(np.diff(s) < -S_TOLERANCE) or min_sd < -S_TOLERANCE:
+        violations.append(f"s is not monotone (min sd = {min_sd:.3g} 1/s): the path would be reversed")
+    if abs(s[0]) > S_TOLERANCE or abs(s[-1] - 1.0) > S_TOLERANCE:
+        violations.append(f"s runs from {s[0]:.6f} to {s[-1]:.6f} instead of 0 to 1")
+    if end_speed_ratio > LIMIT_TOLERANCE and path.starts_at_rest and path.ends_at_rest:
+        violations.append(f"the motion does not start and end at rest (joint speed {end_speed_ratio:.3g} "
+                          f"of its limit at an end)")
+
+    return Evaluation(
+        cycle_time_s=problem.cycle_time_s, motion_time_s=retiming.duration_s, life_kh=life_kh,
+        worst_life_kh=life_kh[worst_joint], worst_joint=worst_joint, sum_life_kh=float(sum(life_kh.values())),
+        max_torque_ratio=torque_ratio.tolist(), max_speed_ratio=speed_ratio.tolist(),
+        s_start=float(s[0]), s_end=float(s[-1]), min_sd=min_sd, end_speed_ratio=end_speed_ratio,
+        rate_hz=float(rate_hz), violations=violations,
+        trace=Trace(t, s, sd, sdd, q, qd, qdd, tau_out, tau_drv))

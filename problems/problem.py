@@ -1,0 +1,163 @@
+"""Problem: one robot, one fixed path, one cycle time, one objective; and the path-projected
+dynamics that every back-end uses (the evaluator does not: it runs RNEA itself).
+
+Projected dynamics (DESIGN.md section 1), for s in [0, 1], sd = ds/dt >= 0, sdd = d2s/dt2:
+    tau_out(s, sd, sdd) = m(s) sdd + c(s) sd^2 + g(s)
+    tau_drv(s, sd, sdd) = m_drv(s) sdd + c_drv(s) sd^2 + g(s) + fc sign(f'(s)) + fv f'(s) sd
+with m = M f', c = M f'' + C(q, f') f', g = gravity, from pinocchio RNEA
+(m = rnea(q, 0, f') - g, c = rnea(q, f', f'') - g), m_drv = m + Ir f', c_drv = c + Ir f''
+(Ir = reflected rotor inertia). m, c, g are computed on a fine uniform s grid and
+interpolated by cubic splines; sign(f'(s)) and f'(s) are taken from the path exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from ..models.errors import ProblemError
+from ..models.robot import RobotModel
+from .path import JointPath
+from .retiming import Retiming
+
+OBJECTIVES = ("worst", "sum")
+DEFAULT_DYNAMICS_NODES = 16001  # spline error <= 2.5e-7 of the torque limit on m16ib-xz
+DEFAULT_PATH_SPEED_CAP = 3.0
+
+
+@dataclass(frozen=True)
+class PathCoefficients:
+    """Projected-dynamics coefficients at given s, each (len(s), n_joints)."""
+
+    m_out: np.ndarray
+    c_out: np.ndarray
+    g: np.ndarray
+    m_drv: np.ndarray
+    c_drv: np.ndarray
+    dq_ds: np.ndarray
+    coulomb_nm: np.ndarray    # fc * sign(f'(s)): the Coulomb term for sd > 0
+    viscous_nm_s: np.ndarray  # fv * f'(s): times sd gives the viscous term
+
+    def tau_out(self, sd, sdd) -> np.ndarray:
+        sd, sdd = np.asarray(sd)[..., None], np.asarray(sdd)[..., None]
+        return self.m_out * sdd + self.c_out * sd ** 2 + self.g
+
+    def tau_drv(self, sd, sdd) -> np.ndarray:
+        sd, sdd = np.asarray(sd)[..., None], np.asarray(sdd)[..., None]
+        moving = sd > 0
+        return (self.m_drv * sdd + self.c_drv * sd ** 2 + self.g
+                + np.where(moving, self.coulomb_nm, 0.0) + self.viscous_nm_s * sd)
+
+
+class ProjectedDynamics:
+    """m(s), c(s), g(s) splined from RNEA on n_nodes uniform s nodes."""
+
+    def __init__(self, robot: RobotModel, path: JointPath, n_nodes: int = DEFAULT_DYNAMICS_NODES):
+        if n_nodes < 4:
+            raise ProblemError(f"projected dynamics need at least 4 nodes, got {n_nodes}")
+        self.robot, self.path = robot, path
+        self.s_nodes = np.linspace(0.0, 1.0, n_nodes)
+        q, d1, d2 = path.q(self.s_nodes), path.dq_ds(self.s_nodes), path.d2q_ds2(self.s_nodes)
+        zero = np.zeros_like(q)
+        g = robot.rnea(q, zero, zero)
+        m = robot.rnea(q, zero, d1) - g
+        c = robot.rnea(q, d1, d2) - g
+        self._spline = CubicSpline(self.s_nodes, np.stack([m, c, g], axis=1), axis=0)
+
+    def at(self, s) -> PathCoefficients:
+        s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
+        m, c, g = np.moveaxis(self._spline(s), 1, 0)
+        d1, d2 = self.path.dq_ds(s), self.path.d2q_ds2(s)
+        r = self.robot
+        return PathCoefficients(
+            m_out=m, c_out=c, g=g,
+            m_drv=m + r.reflected_inertia_kgm2 * d1, c_drv=c + r.reflected_inertia_kgm2 * d2,
+            dq_ds=d1, coulomb_nm=r.coulomb_friction_nm * np.sign(d1),
+            viscous_nm_s=r.viscous_friction_nm_s_per_rad * d1)
+
+
+class Problem:
+    """Life-optimal re-timing of `path` for `robot` within `cycle_time_s`.
+
+    objective: "worst" maximises min_i L_i (the paper's eq. 11), "sum" maximises sum_i L_i.
+    life_joints: indices of the joints whose reducer life counts (default: all with reducer
+    data). path_speed_cap: kappa, every back-end keeps sd <= kappa / T_original.
+    """
+
+    def __init__(self, robot: RobotModel, path: JointPath, cycle_time_s: float | None = None, *,
+                 objective: str = "worst", life_joints: tuple[int, ...] | None = None,
+                 path_speed_cap: float = DEFAULT_PATH_SPEED_CAP, name: str = "",
+                 dynamics_nodes: int = DEFAULT_DYNAMICS_NODES, dynamics: ProjectedDynamics | None = None):
+        if path.n_joints != robot.n_joints:
+            raise ProblemError(f"the motion has {path.n_joints} joints but the robot "
+                               f"'{robot.name}' has {robot.n_joints}")
+        cycle_time_s = path.original_duration_s if cycle_time_s is None else cycle_time_s
+        if not (isinstance(cycle_time_s, (int, float)) and math.isfinite(cycle_time_s) and cycle_time_s > 0):
+            raise ProblemError(f"cycle time must be a positive number of seconds, got {cycle_time_s!r}")
+        if objective not in OBJECTIVES:
+            raise ProblemError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+        life_joints = robot.life_joints if life_joints is None else tuple(life_joints)
+        missing = [i for i in life_joints if not 0 <= i < robot.n_joints or robot.reducers[i] is None]
+        if missing or not life_joints:
+            raise ProblemError(f"life joints {list(life_joints)}: joints {missing} have no reducer data "
+                               f"(joints with data: {list(robot.life_joints)})")
+        if not (math.isfinite(path_speed_cap) and path_speed_cap >= 1.0):
+            raise ProblemError(f"path_speed_cap (kappa) must be >= 1 (1 = original speed), got {path_speed_cap!r}")
+        self._check_joint_limits(robot, path)
+        self.robot, self.path = robot, path
+        self.cycle_time_s = float(cycle_time_s)
+        self.objective = objective
+        self.life_joints = life_joints
+        self.path_speed_cap = float(path_speed_cap)
+        self.name = name
+        self._dynamics_nodes = dynamics_nodes
+        if dynamics is not None:
+            self.__dict__["dynamics"] = dynamics
+
+    @staticmethod
+    def _check_joint_limits(robot: RobotModel, path: JointPath) -> None:
+        q = path.q(np.linspace(0.0, 1.0, 2001))
+        low, high = q < robot.q_lower - 1e-9, q > robot.q_upper + 1e-9
+        bad = np.flatnonzero(np.any(low | high, axis=0))
+        if bad.size:
+            j = int(bad[0])
+            raise ProblemError(f"the path leaves the joint limits of {robot.joint_names[j]} "
+                               f"([{robot.q_lower[j]:.4f}, {robot.q_upper[j]:.4f}] rad; path spans "
+                               f"[{q[:, j].min():.4f}, {q[:, j].max():.4f}] rad)")
+
+    @cached_property
+    def dynamics(self) -> ProjectedDynamics:
+        return ProjectedDynamics(self.robot, self.path, self._dynamics_nodes)
+
+    @property
+    def original_cycle_time_s(self) -> float:
+        return self.path.original_duration_s
+
+    @property
+    def path_speed_max(self) -> float:
+        """The cap on sd [1/s]: kappa / T_original."""
+        return self.path_speed_cap / self.original_cycle_time_s
+
+    def original_retiming(self) -> Retiming:
+        """s(t) = t / T_original: the motion as it was planned."""
+        return Retiming.uniform(self.original_cycle_time_s)
+
+    def replace(self, **changes) -> Problem:
+        """A copy with some of cycle_time_s, objective, life_joints, path_speed_cap, name changed;
+        the projected dynamics (which depend on robot and path only) are shared."""
+        args = dict(cycle_time_s=self.cycle_time_s, objective=self.objective, life_joints=self.life_joints,
+                    path_speed_cap=self.path_speed_cap, name=self.name)
+        unknown = set(changes) - set(args)
+        if unknown:
+            raise ProblemError(f"Problem.replace: cannot change {sorted(unknown)}; allowed: {sorted(args)}")
+        args.update(changes)
+        return Problem(self.robot, self.path, dynamics_nodes=self._dynamics_nodes,
+                       dynamics=self.dynamics, **args)
+
+    def __repr__(self) -> str:
+        return (f"Problem({self.name or 'unnamed'!r}, robot={self.robot.name!r}, T={self.cycle_time_s:.4f} s, "
+                f"objective={self.objective!r}, life_joints={list(self.life_joints)})")

@@ -1,0 +1,58 @@
+import numpy as np
+import pytest
+
+from pathlife.models import ProblemError
+from pathlife.problems import JointPath
+
+
+def _quintic_motion(n=201, duration=2.0):
+    t = np.linspace(0.0, duration, n)
+    x = t / duration
+    blend = 10 * x**3 - 15 * x**4 + 6 * x**5  # rest to rest
+    q = np.outer(blend, [1.0, -0.5]) + [0.1, 0.2]
+    return t, q
+
+
+def test_interpolates_the_samples_and_keeps_the_duration():
+    t, q = _quintic_motion()
+    path = JointPath.from_samples(t, q)
+    assert path.original_duration_s == pytest.approx(2.0)
+    assert path.q(t / 2.0) == pytest.approx(q, abs=1e-12)
+
+
+def test_derivatives_follow_the_chain_rule_of_the_original():
+    """f(s) = q_o(sT): f' = T qd_o, f'' = T^2 qdd_o, f''' = T^3 q'''_o (exact for a quintic)."""
+    t, q = _quintic_motion()
+    path = JointPath.from_samples(t, q)
+    x = np.linspace(0.05, 0.95, 7)
+    dq_dx = (30 * x**2 - 60 * x**3 + 30 * x**4)[:, None] * [1.0, -0.5]
+    d3q_dx3 = (60 - 360 * x + 360 * x**2)[:, None] * [1.0, -0.5]
+    assert path.dq_ds(x) == pytest.approx(dq_dx, rel=1e-6, abs=1e-8)
+    assert path.d3q_ds3(x) == pytest.approx(d3q_dx3, rel=1e-4, abs=1e-6)
+
+
+def test_rest_ends_are_detected_and_exact():
+    t, q = _quintic_motion()
+    path = JointPath.from_samples(t, q)
+    assert path.starts_at_rest and path.ends_at_rest
+    assert np.abs(path.dq_ds(np.array([0.0, 1.0]))).max() == pytest.approx(0.0, abs=1e-12)
+    assert np.abs(path.d2q_ds2(np.array([0.0, 1.0]))).max() < 1e-9  # peak |f"| is 5.8
+
+
+def test_moving_ends_are_free():
+    t = np.linspace(0, 1, 50)
+    path = JointPath.from_samples(t, np.stack([t, t**2], axis=1))
+    assert not path.starts_at_rest and not path.ends_at_rest
+    assert path.dq_ds(np.array([0.0, 1.0])) == pytest.approx(np.array([[1.0, 0.0], [1.0, 2.0]]), abs=1e-9)
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda t, q: (t, np.where(np.arange(len(t))[:, None] == 7, np.nan, q)), "NaN or inf at sample 7"),
+    (lambda t, q: (np.where(np.arange(len(t)) == 9, t[8], t), q), "not strictly increasing at sample 9"),
+    (lambda t, q: (t[:4], q[:4]), "at least 6"),
+    (lambda t, q: (t, q[:-1]), "shape"),
+])
+def test_bad_samples_are_refused_with_the_reason(edit, message):
+    t, q = _quintic_motion()
+    with pytest.raises(ProblemError, match=message):
+        JointPath.from_samples(*edit(t, q))
