@@ -1,1 +1,67 @@
-"""placeholder"""
+"""Interchangeable back-ends behind one signature (DESIGN.md section 6).
+
+    solve(problem, solver="convex", K=100, x0=None, **options) -> Solution
+
+SOLVERS maps registry names to back-end classes; it is filled here at import.
+"""
+
+from __future__ import annotations
+
+import time
+
+from ..problems.problem import Problem
+from ..problems.retiming import Retiming
+from .base import (Backend, IterationRecord, RawResult, Solution, SolverNotFound, SolverOptionError,
+                   Status)
+from .convex_clarabel import ConvexClarabel
+
+SOLVERS: dict[str, type[Backend]] = {cls.name: cls for cls in (ConvexClarabel,)}
+
+#: DESIGN.md names sqp-sparse as the default; until that back-end lands the default is the
+#: convex reference, the only registered one.
+DEFAULT_SOLVER = "convex"
+
+
+def available_solvers() -> list[str]:
+    """Registry names of the back-ends that can run on this machine."""
+    return [name for name, cls in SOLVERS.items() if cls.availability()[0]]
+
+
+def _backend(solver: str) -> type[Backend]:
+    if solver not in SOLVERS:
+        raise SolverNotFound(f"unknown solver {solver!r}; the registry has: {', '.join(SOLVERS)}")
+    cls = SOLVERS[solver]
+    ok, reason = cls.availability()
+    if not ok:
+        raise SolverNotFound(f"solver {solver!r} is not available here: {reason}")
+    return cls
+
+
+def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Retiming | None = None,
+          **options) -> Solution:
+    """Solve `problem` with back-end `solver` on a grid of size K.
+
+    Unknown options raise SolverOptionError; a bad K raises ProblemError. Setup (transcription,
+    canonicalisation, JIT) is timed apart from the solve. On any non-success status the
+    Solution's retiming is the original timing.
+    """
+    cls = _backend(solver)
+    unknown = sorted(set(options) - set(cls.default_options))
+    if unknown:
+        raise SolverOptionError(f"solver {solver!r} has no option(s) {unknown}; "
+                                f"its options: {sorted(cls.default_options) or 'none'}")
+    merged = {**cls.default_options, **options}
+    start = time.perf_counter()
+    backend = cls(problem, K, **merged)
+    setup_s = time.perf_counter() - start
+    start, start_cpu = time.perf_counter(), time.process_time()
+    raw = backend.solve(x0)
+    solve_s, solve_cpu_s = time.perf_counter() - start, time.process_time() - start_cpu
+    retiming = raw.retiming if raw.status.success and raw.retiming is not None else problem.original_retiming()
+    return Solution(solver=solver, status=raw.status, retiming=retiming, objective=raw.objective,
+                    nit=raw.nit, setup_s=setup_s, solve_s=solve_s, solve_cpu_s=solve_cpu_s,
+                    message=raw.message, history=raw.history, extras=raw.extras, problem=problem)
+
+
+__all__ = ["DEFAULT_SOLVER", "SOLVERS", "Backend", "IterationRecord", "RawResult", "Solution",
+           "SolverNotFound", "SolverOptionError", "Status", "available_solvers", "solve"]

@@ -1,0 +1,212 @@
+"""The s-grid transcription (DESIGN.md section 3), shared by the DP and the convex reference.
+
+Nodes s_0 .. s_{N-1} (uniform, ds = 1 / (N - 1)); state b_j = sd^2 at the nodes; on interval
+i the path acceleration sdd = a_i = (b_{i+1} - b_i) / (2 ds) is constant, which makes b
+linear in s on the interval (exact) and the interval time 2 ds / (sd_i + sd_{i+1}).
+Every interval is judged at P = interior + 2 points s_i + theta_p ds, theta_p = p / (P - 1)
+(start, `interior` points inside, end), with b_p = (1 - theta_p) b_i + theta_p b_{i+1}, so
+each torque is affine in (b_i, b_{i+1}):
+    tau[i, p] = A[i, p] b_i + B[i, p] b_{i+1} + G[i, p]      (+ friction for tau_drv)
+with A = -m / (2 ds) + (1 - theta_p) c, B = m / (2 ds) + theta_p c (projected coefficients at p);
+equivalently tau = m a_i + c b_p + g, the form a solver that keeps a as a variable uses.
+Limits hold at all P points of every interval (both ends of an interval use its own a, so
+both sides of the jump in sdd at a node are covered).
+Friction in tau_drv: Coulomb fc * sigma with sigma the sign of f' (for a limit, the extreme
+signs of f' over the interval's points: a reversal inside an interval is bounded for both
+signs) plus viscous fv f'(s_p) sqrt(b_p).
+Damage of joint j on interval i: composite Simpson over the P points (interior is odd),
+    ds * sum_p W_p |f'_j(s_p)| |tau_out[i, p, j]|^c / lambda_j.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import PPoly
+
+from ..models.errors import ProblemError
+from .problem import Problem
+from .retiming import Retiming
+
+DEFAULT_INTERIOR = 1
+
+
+def simpson_weights(n_points: int) -> np.ndarray:
+    """Composite Simpson weights on n_points (odd) equally spaced points of [0, 1]."""
+    w = np.ones(n_points)
+    w[1:-1:2], w[2:-1:2] = 4.0, 2.0
+    return w / (3.0 * (n_points - 1))
+
+
+#: Dense verification: a point counts as violating when a limit ratio exceeds 1 + this.
+VERIFY_TOLERANCE = 2e-4
+#: ... checked at points this far apart in the original motion's time (4x the controller rate).
+VERIFY_RATE_HZ = 4000.0
+
+
+@dataclass(frozen=True)
+class CheckPoints:
+    """Points s = s_i + theta ds at which limits are imposed; arrays (rows,) or (rows, n).
+    Drive torque there: m_drv a_i + c_drv b_p + g + coulomb + viscous sqrt(b_p), with
+    b_p = (1 - theta) b_i + theta b_{i+1}; coulomb_hi/lo bound the Coulomb term over the
+    interval's signs of f'; b_max is the largest b the speed limits and the cap allow."""
+
+    interval: np.ndarray
+    theta: np.ndarray
+    m_drv: np.ndarray
+    c_drv: np.ndarray
+    g: np.ndarray
+    viscous: np.ndarray
+    coulomb_hi: np.ndarray
+    coulomb_lo: np.ndarray
+    b_max: np.ndarray
+
+    def __len__(self) -> int:
+        return self.interval.size
+
+    @staticmethod
+    def concatenate(parts: list[CheckPoints]) -> CheckPoints:
+        return CheckPoints(*(np.concatenate([getattr(p, f) for p in parts])
+                             for f in CheckPoints.__dataclass_fields__))
+
+
+class SGrid:
+    """The s-domain transcription of `problem` on n_nodes uniform nodes, `interior` (odd)
+    check points inside every interval."""
+
+    def __init__(self, problem: Problem, n_nodes: int, interior: int = DEFAULT_INTERIOR):
+        if not isinstance(n_nodes, (int, np.integer)) or n_nodes < 2:
+            raise ProblemError(f"the s grid needs at least 2 nodes (K >= 2), got {n_nodes!r}")
+        if not isinstance(interior, (int, np.integer)) or interior < 1 or interior % 2 == 0:
+            raise ProblemError(f"interior must be an odd number of points >= 1 (Simpson's rule needs "
+                               f"the midpoint), got {interior!r}")
+        self.problem = problem
+        self.n_nodes = int(n_nodes)
+        self.interior = int(interior)
+        self.s = np.linspace(0.0, 1.0, self.n_nodes)
+        self.ds = 1.0 / (self.n_nodes - 1)
+        self.theta = np.linspace(0.0, 1.0, self.interior + 2)   # where the points sit in an interval
+        self.quadrature = simpson_weights(self.theta.size)      # damage weights over the points
+        points = self.s[:-1, None] + self.theta[None, :] * self.ds  # (N-1, P)
+        self.s_points = points
+        coeff = problem.dynamics.at(points.ravel())
+        shape = points.shape + (problem.robot.n_joints,)
+        self.m_out, self.c_out = coeff.m_out.reshape(shape), coeff.c_out.reshape(shape)
+        self.m_drv, self.c_drv = coeff.m_drv.reshape(shape), coeff.c_drv.reshape(shape)
+        w1 = self.theta[None, :, None]
+        w0 = 1.0 - w1
+        half_inv_ds = 0.5 / self.ds
+        self.out_A = -self.m_out * half_inv_ds + w0 * self.c_out
+        self.out_B = self.m_out * half_inv_ds + w1 * self.c_out
+        self.drv_A = -self.m_drv * half_inv_ds + w0 * self.c_drv
+        self.drv_B = self.m_drv * half_inv_ds + w1 * self.c_drv
+        self.G = coeff.g.reshape(shape)
+        self.dq_ds = coeff.dq_ds.reshape(shape)
+        sign = np.sign(self.dq_ds)
+        fc = problem.robot.coulomb_friction_nm
+        self.coulomb_hi = fc * sign.max(axis=1)   # (N-1, n): Coulomb term bounding tau_drv above
+        self.coulomb_lo = fc * sign.min(axis=1)   # ... and below
+        self.viscous = problem.robot.viscous_friction_nm_s_per_rad * self.dq_ds  # times sqrt(b_p)
+        # b bounds at every point from the speed limits |f'(s_p)| sqrt(b_p) <= speed_max, and the cap
+        speed = problem.robot.speed_max_rad_s
+        with np.errstate(divide="ignore"):
+            b_speed = np.min((speed / np.abs(self.dq_ds)) ** 2, axis=2)  # (N-1, P), inf where f' = 0
+        self.b_max_points = np.minimum(b_speed, problem.path_speed_max ** 2)  # (N-1, P)
+
+    # --- check points -------------------------------------------------------------------
+    def check_points(self, interval: np.ndarray, theta: np.ndarray) -> CheckPoints:
+        """The limit data at s = s_i + theta ds for rows (interval[r], theta[r])."""
+        interval, theta = np.asarray(interval, dtype=int), np.asarray(theta, dtype=float)
+        s = self.s[interval] + theta * self.ds
+        coeff = self.problem.dynamics.at(s)
+        robot = self.problem.robot
+        sign = np.sign(self.dq_ds[interval])  # the interval's regular points ...
+        sign = np.concatenate([sign, np.sign(coeff.dq_ds)[:, None, :]], axis=1)  # ... and this one
+        fc = robot.coulomb_friction_nm
+        with np.errstate(divide="ignore"):
+            b_speed = np.min((robot.speed_max_rad_s / np.abs(coeff.dq_ds)) ** 2, axis=1)
+        return CheckPoints(interval, theta, coeff.m_drv, coeff.c_drv, coeff.g, coeff.viscous_nm_s,
+                           fc * sign.max(axis=1), fc * sign.min(axis=1),
+                           np.minimum(b_speed, self.problem.path_speed_max ** 2))
+
+    def regular_points(self) -> CheckPoints:
+        """The grid's own P points of every interval, rows ordered (interval, point)."""
+        n_int, P = self.n_nodes - 1, self.n_points
+        return self.check_points(np.repeat(np.arange(n_int), P), np.tile(self.theta, n_int))
+
+    def worst_violations(self, b: np.ndarray, tolerance: float = VERIFY_TOLERANCE
+                         ) -> tuple[np.ndarray, np.ndarray, float]:
+        """Dense check of the drive-torque and speed limits inside every interval, at points
+        VERIFY_RATE_HZ apart in the original timing (at least 16 per interval).
+
+        Returns (intervals, theta, max_ratio): for each interval whose worst limit ratio
+        exceeds 1 + tolerance, that interval and the theta of its worst point; and the largest
+        ratio seen anywhere.
+        """
+        n_int = self.n_nodes - 1
+        per_interval = max(16, int(np.ceil(self.ds * self.problem.original_cycle_time_s * VERIFY_RATE_HZ)) + 1)
+        theta = np.linspace(0.0, 1.0, per_interval)
+        pts = self.check_points(np.repeat(np.arange(n_int), per_interval), np.tile(theta, n_int))
+        b = np.maximum(np.asarray(b, dtype=float), 0.0)
+        b_p = (1.0 - pts.theta) * b[pts.interval] + pts.theta * b[pts.interval + 1]
+        a = ((b[1:] - b[:-1]) / (2.0 * self.ds))[pts.interval]
+        robot = self.problem.robot
+        base = pts.m_drv * a[:, None] + pts.c_drv * b_p[:, None] + pts.g + pts.viscous * np.sqrt(b_p)[:, None]
+        torque = np.maximum(base + pts.coulomb_hi, -(base + pts.coulomb_lo)) / robot.torque_max_nm
+        speed = np.sqrt(b_p / pts.b_max)
+        ratio = np.maximum(torque.max(axis=1), speed).reshape(n_int, per_interval)
+        worst = ratio.argmax(axis=1)
+        bad = np.flatnonzero(ratio[np.arange(n_int), worst] > 1.0 + tolerance)
+        return bad, theta[worst[bad]], float(ratio.max())
+
+    # --- maps from b (N,) ---------------------------------------------------------------
+    @property
+    def n_points(self) -> int:
+        """Check points per interval, ends included."""
+        return self.theta.size
+
+    def b_points(self, b: np.ndarray) -> np.ndarray:
+        """b at the (N-1, P) interval points."""
+        return (1.0 - self.theta) * b[:-1, None] + self.theta * b[1:, None]
+
+    def tau_out(self, b: np.ndarray) -> np.ndarray:
+        """Reducer output torque at the interval points, (N-1, P, n) [N m]."""
+        return self.out_A * b[:-1, None, None] + self.out_B * b[1:, None, None] + self.G
+
+    def tau_drv_bounds(self, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(highest, lowest) drive torque at the interval points over the Coulomb signs [N m]."""
+        base = (self.drv_A * b[:-1, None, None] + self.drv_B * b[1:, None, None] + self.G
+                + self.viscous * np.sqrt(np.maximum(self.b_points(b), 0.0))[:, :, None])
+        return base + self.coulomb_hi[:, None, :], base + self.coulomb_lo[:, None, :]
+
+    def damage(self, b: np.ndarray) -> np.ndarray:
+        """Per-joint damage of one cycle (composite Simpson on the points) [s/h], (n_life,)."""
+        robot, joints = self.problem.robot, list(self.problem.life_joints)
+        tau = np.abs(self.tau_out(b)[:, :, joints])
+        c = np.array([robot.reducers[j].life_exponent for j in joints])
+        lam = np.array([robot.reducers[j].life_lambda for j in joints])
+        density = np.abs(self.dq_ds[:, :, joints]) * tau ** c
+        return self.ds * np.einsum("p,ipj->j", self.quadrature, density) / lam
+
+    def interval_times(self, b: np.ndarray) -> np.ndarray:
+        """2 ds / (sd_i + sd_{i+1}) [s], (N-1,); inf where both speeds are zero."""
+        root = np.sqrt(np.maximum(b, 0.0))
+        with np.errstate(divide="ignore"):
+            return 2.0 * self.ds / (root[:-1] + root[1:])
+
+    def original_b(self) -> np.ndarray:
+        """b of the original timing s = t / T_original."""
+        return np.full(self.n_nodes, 1.0 / self.problem.original_cycle_time_s ** 2)
+
+    def retiming(self, b: np.ndarray) -> Retiming:
+        """s(t): on interval i, s = s_i + sd_i tau + a_i tau^2 / 2 for tau in [0, dt_i] (exact)."""
+        b = np.maximum(np.asarray(b, dtype=float), 0.0)
+        dt = self.interval_times(b)
+        if not np.all(np.isfinite(dt)):
+            i = int(np.flatnonzero(~np.isfinite(dt))[0])
+            raise ProblemError(f"the path speed is zero at both ends of interval {i}: the motion would stop")
+        a = (b[1:] - b[:-1]) / (2.0 * self.ds)
+        breaks = np.concatenate([[0.0], np.cumsum(dt)])
+        coeffs = np.stack([0.5 * a, np.sqrt(b[:-1]), self.s[:-1]])
+        return Retiming(PPoly(coeffs, breaks))

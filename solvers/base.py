@@ -1,0 +1,118 @@
+"""The solver interface shared by every back-end (DESIGN.md section 6).
+
+A back-end is a class with a registry name, its default options, a constructor that does
+the setup (timed apart: transcription, JIT warm-up, canonicalisation) and a `solve` that
+returns a `RawResult`. `pathlife.solvers.solve` wraps it into a `Solution`.
+Infeasible and not-converged are statuses, never exceptions; bad input raises.
+"""
+
+from __future__ import annotations
+
+import enum
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+from ..models.errors import PathlifeError
+from ..problems.evaluate import Evaluation, evaluate
+from ..problems.problem import Problem
+from ..problems.retiming import Retiming
+
+
+class Status(enum.Enum):
+    """One status vocabulary for every back-end."""
+
+    OPTIMAL = "optimal"
+    OPTIMAL_INACCURATE = "optimal_inaccurate"  # converged to a looser tolerance than asked
+    INFEASIBLE = "infeasible"                  # no timing meets the limits in the cycle time
+    MAX_ITER = "max_iter"                      # stopped before convergence
+    ERROR = "error"                            # the numerical method broke down
+
+    @property
+    def success(self) -> bool:
+        return self in (Status.OPTIMAL, Status.OPTIMAL_INACCURATE)
+
+
+class SolverNotFound(PathlifeError, KeyError):
+    """No back-end of that name, or it is not installed."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0])
+
+
+class SolverOptionError(PathlifeError):
+    """An unknown option, or an option value a back-end cannot use."""
+
+
+@dataclass(frozen=True)
+class IterationRecord:
+    """One row of a solver's history: its own objective and its own max constraint violation."""
+
+    objective: float
+    max_violation: float
+
+
+@dataclass(frozen=True)
+class RawResult:
+    """What a back-end's solve returns; `retiming` is None unless the status is a success."""
+
+    status: Status
+    retiming: Retiming | None
+    objective: float | None = None
+    nit: int = 0
+    message: str = ""
+    history: tuple[IterationRecord, ...] = ()
+    extras: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Solution:
+    """A back-end's answer. The retiming is the optimum on success, else the original timing
+    (never a worse or infeasible one passed off as a result). `objective` is the solver's own
+    number, a diagnostic only: judge the retiming with `evaluate()`."""
+
+    solver: str
+    status: Status
+    retiming: Retiming
+    objective: float | None
+    nit: int
+    setup_s: float
+    solve_s: float
+    solve_cpu_s: float
+    message: str
+    history: tuple[IterationRecord, ...]
+    extras: dict[str, Any]
+    problem: Problem = field(repr=False)
+
+    @property
+    def success(self) -> bool:
+        return self.status.success
+
+    def evaluate(self, rate_hz: float = 1000.0) -> Evaluation:
+        """The common evaluator on this retiming (the only judge)."""
+        return evaluate(self.problem, self.retiming, rate_hz=rate_hz)
+
+    def is_optimal(self, rate_hz: float = 1000.0) -> bool:
+        """Success status and the retiming passes the evaluator's limit checks."""
+        return self.success and self.evaluate(rate_hz).feasible
+
+
+class Backend(ABC):
+    """One back-end. Subclasses set the class attributes and implement __init__/solve."""
+
+    name: ClassVar[str]
+    description: ClassVar[str]
+    transcription: ClassVar[str]          # "s grid" or "time grid"
+    default_options: ClassVar[dict[str, Any]] = {}
+
+    @classmethod
+    def availability(cls) -> tuple[bool, str]:
+        """(available, reason); override when a back-end needs an optional package."""
+        return True, ""
+
+    def __init__(self, problem: Problem, K: int, **options):
+        self.problem, self.K, self.options = problem, K, options
+
+    @abstractmethod
+    def solve(self, x0: Retiming | None = None) -> RawResult:
+        """Solve from x0 (None: the back-end's default start)."""

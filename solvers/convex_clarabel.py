@@ -1,0 +1,248 @@
+"""The convex global reference: the life-optimal problem on the s grid, solved by Clarabel.
+
+With b = sd^2 (DESIGN.md section 2) every torque on the s grid is affine in b
+(problems/s_grid.py), |tau|^c is convex, and the cycle time sum 2 ds / (sqrt b_i + sqrt b_{i+1})
+is convex: for the `worst` objective the problem is convex and its optimum is global.
+    minimise   t
+    subject to damage_j(b) / d_ref <= t                   (each life joint; power cones)
+               -tau_max <= tau_drv(b) <= tau_max           (every check point of every interval)
+               b_p <= b_max_p                             (speed limits, path-speed cap)
+               sum_i 2 ds / (r_i + r_{i+1}) <= T,  r <= sqrt(b),  b >= 0
+Power cones: u >= |tau / tau_ref|^c is PowCone3D(u, 1, tau / tau_ref, 1/c), scaled per joint
+(tau_ref = the joint's peak |tau_out| on the original timing); b is scaled by 1 / T_original^2.
+Viscous friction adds fv f' sqrt(b) to tau_drv: on the side of a limit where that term is
+concave it is replaced by its tangent at the last iterate (an upper bound of sqrt), on the
+other side by r (a lower bound): a conservative restriction, re-solved until b stops moving
+(sequential convex programming; the iterations are reported as nit).
+The cycle time is a cvxpy Parameter (DPP): a new cycle time re-solves without
+re-canonicalisation. The tangent points are constants and the model is rebuilt at each SCP
+step: as Parameters they made cvxpy's compile take 53 s at K = 1000 (0.2 s as constants),
+because re-ordering the parameter tensor for the power cones grows with rows x parameters.
+After the SCP settles, every interval is checked densely (SGrid.worst_violations); an
+interval that breaks a limit between its check points gets its worst point added as a new
+check point and the SCP resumes (at most refine_rounds times).
+`sum` of lives is not concave: it is refused.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import cvxpy as cp
+import numpy as np
+import scipy.sparse as sp
+
+from ..problems.problem import Problem
+from ..problems.retiming import Retiming
+from ..problems.s_grid import CheckPoints, SGrid
+from .base import Backend, IterationRecord, RawResult, SolverOptionError, Status
+
+_CVXPY_STATUS = {
+    cp.OPTIMAL: Status.OPTIMAL,
+    cp.OPTIMAL_INACCURATE: Status.OPTIMAL_INACCURATE,
+    cp.INFEASIBLE: Status.INFEASIBLE,
+    cp.INFEASIBLE_INACCURATE: Status.INFEASIBLE,
+}
+
+
+#: A scaled torque coefficient below this (about 1e-9 of the scale) counts as zero: a joint that
+#: barely moves would otherwise hand Clarabel near-empty rows, which it does not survive.
+NEGLIGIBLE = 1e-9
+
+
+class _Rows:
+    """Sparse maps of the variables (alpha, beta) at points s_i + theta ds, rows r = (i[r], theta[r]):
+    b at the point is (1 - theta) b_i + theta b_{i+1}; a is the interval's a_i."""
+
+    def __init__(self, n_nodes: int, intervals: np.ndarray, theta: np.ndarray):
+        self.i, self.theta, self.n_nodes = intervals, theta, n_nodes
+        self._r = np.arange(intervals.size)
+
+    def b_map(self, scale: np.ndarray | float = 1.0) -> sp.csr_matrix:
+        scale = np.broadcast_to(scale, self.i.shape)
+        r = self._r
+        return sp.csr_matrix((np.concatenate([scale * (1.0 - self.theta), scale * self.theta]),
+                              (np.concatenate([r, r]), np.concatenate([self.i, self.i + 1]))),
+                             shape=(self.i.size, self.n_nodes))
+
+    def a_map(self, scale: np.ndarray) -> sp.csr_matrix:
+        return sp.csr_matrix((scale, (self._r, self.i)), shape=(self.i.size, self.n_nodes - 1))
+
+
+class ConvexClarabel(Backend):
+    name = "convex"
+    description = "convex s-grid reference (cvxpy + Clarabel, power cones, SCP for viscous friction)"
+    transcription = "s grid"
+    default_options = {"interior": 3, "scp_max_iter": 30, "scp_tol": 1e-7, "refine_rounds": 6,
+                       "time_margin": 1e-7, "verbose": False}
+
+    def __init__(self, problem: Problem, K: int, **options):
+        super().__init__(problem, K, **options)
+        if problem.objective != "worst":
+            raise SolverOptionError("the convex back-end solves objective='worst' only: the sum of lives "
+                                    "is not a concave function of the timing; use another back-end for 'sum'")
+        self.grid = SGrid(problem, K, self.options["interior"])
+        self.b_ref = 1.0 / problem.original_cycle_time_s ** 2
+        self.checks = self.grid.regular_points()
+        self._b_tangent = self.grid.original_b()
+        self.static_violation = self._static_violation()
+        self._build()
+
+    def _static_violation(self) -> str:
+        """A torque limit broken at some point whatever the timing (rows that do not move)."""
+        robot, ch = self.problem.robot, self.checks
+        frozen = np.maximum.reduce([np.abs(ch.m_drv), np.abs(ch.c_drv), np.abs(ch.viscous)]) * self.b_ref \
+            <= NEGLIGIBLE * robot.torque_max_nm
+        over = frozen & ((ch.g + ch.coulomb_hi > robot.torque_max_nm) | (ch.g + ch.coulomb_lo < -robot.torque_max_nm))
+        if not over.any():
+            return ""
+        r, j = np.argwhere(over)[0]
+        s = self.grid.s[ch.interval[r]] + ch.theta[r] * self.grid.ds
+        return (f"{robot.joint_names[j]} exceeds its torque limit at s = {s:.4f} whatever the timing "
+                f"(static load {ch.g[r, j]:.1f} N m, limit {robot.torque_max_nm[j]:.1f} N m)")
+
+    def _build(self) -> None:
+        """The cvxpy problem over the grid's nodes, the current check points and the current
+        SCP tangent point; the cycle time is a Parameter (DPP)."""
+        grid, robot, ch, b_ref = self.grid, self.problem.robot, self.checks, self.b_ref
+        N = grid.n_nodes
+        # scaled variables: beta = b / b_ref, alpha = a / b_ref, root <= sqrt(beta)
+        beta = cp.Variable(N, nonneg=True, name="b_scaled")
+        alpha = cp.Variable(N - 1, name="a_scaled")
+        root = cp.Variable(N, nonneg=True, name="sqrt_b_scaled")
+        self._beta = beta
+        self._cycle = cp.Parameter(nonneg=True, name="cycle_time_scaled")
+        # tangent of sqrt at each check point's b_p / b_ref of the SCP iterate (floored: finite slope)
+        b_bar = self._b_tangent
+        x = np.maximum(((1.0 - ch.theta) * b_bar[ch.interval] + ch.theta * b_bar[ch.interval + 1]) / b_ref, 1e-6)
+        tan_offset, tan_slope = 0.5 * np.sqrt(x), 0.5 / np.sqrt(x)
+        cons = [beta[1:] - beta[:-1] == 2.0 * grid.ds * alpha,
+                root <= cp.sqrt(beta),
+                cp.sum(cp.multiply(2.0 * grid.ds, cp.inv_pos(root[:-1] + root[1:]))) <= self._cycle]
+
+        at_checks = _Rows(N, ch.interval, ch.theta)
+        b_rows = at_checks.b_map() @ beta
+        root_rows = at_checks.b_map() @ root                 # <= sqrt(b_p / b_ref) by concavity
+        tangent = tan_offset + cp.multiply(tan_slope, b_rows)  # >= sqrt(b_p / b_ref)
+        # speed limits and path-speed cap, on the points where they bind at all
+        bound = ch.b_max / b_ref
+        finite = np.isfinite(bound)
+        cons.append(at_checks.b_map()[finite] @ beta <= bound[finite])
+        # drive-torque limits, scaled by each joint's limit; rows that do not move are left out
+        for j in range(robot.n_joints):
+            lim = robot.torque_max_nm[j]
+            m, c = ch.m_drv[:, j] * b_ref / lim, ch.c_drv[:, j] * b_ref / lim
+            v = ch.viscous[:, j] * np.sqrt(b_ref) / lim
+            r = np.flatnonzero(np.maximum.reduce([np.abs(m), np.abs(c), np.abs(v)]) > NEGLIGIBLE)
+            if r.size == 0:
+                continue
+            rows = _Rows(N, ch.interval[r], ch.theta[r])
+            affine = rows.a_map(m[r]) @ alpha + rows.b_map(c[r]) @ beta + ch.g[r, j] / lim
+            v_pos, v_neg = np.maximum(v[r], 0.0), np.minimum(v[r], 0.0)
+            cons.append(affine + ch.coulomb_hi[r, j] / lim + cp.multiply(v_pos, tangent[r])
+                        + cp.multiply(v_neg, root_rows[r]) <= 1.0)
+            cons.append(affine + ch.coulomb_lo[r, j] / lim + cp.multiply(v_pos, root_rows[r])
+                        + cp.multiply(v_neg, tangent[r]) >= -1.0)
+        # damage epigraphs through power cones, one per life joint and regular point
+        b0 = grid.original_b()
+        tau0 = grid.tau_out(b0)
+        self.d_ref = float(grid.damage(b0).max())
+        n_int, P = N - 1, grid.n_points
+        regular = _Rows(N, np.repeat(np.arange(n_int), P), np.tile(grid.theta, n_int))
+        t = cp.Variable(name="worst_damage_scaled")
+        for j in self.problem.life_joints:
+            reducer = robot.reducers[j]
+            tau_ref = float(np.abs(tau0[:, :, j]).max()) or robot.torque_max_nm[j]
+            weight = (grid.ds * grid.quadrature[None, :] * np.abs(grid.dq_ds[:, :, j])
+                      * tau_ref ** reducer.life_exponent / reducer.life_lambda / self.d_ref).ravel()
+            m = grid.m_out[:, :, j].ravel() * b_ref / tau_ref
+            c = grid.c_out[:, :, j].ravel() * b_ref / tau_ref
+            g = grid.G[:, :, j].ravel() / tau_ref
+            moving = np.maximum(np.abs(m), np.abs(c)) > NEGLIGIBLE
+            # a point where the joint stands still takes no damage; one whose torque does not
+            # depend on the timing adds a constant
+            r = np.flatnonzero((weight > 0) & moving)
+            fixed = (weight > 0) & ~moving
+            constant = float(np.sum(weight[fixed] * np.abs(g[fixed]) ** reducer.life_exponent))
+            rows = _Rows(N, regular.i[r], regular.theta[r])
+            tau_scaled = rows.a_map(m[r]) @ alpha + rows.b_map(c[r]) @ beta + g[r]
+            u = cp.Variable(r.size, nonneg=True, name=f"u_{j}")
+            cons.append(cp.constraints.PowCone3D(u, np.ones(r.size), tau_scaled, 1.0 / reducer.life_exponent))
+            cons.append(weight[r] @ u + constant <= t)
+        self._problem = cp.Problem(cp.Minimize(t), cons)
+        if not self._problem.is_dcp(dpp=True):  # a programming error, not a user error
+            raise AssertionError("convex back-end: the cvxpy problem is not DPP")
+        self._set_cycle(self.problem.cycle_time_s)
+        self._problem.get_problem_data(cp.CLARABEL)  # canonicalise now (timed as setup on the first build)
+
+    def _set_cycle(self, cycle_time_s: float) -> None:
+        margin = 1.0 - self.options["time_margin"]
+        self._cycle.value = cycle_time_s * margin / self.problem.original_cycle_time_s
+
+    def _start_b(self, x0: Retiming | None) -> np.ndarray:
+        if x0 is None:
+            return self.grid.original_b()
+        t = np.linspace(0.0, x0.duration_s, max(2001, 4 * self.grid.n_nodes))
+        s, sd, _ = x0.sample(t)
+        return np.interp(self.grid.s, s, sd ** 2)
+
+    def solve(self, x0: Retiming | None = None) -> RawResult:
+        """SCP on the current check points, then a dense check of every interval; intervals that
+        break a limit between check points get their worst point added, and the SCP resumes."""
+        if self.static_violation:
+            return RawResult(Status.INFEASIBLE, None, message=self.static_violation)
+        b = self._start_b(x0)
+        history: list[IterationRecord] = []
+        nit, rounds = 0, 0
+        while True:
+            status, b, its, message = self._scp(b, history)
+            nit += its
+            if status is not Status.OPTIMAL and status is not Status.OPTIMAL_INACCURATE:
+                return RawResult(status, None, nit=nit, message=message, history=tuple(history))
+            bad, theta, worst_ratio = self.grid.worst_violations(b)
+            history[-1] = IterationRecord(history[-1].objective, max(worst_ratio - 1.0, 0.0))
+            if bad.size == 0:
+                break
+            if rounds == self.options["refine_rounds"]:
+                return RawResult(Status.MAX_ITER, None, nit=nit, history=tuple(history),
+                                 message=f"limits still exceeded between check points after {rounds} refinement "
+                                         f"rounds (worst ratio {worst_ratio:.5f}); raise K or refine_rounds",
+                                 extras={"last_retiming": self.grid.retiming(b)})
+            self.checks = CheckPoints.concatenate([self.checks, self.grid.check_points(bad, theta)])
+            self._b_tangent = b
+            self._build()
+            rounds += 1
+        return RawResult(
+            status, self.grid.retiming(b), objective=float(self._problem.value) * self.d_ref, nit=nit,
+            message=f"{message}; {rounds} refinement round(s), {len(self.checks)} check points, "
+                    f"worst dense limit ratio {worst_ratio:.5f}",
+            history=tuple(history),
+            extras={"b": b, "grid_damage": self.grid.damage(b), "refine_rounds": rounds,
+                    "check_points": len(self.checks), "dense_limit_ratio": worst_ratio})
+
+    def _scp(self, b_tangent: np.ndarray, history: list) -> tuple[Status, np.ndarray, int, str]:
+        """Sequential convex programming from the tangent point b_tangent. Every iterate is
+        feasible and the objective never rises; stop when it changes by less than scp_tol."""
+        previous = np.inf
+        for it in range(1, self.options["scp_max_iter"] + 1):
+            if not np.array_equal(b_tangent, self._b_tangent):
+                self._b_tangent = b_tangent
+                self._build()
+            try:
+                with warnings.catch_warnings():  # an inaccurate solve is reported by its status
+                    warnings.simplefilter("ignore", UserWarning)
+                    self._problem.solve(solver=cp.CLARABEL, verbose=self.options["verbose"])
+            except cp.error.SolverError as exc:
+                return Status.ERROR, b_tangent, it, f"Clarabel failed: {exc}"
+            status = _CVXPY_STATUS.get(self._problem.status, Status.ERROR)
+            if not status.success:
+                message = (f"no timing meets the limits within the cycle time {self.problem.cycle_time_s:.4f} s"
+                           if status is Status.INFEASIBLE else f"Clarabel status '{self._problem.status}'")
+                return status, b_tangent, it, message
+            value = float(self._problem.value)
+            history.append(IterationRecord(value, 0.0))
+            b_tangent = np.maximum(self._beta.value, 0.0) * self.b_ref
+            if not np.any(self.grid.viscous) or abs(previous - value) <= self.options["scp_tol"] * abs(value):
+                return status, b_tangent, it, f"SCP converged in {it} iteration(s)"
+            previous = value
+        return Status.MAX_ITER, b_tangent, it, f"SCP did not settle in {it} iterations"
