@@ -24,6 +24,8 @@ from .errors import IKError, ModelError
 from .reducer import Reducer
 
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
+#: Robots shipped with pathlife: the paper's FANUC M-16iB and a 2-link planar test arm.
+EMBEDDED_ROBOTS = ("m16ib", "planar2")
 
 
 @dataclass(frozen=True)
@@ -156,10 +158,17 @@ class RobotModel:
         return cls(model, drives, robot["tool_frame"], str(robot.get("name", toml_path.stem)))
 
     @classmethod
+    def embedded(cls, name: str) -> RobotModel:
+        """A robot shipped in models/<name>/<name>.toml: "m16ib" or "planar2"."""
+        if name not in EMBEDDED_ROBOTS:
+            raise ModelError(f"no embedded robot {name!r}; embedded: {', '.join(EMBEDDED_ROBOTS)}")
+        with resources.as_file(resources.files(__package__) / name / f"{name}.toml") as path:
+            return cls.from_toml(path)
+
+    @classmethod
     def m16ib(cls) -> RobotModel:
         """The embedded FANUC M-16iB/20 (estimated inertials, see models/m16ib/README.md)."""
-        with resources.as_file(resources.files(__package__) / "m16ib" / "m16ib.toml") as path:
-            return cls.from_toml(path)
+        return cls.embedded("m16ib")
 
     def without_drive_losses(self) -> RobotModel:
         """The same robot with zero rotor inertia and friction: tau_drv == tau_out (the paper's u)."""

@@ -28,6 +28,7 @@ import numpy as np
 from ..models.errors import ProblemError
 from ..models.robot import RobotModel
 from .cartesian import LinearMove, linear_move_path
+from .path import JointPath
 from .problem import Problem
 
 TOOL_DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])  # columns: tool x, y, z
@@ -50,9 +51,23 @@ def _m16ib_xz() -> Problem:
     return Problem(robot, path, name="m16ib-xz")
 
 
+def _planar2_swing() -> Problem:
+    """A quintic rest-to-rest joint move of the 2-link test arm, (-1.2, 1.6) -> (0.5, -0.3) rad
+    in 1.4 s, sampled at 1 kHz: peak torque ratio 0.76 (J1), peak speed ratio 0.81 (J2)."""
+    duration_s = 1.4
+    t = np.linspace(0.0, duration_s, 1401)
+    x = t / duration_s
+    blend = 10 * x**3 - 15 * x**4 + 6 * x**5
+    q_start, q_end = np.array([-1.2, 1.6]), np.array([0.5, -0.3])
+    path = JointPath.from_samples(t, q_start + np.outer(blend, q_end - q_start), ends="rest")
+    return Problem(RobotModel.embedded("planar2"), path, name="planar2-swing")
+
+
 CATALOG: dict[str, Case] = {case.name: case for case in (
     Case("m16ib-xz", "FANUC M-16iB, 18.37 kg payload: up-and-down TCP move in the plane y = 0.4 m, "
                      "tool down (the paper's case study, Fig. 1)", _m16ib_xz),
+    Case("planar2-swing", "2-link planar test arm (made-up data): a quintic rest-to-rest joint move "
+                          "in 1.4 s; small and fast, for tests", _planar2_swing),
 )}
 
 

@@ -1,23 +1,32 @@
 """The convex global reference: the life-optimal problem on the s grid, solved by Clarabel.
 
-With b = sd^2 (DESIGN.md section 2) every torque on the s grid is affine in b
-(problems/s_grid.py), |tau|^c is convex, and the cycle time sum 2 ds / (sqrt b_i + sqrt b_{i+1})
-is convex: for the `worst` objective the problem is convex and its optimum is global.
+With b = sd^2 and a = sdd (DESIGN.md section 2) every torque on the s grid is affine in
+(a, b) (problems/s_grid.py), |tau|^c is convex, and the cycle time
+sum 2 ds / (sqrt b_i + sqrt b_{i+1}) is convex: for the `worst` objective the problem is
+convex and its optimum is global.
     minimise   t
-    subject to damage_j(b) / d_ref <= t                   (each life joint; power cones)
-               -tau_max <= tau_drv(b) <= tau_max           (every check point of every interval)
-               b_p <= b_max_p                             (speed limits, path-speed cap)
-               sum_i 2 ds / (r_i + r_{i+1}) <= T,  r <= sqrt(b),  b >= 0
-Power cones: u >= |tau / tau_ref|^c is PowCone3D(u, 1, tau / tau_ref, 1/c), scaled per joint
-(tau_ref = the joint's peak |tau_out| on the original timing); b is scaled by 1 / T_original^2.
+    subject to damage_j(a, b) / d_ref <= t                 (each life joint)
+               -tau_max <= tau_drv(a, b) <= tau_max        (every check point of every interval)
+               b_p <= b_max_p                              (speed limits, path-speed cap)
+               b_{i+1} - b_i = 2 ds a_i,  sum_i 2 ds / (r_i + r_{i+1}) <= T,  r <= sqrt(b),  b >= 0
+Scaling: b and a by 1 / T_original^2, each torque row by its limit, each joint's damage
+terms by its peak |tau_out| on the original timing, damages by the original's worst.
+Keeping a as a variable (instead of a = (b_{i+1} - b_i) / (2 ds) substituted into every row)
+avoids 1/ds coefficients that made Clarabel stall from K = 500. Rows that no timing within
+the path-speed cap can push to a limit are left out, and a damage term whose torque cannot
+change is a constant: a near-empty (1e-12) row made Clarabel fail at K = 200.
+|tau|^c: cone="soc" (default) uses cvxpy's exact SOC tower for the rational c = 10/3 (five
+cones a point); cone="power" uses 3-D power cones, |tau| <= u^(1/c) 1^(1-1/c). Measured on
+the embedded cases, Clarabel failed with power cones at K >= 100 (planar2) and K >= 300
+(m16ib), with or without its equilibration; with SOCs every K from 10 to 1000 solved.
 Viscous friction adds fv f' sqrt(b) to tau_drv: on the side of a limit where that term is
 concave it is replaced by its tangent at the last iterate (an upper bound of sqrt), on the
-other side by r (a lower bound): a conservative restriction, re-solved until b stops moving
-(sequential convex programming; the iterations are reported as nit).
+other side by r (a lower bound): a conservative restriction, re-solved until the objective
+stops falling (sequential convex programming; the iterations are reported as nit).
 The cycle time is a cvxpy Parameter (DPP): a new cycle time re-solves without
 re-canonicalisation. The tangent points are constants and the model is rebuilt at each SCP
 step: as Parameters they made cvxpy's compile take 53 s at K = 1000 (0.2 s as constants),
-because re-ordering the parameter tensor for the power cones grows with rows x parameters.
+because re-ordering the parameter tensor for the cones grows with rows x parameters.
 After the SCP settles, every interval is checked densely (SGrid.worst_violations); an
 interval that breaks a limit between its check points gets its worst point added as a new
 check point and the SCP resumes (at most refine_rounds times).
@@ -45,9 +54,10 @@ _CVXPY_STATUS = {
 }
 
 
-#: A scaled torque coefficient below this (about 1e-9 of the scale) counts as zero: a joint that
-#: barely moves would otherwise hand Clarabel near-empty rows, which it does not survive.
-NEGLIGIBLE = 1e-9
+#: A torque that cannot change by more than this share of its scale, over every timing the
+#: path-speed cap allows, counts as constant: a joint that barely moves would otherwise hand
+#: Clarabel near-empty rows, which it does not survive (seen: one 1e-12 row stalled K = 200).
+NEGLIGIBLE = 1e-6
 
 
 class _Rows:
@@ -73,8 +83,8 @@ class ConvexClarabel(Backend):
     name = "convex"
     description = "convex s-grid reference (cvxpy + Clarabel, power cones, SCP for viscous friction)"
     transcription = "s grid"
-    default_options = {"interior": 3, "scp_max_iter": 30, "scp_tol": 1e-7, "refine_rounds": 6,
-                       "time_margin": 1e-7, "verbose": False}
+    default_options = {"interior": 3, "cone": "soc", "scp_max_iter": 30, "scp_tol": 1e-6,
+                       "refine_rounds": 6, "time_margin": 1e-7, "clarabel": None, "verbose": False}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
@@ -129,11 +139,16 @@ class ConvexClarabel(Backend):
         finite = np.isfinite(bound)
         cons.append(at_checks.b_map()[finite] @ beta <= bound[finite])
         # drive-torque limits, scaled by each joint's limit; rows that do not move are left out
+        beta_max = (self.problem.path_speed_max ** 2) / b_ref   # the cap bounds every b ...
+        alpha_max = beta_max / (2.0 * grid.ds)                  # ... and so every a
         for j in range(robot.n_joints):
             lim = robot.torque_max_nm[j]
             m, c = ch.m_drv[:, j] * b_ref / lim, ch.c_drv[:, j] * b_ref / lim
             v = ch.viscous[:, j] * np.sqrt(b_ref) / lim
-            r = np.flatnonzero(np.maximum.reduce([np.abs(m), np.abs(c), np.abs(v)]) > NEGLIGIBLE)
+            # presolve: a row that no (a, b) in the box can push to its limit is left out
+            swing = np.abs(m) * alpha_max + np.abs(c) * beta_max + np.abs(v) * np.sqrt(beta_max)
+            slack = 1.0 - np.maximum(np.abs(ch.g[:, j] + ch.coulomb_hi[:, j]), np.abs(ch.g[:, j] + ch.coulomb_lo[:, j])) / lim
+            r = np.flatnonzero(swing >= slack)
             if r.size == 0:
                 continue
             rows = _Rows(N, ch.interval[r], ch.theta[r])
@@ -158,22 +173,28 @@ class ConvexClarabel(Backend):
             m = grid.m_out[:, :, j].ravel() * b_ref / tau_ref
             c = grid.c_out[:, :, j].ravel() * b_ref / tau_ref
             g = grid.G[:, :, j].ravel() / tau_ref
-            moving = np.maximum(np.abs(m), np.abs(c)) > NEGLIGIBLE
-            # a point where the joint stands still takes no damage; one whose torque does not
-            # depend on the timing adds a constant
+            swing = np.abs(m) * alpha_max + np.abs(c) * beta_max
+            moving = swing > NEGLIGIBLE * np.maximum(np.abs(g), 1.0)
+            # a point where the joint stands still takes no damage; one whose torque cannot change
+            # by more than NEGLIGIBLE over the box adds a constant
             r = np.flatnonzero((weight > 0) & moving)
             fixed = (weight > 0) & ~moving
             constant = float(np.sum(weight[fixed] * np.abs(g[fixed]) ** reducer.life_exponent))
             rows = _Rows(N, regular.i[r], regular.theta[r])
             tau_scaled = rows.a_map(m[r]) @ alpha + rows.b_map(c[r]) @ beta + g[r]
-            u = cp.Variable(r.size, nonneg=True, name=f"u_{j}")
-            cons.append(cp.constraints.PowCone3D(u, np.ones(r.size), tau_scaled, 1.0 / reducer.life_exponent))
+            if self.options["cone"] == "power":
+                u = cp.Variable(r.size, nonneg=True, name=f"u_{j}")
+                cons.append(cp.constraints.PowCone3D(u, np.ones(r.size), tau_scaled, 1.0 / reducer.life_exponent))
+            else:  # cvxpy's exact SOC tower for a rational exponent (10/3: five cones a point)
+                u = cp.power(cp.abs(tau_scaled), reducer.life_exponent)
             cons.append(weight[r] @ u + constant <= t)
         self._problem = cp.Problem(cp.Minimize(t), cons)
         if not self._problem.is_dcp(dpp=True):  # a programming error, not a user error
             raise AssertionError("convex back-end: the cvxpy problem is not DPP")
         self._set_cycle(self.problem.cycle_time_s)
-        self._problem.get_problem_data(cp.CLARABEL)  # canonicalise now (timed as setup on the first build)
+        with warnings.catch_warnings():  # 10/3 is rational: cvxpy's SOC tower is exact (error 0)
+            warnings.filterwarnings("ignore", message="Power atom with exponent")
+            self._problem.get_problem_data(cp.CLARABEL)  # canonicalise now (setup, on the first build)
 
     def _set_cycle(self, cycle_time_s: float) -> None:
         margin = 1.0 - self.options["time_margin"]
@@ -231,7 +252,8 @@ class ConvexClarabel(Backend):
             try:
                 with warnings.catch_warnings():  # an inaccurate solve is reported by its status
                     warnings.simplefilter("ignore", UserWarning)
-                    self._problem.solve(solver=cp.CLARABEL, verbose=self.options["verbose"])
+                    self._problem.solve(solver=cp.CLARABEL, verbose=self.options["verbose"],
+                                        **(self.options["clarabel"] or {}))
             except cp.error.SolverError as exc:
                 return Status.ERROR, b_tangent, it, f"Clarabel failed: {exc}"
             status = _CVXPY_STATUS.get(self._problem.status, Status.ERROR)

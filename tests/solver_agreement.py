@@ -1,0 +1,38 @@
+"""Solver agreement, written once and reused by every back-end's tests (cvxpy's
+solver_test_helpers idea): a back-end's retiming, judged by the common 1 kHz evaluator,
+must be feasible and reach the convex optimum's worst-case life within a stated tolerance."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+from pathlife.problems import evaluate, load_problem
+from pathlife.solvers import solve
+
+#: The convex reference is solved on a fine grid: its life is within 0.1 % of the K -> inf value
+#: on both embedded cases (measured: m16ib-xz 41.340 kh at K = 200, 41.365 kh at K = 1000).
+REFERENCE_K = 200
+
+
+@lru_cache(maxsize=None)
+def convex_optimum_kh(problem_name: str, **changes) -> float:
+    problem = load_problem(problem_name, **changes)
+    solution = solve(problem, "convex", K=REFERENCE_K)
+    assert solution.success, solution.message
+    evaluation = evaluate(problem, solution.retiming)
+    assert evaluation.feasible, evaluation.violations
+    return evaluation.worst_life_kh
+
+
+def assert_agrees_with_convex(problem_name: str, solver: str, K: int, rtol: float, **options) -> None:
+    """`solver` on `problem_name` at size K is feasible at 1 kHz and within rtol of the optimum
+    (below it by at most rtol: discretisation; above it by at most 0.1 %: the reference's own
+    grid error)."""
+    problem = load_problem(problem_name)
+    solution = solve(problem, solver, K=K, **options)
+    assert solution.success, f"{solver}: {solution.status}: {solution.message}"
+    evaluation = evaluate(problem, solution.retiming)
+    assert evaluation.feasible, f"{solver}: {evaluation.violations}"
+    optimum = convex_optimum_kh(problem_name)
+    assert evaluation.worst_life_kh >= optimum * (1.0 - rtol), (solver, evaluation.worst_life_kh, optimum)
+    assert evaluation.worst_life_kh <= optimum * (1.0 + 1e-3), (solver, evaluation.worst_life_kh, optimum)

@@ -1,0 +1,111 @@
+"""The convex reference (s grid, cvxpy + Clarabel)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pathlife.models import RobotModel
+from pathlife.models.errors import ProblemError
+from pathlife.problems import Problem, evaluate, load_problem
+from pathlife.problems.s_grid import SGrid
+from pathlife.solvers import SolverOptionError, Status, solve
+
+
+@pytest.fixture(scope="module")
+def planar():
+    return load_problem("planar2-swing")
+
+
+@pytest.fixture(scope="module")
+def planar_solution(planar):
+    return solve(planar, "convex", K=60)
+
+
+def test_solution_is_feasible_at_1khz_and_better_than_the_original(planar, planar_solution):
+    assert planar_solution.success, planar_solution.message
+    evaluation = evaluate(planar, planar_solution.retiming)
+    original = evaluate(planar, planar.original_retiming())
+    assert evaluation.feasible, evaluation.violations
+    assert evaluation.worst_life_kh > 1.2 * original.worst_life_kh  # measured +30.6 %
+    assert evaluation.motion_time_s <= planar.cycle_time_s
+    assert planar_solution.is_optimal()
+
+
+def test_the_grid_damage_agrees_with_the_evaluator(planar, planar_solution):
+    """The transcription's Simpson damage and the 1 kHz evaluator see the same lives (0.5 %)."""
+    grid_life_kh = planar.cycle_time_s / planar_solution.extras["grid_damage"] / 1000.0
+    evaluation = evaluate(planar, planar_solution.retiming)
+    assert grid_life_kh == pytest.approx(list(evaluation.life_kh.values()), rel=5e-3)
+
+
+def test_m16ib_xz_gain_and_limits(xz):
+    solution = solve(xz, "convex", K=40)
+    evaluation = evaluate(xz, solution.retiming)
+    original = evaluate(xz, xz.original_retiming())
+    assert solution.success and evaluation.feasible, (solution.message, evaluation.violations)
+    assert evaluation.worst_life_kh > 1.3 * original.worst_life_kh  # measured +37.6 % at K = 40
+    assert max(evaluation.max_torque_ratio) > 0.99                  # it uses the torque it has
+
+
+def test_viscous_friction_is_handled_by_scp(planar_solution):
+    """Each SCP step's restriction contains the previous iterate, so the objective never rises."""
+    objectives = [h.objective for h in planar_solution.history]
+    assert len(objectives) >= 2
+    assert all(b <= a * (1 + 1e-6) for a, b in zip(objectives, objectives[1:]))
+
+
+def test_more_cycle_time_never_shortens_the_life(planar):
+    lives = [evaluate(planar, solve(planar.replace(cycle_time_s=f * planar.cycle_time_s), "convex", K=40).retiming)
+             .worst_life_kh for f in (0.9, 1.0, 1.2)]
+    assert lives[0] <= lives[1] * (1 + 1e-4) and lives[1] <= lives[2] * (1 + 1e-4)
+
+
+def test_a_shorter_feasible_cycle_still_solves(planar):
+    faster = planar.replace(cycle_time_s=0.9 * planar.cycle_time_s)
+    solution = solve(faster, "convex", K=40)
+    evaluation = evaluate(faster, solution.retiming)
+    assert solution.success and evaluation.feasible
+    assert evaluation.motion_time_s <= faster.cycle_time_s
+
+
+def test_an_impossible_cycle_time_is_a_status_and_returns_the_original(planar):
+    rushed = planar.replace(cycle_time_s=0.3 * planar.cycle_time_s)
+    solution = solve(rushed, "convex", K=30)
+    assert solution.status is Status.INFEASIBLE and "cycle time" in solution.message
+    assert solution.retiming.duration_s == pytest.approx(planar.original_cycle_time_s)
+
+
+def test_a_load_beyond_the_torque_limit_is_infeasible_whatever_the_timing(planar):
+    robot = planar.robot
+    weak = RobotModel(robot.model.copy(), [dataclasses.replace(robot.drives[0], torque_max_nm=50.0),
+                                           robot.drives[1]], robot.tool_frame, "weak")
+    solution = solve(Problem(weak, planar.path), "convex", K=20)
+    assert solution.status is Status.INFEASIBLE
+
+
+def test_sum_objective_is_refused(planar):
+    with pytest.raises(SolverOptionError, match="worst"):
+        solve(planar.replace(objective="sum"), "convex", K=20)
+
+
+def test_native_power_cones_give_the_same_optimum(planar, planar_solution):
+    power = solve(planar, "convex", K=60, cone="power", clarabel={"equilibrate_enable": False})
+    assert power.success, power.message
+    soc_life = evaluate(planar, planar_solution.retiming).worst_life_kh
+    assert evaluate(planar, power.retiming).worst_life_kh == pytest.approx(soc_life, rel=1e-5)
+
+
+def test_s_grid_refuses_bad_sizes(planar):
+    with pytest.raises(ProblemError, match="odd"):
+        SGrid(planar, 10, interior=2)
+
+
+def test_s_grid_retiming_is_exact(planar):
+    """On every interval s(t) is the exact quadratic: s at the breakpoints is the node."""
+    grid = SGrid(planar, 15)
+    b = np.linspace(1.0, 2.0, 15) / planar.cycle_time_s ** 2
+    retiming = grid.retiming(b)
+    s, sd, _ = retiming.sample(retiming.s_of_t.x)
+    assert s == pytest.approx(grid.s, abs=1e-12)
+    assert sd ** 2 == pytest.approx(b, rel=1e-9)
