@@ -5,15 +5,43 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
 
 from ..models.errors import PathlifeError
-from ..problems import CATALOG, evaluate, load_problem
+from ..problems import CATALOG, OBJECTIVES, evaluate, load_problem
+from ..solvers import DEFAULT_SOLVER, SOLVERS, minimum_cycle_time, solve
+from . import figures
+from .outputs import trace_frame, write_frame, write_json
 from .report import evaluation_table
+
+
+def _progress(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
+def _problem(args):
+    changes = {}
+    if getattr(args, "cycle_time", None) is not None:
+        changes["cycle_time_s"] = args.cycle_time
+    if getattr(args, "objective", None) is not None:
+        changes["objective"] = args.objective
+    return load_problem(args.problem, **changes)
 
 
 def _cmd_problems(args) -> int:
     for name in sorted(CATALOG):
         print(f"{name:<14} {CATALOG[name].description}")
+    return 0
+
+
+def _cmd_solvers(args) -> int:
+    for name, cls in SOLVERS.items():
+        ok, reason = cls.availability()
+        print(f"{name:<12} {'available' if ok else 'NOT available: ' + reason:<12} {cls.transcription:<10} "
+              f"{cls.description}")
     return 0
 
 
@@ -27,6 +55,88 @@ def _cmd_evaluate(args) -> int:
     return 0
 
 
+def _cmd_tmin(args) -> int:
+    problem = load_problem(args.problem)
+    fastest = minimum_cycle_time(problem)
+    if fastest is None:
+        raise PathlifeError(f"{problem.name}: no timing of this path meets the limits")
+    result = {"problem": problem.name, "t_min_s": fastest.cycle_time_s,
+              "original_cycle_time_s": problem.original_cycle_time_s,
+              "ratio": fastest.cycle_time_s / problem.original_cycle_time_s,
+              "grid_points": fastest.n_grid, "iterations": fastest.iterations, "solve_s": fastest.solve_s}
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(f"{problem.name}: T_min = {fastest.cycle_time_s:.4f} s (toppra, {fastest.n_grid} grid points, "
+              f"{fastest.iterations} viscous iterations); original cycle {problem.original_cycle_time_s:.4f} s "
+              f"({100 * result['ratio']:.1f} % of it is the least possible)")
+    return 0
+
+
+def _cmd_solve(args) -> int:
+    problem = _problem(args)
+    options = {} if args.interior is None else {"interior": args.interior}
+    _progress(f"solving {problem.name} with {args.solver} at K = {args.K} ...")
+    solution = solve(problem, args.solver, K=args.K, **options)
+    original = evaluate(problem, problem.original_retiming())
+    optimised = evaluate(problem, solution.retiming)
+    gain = optimised.worst_life_kh / original.worst_life_kh - 1.0 if solution.success else 0.0
+    result = {"problem": problem.name, "solver": args.solver, "status": solution.status.value,
+              "message": solution.message, "K": args.K, "setup_s": solution.setup_s, "solve_s": solution.solve_s,
+              "nit": solution.nit, "original": original.to_dict(), "optimized": optimised.to_dict(),
+              "worst_life_gain": gain}
+    if args.out:
+        out = Path(args.out)
+        write_frame(out / "trajectory_1khz.csv", trace_frame(optimised))
+        write_json(out / "solution.json", result)
+        figures.joint_trajectories(original, optimised, out / "joints.png")
+        figures.torques_against_limits(problem, original, optimised, out / "torques.png")
+        figures.costs(problem, original, optimised, out / "costs.png")
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(f"{args.solver}: {solution.status.value} in {solution.solve_s:.2f} s "
+              f"(setup {solution.setup_s:.2f} s, {solution.nit} iterations) - {solution.message}")
+        print(evaluation_table(original, "original"))
+        print(evaluation_table(optimised, "re-timed" if solution.success else "re-timed (no success: original kept)"))
+        print(f"worst-case life gain: {100 * gain:+.2f} %")
+        if args.out:
+            print(f"wrote {args.out}/: trajectory_1khz.csv, solution.json, joints.png, torques.png, costs.png")
+    return 0 if solution.success else 1
+
+
+def _cmd_pareto(args) -> int:
+    problem = load_problem(args.problem)
+    fastest = minimum_cycle_time(problem)
+    if fastest is None:
+        raise PathlifeError(f"{problem.name}: no timing of this path meets the limits")
+    if args.points < 2:
+        raise PathlifeError(f"--points must be at least 2, got {args.points}")
+    original = evaluate(problem, problem.original_retiming())
+    rows = [dict(cycle_time_s=fastest.cycle_time_s, solver="toppra (time-optimal)", status="optimal",
+                 feasible=evaluate(problem.replace(cycle_time_s=fastest.cycle_time_s), fastest.retiming).feasible,
+                 worst_life_kh=evaluate(problem.replace(cycle_time_s=fastest.cycle_time_s),
+                                        fastest.retiming).worst_life_kh, solve_s=fastest.solve_s)]
+    times = np.linspace(fastest.cycle_time_s, args.max_factor * problem.original_cycle_time_s, args.points)[1:]
+    for k, cycle in enumerate(times, 1):
+        _progress(f"[{k}/{len(times)}] T = {cycle:.4f} s ...")
+        p = problem.replace(cycle_time_s=float(cycle))
+        solution = solve(p, args.solver, K=args.K)
+        ev = evaluate(p, solution.retiming)
+        ok = solution.success and ev.feasible
+        rows.append(dict(cycle_time_s=float(cycle), solver=args.solver, status=solution.status.value, feasible=ok,
+                         worst_life_kh=ev.worst_life_kh if ok else float("nan"), solve_s=solution.solve_s))
+    frame = pd.DataFrame(rows)
+    out = Path(args.out)
+    write_frame(out / f"pareto_{problem.name}.csv", frame)
+    figures.pareto(rows, problem.original_cycle_time_s, original.worst_life_kh, out / f"pareto_{problem.name}.png",
+                   f"{problem.name}: worst-case life vs cycle time ({args.solver}, K = {args.K})")
+    print(frame.to_string(index=False, float_format=lambda x: f"{x:.4f}"))
+    print(f"original: T = {problem.original_cycle_time_s:.4f} s, worst life {original.worst_life_kh:.3f} kh")
+    print(f"wrote {out}/pareto_{problem.name}.csv and .png")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="pathlife",
@@ -37,6 +147,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("problems", help="list the embedded cases", description="List the embedded cases.")
     p.set_defaults(func=_cmd_problems)
 
+    p = sub.add_parser("solvers", help="list the back-ends", description="List the back-ends and whether "
+                                                                          "each can run here.")
+    p.set_defaults(func=_cmd_solvers)
+
     p = sub.add_parser("evaluate", help="judge the original trajectory of a case",
                        description="Evaluate the original trajectory (s = t/T) with the common "
                                    "evaluator: lives per joint, limit ratios, feasibility.")
@@ -44,6 +158,37 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rate-hz", type=float, default=1000.0, help="resampling rate (default 1000)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(func=_cmd_evaluate)
+
+    p = sub.add_parser("tmin", help="minimum feasible cycle time (toppra)",
+                       description="The least cycle time any timing of the path can have under the "
+                                   "drive-torque and speed limits (toppra).")
+    p.add_argument("--problem", required=True, metavar="NAME")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_tmin)
+
+    p = sub.add_parser("solve", help="re-time a case for the longest worst-case life",
+                       description="Solve one case with one back-end; judge the result with the 1 kHz "
+                                   "evaluator. Exit code 0 on success, 1 if the solver did not succeed.")
+    p.add_argument("--problem", required=True, metavar="NAME")
+    p.add_argument("--solver", default=DEFAULT_SOLVER, choices=sorted(SOLVERS))
+    p.add_argument("--K", type=int, default=100, help="grid size (default 100)")
+    p.add_argument("--cycle-time", type=float, metavar="SECONDS", help="default: the original cycle time")
+    p.add_argument("--objective", choices=OBJECTIVES, help="worst (default) or sum of lives")
+    p.add_argument("--interior", type=int, metavar="M", help="check points inside every interval")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--out", metavar="DIR", help="write the 1 kHz CSV, the JSON and figures here")
+    p.set_defaults(func=_cmd_solve)
+
+    p = sub.add_parser("pareto", help="worst-case life against cycle time",
+                       description="Sweep the cycle time from T_min to max-factor x the original and "
+                                   "solve each; CSV and PNG.")
+    p.add_argument("--problem", required=True, metavar="NAME")
+    p.add_argument("--solver", default="convex", choices=sorted(SOLVERS))
+    p.add_argument("--K", type=int, default=100)
+    p.add_argument("--points", type=int, default=16, help="cycle times, T_min included (default 16)")
+    p.add_argument("--max-factor", type=float, default=1.5, help="last cycle time / original (default 1.5)")
+    p.add_argument("--out", default="reports", metavar="DIR")
+    p.set_defaults(func=_cmd_pareto)
     return parser
 
 

@@ -14,6 +14,7 @@ from ..problems.retiming import Retiming
 from .base import (Backend, IterationRecord, RawResult, Solution, SolverNotFound, SolverOptionError,
                    Status)
 from .convex_clarabel import ConvexClarabel
+from .time_optimal import TimeOptimal, minimum_cycle_time
 
 SOLVERS: dict[str, type[Backend]] = {cls.name: cls for cls in (ConvexClarabel,)}
 
@@ -37,10 +38,25 @@ def _backend(solver: str) -> type[Backend]:
     return cls
 
 
+def _below_minimum_cycle_time(problem: Problem) -> str:
+    """Why no back-end can meet the problem's cycle time ('' if it may): checked with toppra's
+    T_min before any solve, whenever the cycle time is shorter than the original's."""
+    if problem.cycle_time_s >= problem.original_cycle_time_s:
+        return ""
+    fastest = minimum_cycle_time(problem)
+    if fastest is None:
+        return "no timing of this path meets the limits (toppra found no feasible parametrisation)"
+    if problem.cycle_time_s < fastest.cycle_time_s:
+        return (f"cycle time {problem.cycle_time_s:.4f} s is below the minimum T_min = "
+                f"{fastest.cycle_time_s:.4f} s under these limits (toppra); ask for T >= T_min")
+    return ""
+
+
 def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Retiming | None = None,
           **options) -> Solution:
     """Solve `problem` with back-end `solver` on a grid of size K.
 
+    A cycle time below toppra's T_min returns INFEASIBLE before any back-end is set up.
     Unknown options raise SolverOptionError; a bad K raises ProblemError. Setup (transcription,
     canonicalisation, JIT) is timed apart from the solve. On any non-success status the
     Solution's retiming is the original timing.
@@ -51,6 +67,11 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
         raise SolverOptionError(f"solver {solver!r} has no option(s) {unknown}; "
                                 f"its options: {sorted(cls.default_options) or 'none'}")
     merged = {**cls.default_options, **options}
+    too_fast = _below_minimum_cycle_time(problem)
+    if too_fast:
+        return Solution(solver=solver, status=Status.INFEASIBLE, retiming=problem.original_retiming(),
+                        objective=None, nit=0, setup_s=0.0, solve_s=0.0, solve_cpu_s=0.0, message=too_fast,
+                        history=(), extras={}, problem=problem)
     start = time.perf_counter()
     backend = cls(problem, K, **merged)
     setup_s = time.perf_counter() - start
@@ -64,4 +85,5 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
 
 
 __all__ = ["DEFAULT_SOLVER", "SOLVERS", "Backend", "IterationRecord", "RawResult", "Solution",
-           "SolverNotFound", "SolverOptionError", "Status", "available_solvers", "solve"]
+           "SolverNotFound", "SolverOptionError", "Status", "TimeOptimal", "available_solvers",
+           "minimum_cycle_time", "solve"]

@@ -45,6 +45,7 @@ from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ..problems.s_grid import CheckPoints, SGrid
 from .base import Backend, IterationRecord, RawResult, SolverOptionError, Status
+from .time_optimal import minimum_cycle_time
 
 _CVXPY_STATUS = {
     cp.OPTIMAL: Status.OPTIMAL,
@@ -81,7 +82,7 @@ class _Rows:
 
 class ConvexClarabel(Backend):
     name = "convex"
-    description = "convex s-grid reference (cvxpy + Clarabel, power cones, SCP for viscous friction)"
+    description = "convex s-grid reference (cvxpy + Clarabel; SCP for viscous friction)"
     transcription = "s grid"
     default_options = {"interior": 3, "cone": "soc", "scp_max_iter": 30, "scp_tol": 1e-6,
                        "refine_rounds": 6, "time_margin": 1e-7, "clarabel": None, "verbose": False}
@@ -201,11 +202,23 @@ class ConvexClarabel(Backend):
         self._cycle.value = cycle_time_s * margin / self.problem.original_cycle_time_s
 
     def _start_b(self, x0: Retiming | None) -> np.ndarray:
-        if x0 is None:
-            return self.grid.original_b()
-        t = np.linspace(0.0, x0.duration_s, max(2001, 4 * self.grid.n_nodes))
-        s, sd, _ = x0.sample(t)
-        return np.interp(self.grid.s, s, sd ** 2)
+        """The first SCP tangent point. From x0 if given; else the original timing when the cycle
+        time allows it, else the blend lam b_original + (1 - lam) b_time_optimal that fits the
+        cycle time (time is convex in b), so that the first restriction is not needlessly empty."""
+        grid, problem = self.grid, self.problem
+        if x0 is not None:
+            t = np.linspace(0.0, x0.duration_s, max(2001, 4 * grid.n_nodes))
+            s, sd, _ = x0.sample(t)
+            return np.interp(grid.s, s, sd ** 2)
+        original = grid.original_b()
+        fastest = minimum_cycle_time(problem) if problem.cycle_time_s < problem.original_cycle_time_s else None
+        if fastest is None:
+            return original
+        s, sd, _ = fastest.retiming.sample(np.linspace(0.0, fastest.cycle_time_s, 4 * grid.n_nodes + 1))
+        b_fast = np.interp(grid.s, s, sd ** 2)
+        span = problem.original_cycle_time_s - fastest.cycle_time_s
+        lam = float(np.clip((problem.cycle_time_s - fastest.cycle_time_s) / span, 0.0, 1.0))
+        return lam * original + (1.0 - lam) * b_fast
 
     def solve(self, x0: Retiming | None = None) -> RawResult:
         """SCP on the current check points, then a dense check of every interval; intervals that

@@ -27,3 +27,41 @@ def test_bad_input_exits_2_with_one_line(capsys):
     assert main(["evaluate", "--problem", "nope"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("pathlife: error: unknown problem") and "\n" not in err
+
+
+def test_solvers_lists_the_registry(capsys):
+    assert main(["solvers"]) == 0
+    assert "convex" in capsys.readouterr().out
+
+
+def test_tmin_json(capsys):
+    assert main(["tmin", "--problem", "planar2-swing", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert 0 < out["t_min_s"] < out["original_cycle_time_s"]
+
+
+def test_solve_json_and_outputs(tmp_path, capsys):
+    code = main(["solve", "--problem", "planar2-swing", "--solver", "convex", "--K", "30", "--json",
+                 "--out", str(tmp_path)])
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("solver", "status", "K", "setup_s", "solve_s", "nit", "original", "optimized", "worst_life_gain"):
+        assert key in out
+    assert out["optimized"]["feasible"] and out["worst_life_gain"] > 0
+    gain = out["optimized"]["worst_life_kh"] / out["original"]["worst_life_kh"] - 1
+    assert out["worst_life_gain"] == gain
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["costs.png", "joints.png", "solution.json", "torques.png", "trajectory_1khz.csv"]
+    header = (tmp_path / "trajectory_1khz.csv").read_text().splitlines()[0].split(",")
+    assert header[:4] == ["t_s", "s", "sd_per_s", "sdd_per_s2"] and "tau_drv2_nm" in header
+
+
+def test_solve_below_t_min_exits_1_and_says_why(capsys):
+    assert main(["solve", "--problem", "planar2-swing", "--cycle-time", "0.5", "--K", "20"]) == 1
+    assert "T_min" in capsys.readouterr().out
+
+
+def test_pareto_writes_csv_and_png(tmp_path, capsys):
+    assert main(["pareto", "--problem", "planar2-swing", "--K", "30", "--points", "4", "--out", str(tmp_path)]) == 0
+    csv = (tmp_path / "pareto_planar2-swing.csv").read_text().splitlines()
+    assert len(csv) == 1 + 4 and (tmp_path / "pareto_planar2-swing.png").stat().st_size > 0

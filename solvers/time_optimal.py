@@ -1,0 +1,136 @@
+"""The minimum feasible cycle time T_min under the same limits, computed with toppra (TOPP-RA).
+
+toppra solves  min time  s.t.  a(s) u + b(s) x + c(s) = v,  F v <= g,  x in [x_lo, x_hi]
+with x = sd^2 and u = sdd on a grid of s. The constraint handed to it is built from our
+projected dynamics (problems/problem.py) rather than from toppra's JointTorqueConstraint,
+because the drive torque has a viscous term fv f'(s) sd that is linear in sd, not in sd^2:
+    v_up = m_drv u + c_drv x + g + fc sigma_hi + fv f' (x / (2 k) + k / 2)   <=  tau_max
+    v_lo = m_drv u + c_drv x + g + fc sigma_lo + fv f' (x / (2 k) + k / 2)   >= -tau_max
+where x / (2 k) + k / 2 is the tangent of sqrt(x) at x = k^2, exact when sd = k. k(s) starts
+at the original speed and is set to toppra's own sd(s) until T_min settles (a fixed point:
+the limits then hold exactly at the solution's grid points). Coulomb friction uses the exact
+sign of f' (both signs where it changes between neighbouring grid points); speed limits and
+the path-speed cap bound x. toppra's "interpolation" discretisation checks each interval's
+constraint at both of its ends, as the s grid does.
+"""
+
+from __future__ import annotations
+
+import time
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+import toppra
+from toppra.constraint import DiscretizationType, LinearConstraint
+from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
+from toppra.interpolator import AbstractGeometricPath
+
+from ..problems.problem import Problem
+from ..problems.retiming import Retiming
+from ..problems.s_grid import SGrid
+
+DEFAULT_GRID = 2001  # T_min within 0.07 % of the 4001-point value on both embedded cases
+
+
+class _PathForToppra(AbstractGeometricPath):
+    """A JointPath seen through toppra's geometric-path interface."""
+
+    def __init__(self, problem: Problem):
+        self._path = problem.path
+
+    def __call__(self, path_positions, order: int = 0):
+        return (self._path.q, self._path.dq_ds, self._path.d2q_ds2)[order](path_positions)
+
+    @property
+    def dof(self) -> int:
+        return self._path.n_joints
+
+    @property
+    def path_interval(self):
+        return np.array([0.0, 1.0])
+
+
+class _DriveLimits(LinearConstraint):
+    """Drive-torque, speed and path-speed-cap limits of `problem`, with the viscous term's
+    tangent at path speeds k (one per grid point)."""
+
+    def __init__(self, problem: Problem, speed_guess: np.ndarray):
+        super().__init__()
+        self.problem, self.speed_guess = problem, speed_guess
+        self.set_discretization_type(DiscretizationType.Interpolation)
+        self.identical = True
+
+    def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
+        problem, robot = self.problem, self.problem.robot
+        coeff = problem.dynamics.at(gridpoints)
+        n = robot.n_joints
+        sign = np.sign(coeff.dq_ds)
+        padded = np.vstack([sign[:1], sign, sign[-1:]])
+        neighbours = np.stack([padded[:-2], padded[1:-1], padded[2:]])
+        fc = robot.coulomb_friction_nm
+        k = np.maximum(self.speed_guess, 1e-9)[:, None]
+        viscous_b = coeff.viscous_nm_s / (2.0 * k)
+        viscous_c = coeff.viscous_nm_s * k / 2.0
+        a = np.hstack([coeff.m_drv, coeff.m_drv])
+        b = np.hstack([coeff.c_drv + viscous_b, coeff.c_drv + viscous_b])
+        c = np.hstack([coeff.g + fc * neighbours.max(axis=0) + viscous_c,
+                       coeff.g + fc * neighbours.min(axis=0) + viscous_c])
+        F = np.block([[np.eye(n), np.zeros((n, n))], [np.zeros((n, n)), -np.eye(n)]])
+        g = np.concatenate([robot.torque_max_nm, robot.torque_max_nm])
+        with np.errstate(divide="ignore"):
+            x_speed = np.min((robot.speed_max_rad_s / np.abs(coeff.dq_ds)) ** 2, axis=1)
+        x_max = np.minimum(x_speed, problem.path_speed_max ** 2)
+        xbound = np.stack([np.zeros_like(x_max), x_max], axis=1)
+        a, b, c, F, g, _, _ = canlinear_colloc_to_interpolate(a, b, c, F, g, None, None, gridpoints, identical=True)
+        return a, b, c, F, g, None, xbound  # toppra reads (..., ubound, xbound)
+
+
+@dataclass(frozen=True)
+class TimeOptimal:
+    """The time-optimal timing: T_min, its retiming, and how it was found."""
+
+    cycle_time_s: float
+    retiming: Retiming
+    n_grid: int
+    iterations: int
+    solve_s: float
+
+
+_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # projected dynamics -> {key: result}
+
+
+def minimum_cycle_time(problem: Problem, n_grid: int = DEFAULT_GRID, max_iter: int = 20,
+                       tol: float = 1e-7) -> TimeOptimal | None:
+    """T_min of `problem` (its cycle time plays no part). None if no timing meets the limits.
+    Cached per robot, path and path-speed cap (problems made by Problem.replace share it)."""
+    per_path = _CACHE.setdefault(problem.dynamics, {})
+    key = (problem.path_speed_cap, n_grid, max_iter, tol)
+    if key not in per_path:
+        per_path[key] = _solve_time_optimal(problem, n_grid, max_iter, tol)
+    return per_path[key]
+
+
+def _solve_time_optimal(problem: Problem, n_grid: int, max_iter: int, tol: float) -> TimeOptimal | None:
+    start = time.perf_counter()
+    grid = SGrid(problem, n_grid)
+    path = _PathForToppra(problem)
+    speed = np.full(n_grid, 1.0 / problem.original_cycle_time_s)
+    # a rest-to-rest path has f' = 0 at its ends: the joints are at rest whatever sd is there,
+    # so the end path speeds are free within the cap (as on the s grid)
+    end_speed = problem.path_speed_max if (problem.path.starts_at_rest and problem.path.ends_at_rest) else 0.0
+    previous = np.inf
+    for iteration in range(1, max_iter + 1):
+        algorithm = toppra.algorithm.TOPPRA([_DriveLimits(problem, speed)], path, gridpoints=grid.s,
+                                            parametrizer="ParametrizeConstAccel")
+        algorithm.compute_parameterization(end_speed, end_speed)
+        sd_vec = algorithm.problem_data.sd_vec
+        if sd_vec is None or not np.all(np.isfinite(sd_vec)):
+            return None
+        b = np.maximum(sd_vec, 0.0) ** 2
+        duration = float(np.sum(grid.interval_times(b)))
+        speed = np.sqrt(b)
+        if abs(previous - duration) <= tol * duration:
+            break
+        previous = duration
+    return TimeOptimal(duration, grid.retiming(b), n_grid, iteration, time.perf_counter() - start)
