@@ -14,9 +14,10 @@ from ..problems.retiming import Retiming
 from .base import (Backend, IterationRecord, RawResult, Solution, SolverNotFound, SolverOptionError,
                    Status)
 from .convex_clarabel import ConvexClarabel
+from .dp_numba import GriddedDP
 from .time_optimal import TimeOptimal, minimum_cycle_time
 
-SOLVERS: dict[str, type[Backend]] = {cls.name: cls for cls in (ConvexClarabel,)}
+SOLVERS: dict[str, type[Backend]] = {cls.name: cls for cls in (GriddedDP, ConvexClarabel)}
 
 #: DESIGN.md names sqp-sparse as the default; until that back-end lands the default is the
 #: convex reference, the only registered one.

@@ -1,0 +1,336 @@
+"""Gridded approximate dynamic programming over (s, sd), compiled with numba.
+
+The phase-plane DP of Shin and McKay on the shared s grid (problems/s_grid.py): at every node
+s_j the path speed takes one of M levels between 0 and the maximum-velocity curve (the highest
+sd the speed limits, the torque limits at zero acceleration and the path-speed cap allow).
+A transition from level m at node j to level m' at node j + 1 has constant sdd over the
+interval, a = (b' - b) / (2 ds) with b = sd^2; it is admissible only if the drive-torque and
+speed limits hold at the interval's check points (start, mid, end, plus any added by the dense
+check), with Coulomb friction for the extreme signs of f' and the exact viscous fv f' sqrt(b).
+Its cost is its time 2 ds / (sd + sd') and, per life joint, its Simpson damage.
+
+The worst-case objective and the cycle time are handled by Lagrangian relaxation: for joint
+weights w (on the simplex) and a time price mu the DP minimises sum_k w_k D_k + mu T exactly
+on the grid; mu is bisected (on a log scale) to the least price whose optimum meets the cycle
+time, and w is moved towards the joints with the largest damage (multiplicative weights).
+Every evaluated (w, mu) gives a lower bound w.D(x) + mu (T(x) - T) on the grid's min-max
+optimum; the best time-feasible max_k D_k found is the upper bound; their relative difference
+is reported as extras["duality_gap"]. The level discretisation adds a grid gap on top, which
+the optional refinement (a second pass on refine_levels levels, default M / 4, in a band of
++- refine_band coarse level spacings around the first solution) shrinks.
+Transitions are tabulated once per grid (in setup for the first pass) in a band of reachable
+levels; the DP passes then only add w.D + mu T. Inner loops are numba (@njit, cache=True,
+parallel over intervals where it pays).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ..problems.problem import Problem
+from ..problems.retiming import Retiming
+from ..problems.s_grid import CheckPoints, SGrid
+from .base import Backend, IterationRecord, RawResult, SolverOptionError, Status
+
+
+# --- numba kernels --------------------------------------------------------------------------
+@numba.njit(cache=True, parallel=True)
+def _band(levels, ds, starts, theta, m_drv, c_drv, g, visc, c_hi, c_lo, b_max, tau_max):
+    """For every interval j and level m: the first and last admissible level m' at j + 1
+    (lo > hi when none). Admissibility at the interval's check points rows starts[j]:starts[j+1]."""
+    n_int = levels.shape[0] - 1
+    M = levels.shape[1]
+    n = tau_max.size
+    lo = np.full((n_int, M), M, dtype=np.int64)
+    hi = np.full((n_int, M), -1, dtype=np.int64)
+    for j in numba.prange(n_int):
+        for m in range(M):
+            b0 = levels[j, m] ** 2
+            for mp in range(M):
+                b1 = levels[j + 1, mp] ** 2
+                if levels[j, m] + levels[j + 1, mp] <= 0.0:
+                    continue
+                if _admissible(b0, b1, ds, starts[j], starts[j + 1], theta, m_drv, c_drv, g, visc,
+                               c_hi, c_lo, b_max, tau_max, n):
+                    if mp < lo[j, m]:
+                        lo[j, m] = mp
+                    hi[j, m] = mp
+    return lo, hi
+
+
+@numba.njit(cache=True)
+def _admissible(b0, b1, ds, r0, r1, theta, m_drv, c_drv, g, visc, c_hi, c_lo, b_max, tau_max, n):
+    a = (b1 - b0) / (2.0 * ds)
+    for r in range(r0, r1):
+        bp = (1.0 - theta[r]) * b0 + theta[r] * b1
+        if bp > b_max[r]:
+            return False
+        root = np.sqrt(bp)
+        for k in range(n):
+            base = m_drv[r, k] * a + c_drv[r, k] * bp + g[r, k] + visc[r, k] * root
+            if base + c_hi[r, k] > tau_max[k] or base + c_lo[r, k] < -tau_max[k]:
+                return False
+    return True
+
+
+@numba.njit(cache=True, parallel=True)
+def _tabulate(levels, ds, lo, width, starts, theta, m_drv, c_drv, g, visc, c_hi, c_lo, b_max, tau_max,
+              theta_reg, out_m, out_c, out_g, weight, exponent):
+    """Time and per-life-joint damage of every transition in the band [lo, lo + width);
+    inadmissible ones get time = inf."""
+    n_int, M = lo.shape
+    n = tau_max.size
+    P, L = weight.shape[1], weight.shape[2]
+    time = np.full((n_int, M, width), np.inf, dtype=np.float32)   # float32: the sweeps are
+    damage = np.zeros((n_int, M, width, L), dtype=np.float32)      # memory-bound; sums stay float64
+    for j in numba.prange(n_int):
+        for m in range(M):
+            b0 = levels[j, m] ** 2
+            for w in range(width):
+                mp = lo[j, m] + w
+                if mp >= M:
+                    break
+                b1 = levels[j + 1, mp] ** 2
+                speed_sum = levels[j, m] + levels[j + 1, mp]
+                if speed_sum <= 0.0:
+                    continue
+                if not _admissible(b0, b1, ds, starts[j], starts[j + 1], theta, m_drv, c_drv, g, visc,
+                                   c_hi, c_lo, b_max, tau_max, n):
+                    continue
+                time[j, m, w] = 2.0 * ds / speed_sum
+                a = (b1 - b0) / (2.0 * ds)
+                for k in range(L):
+                    total = 0.0
+                    for p in range(P):
+                        bp = (1.0 - theta_reg[p]) * b0 + theta_reg[p] * b1
+                        tau = out_m[j, p, k] * a + out_c[j, p, k] * bp + out_g[j, p, k]
+                        total += weight[j, p, k] * np.abs(tau) ** exponent[k]
+                    damage[j, m, w, k] = total
+    return time, damage
+
+
+@numba.njit(cache=True, parallel=True)
+def _sweep(time, damage, lo, w_joint, mu):
+    """Backward DP: value[j, m] = min over the band of w.D + mu T + value[j + 1, m'].
+    Returns the optimal level sequence, its time and its per-joint damage."""
+    n_int, M, width = time.shape
+    L = w_joint.size
+    value = np.zeros((n_int + 1, M))
+    choice = np.full((n_int, M), -1, dtype=np.int64)
+    for j in range(n_int - 1, -1, -1):
+        for m in numba.prange(M):
+            best = np.inf
+            for w in range(width):
+                t = time[j, m, w]
+                if t == np.inf:
+                    continue
+                mp = lo[j, m] + w
+                cost = mu * t + value[j + 1, mp]
+                for k in range(L):
+                    cost += w_joint[k] * damage[j, m, w, k]
+                if cost < best:
+                    best = cost
+                    choice[j, m] = w
+            value[j, m] = best
+    m = 0
+    for k in range(M):
+        if value[0, k] < value[0, m]:
+            m = k
+    path = np.empty(n_int + 1, dtype=np.int64)
+    total_time = 0.0
+    total_damage = np.zeros(L)
+    if value[0, m] == np.inf:
+        path[:] = -1
+        return path, np.inf, total_damage
+    path[0] = m
+    for j in range(n_int):
+        w = choice[j, m]
+        total_time += np.float64(time[j, m, w])
+        for k in range(L):
+            total_damage[k] += np.float64(damage[j, m, w, k])
+        m = lo[j, m] + w
+        path[j + 1] = m
+    return path, total_time, total_damage
+
+
+# --- the back-end ---------------------------------------------------------------------------
+def _points_by_interval(checks: CheckPoints, n_int: int):
+    """Check points sorted by interval, with row offsets (starts[j] .. starts[j + 1])."""
+    order = np.argsort(checks.interval, kind="stable")
+    fields = {f: np.ascontiguousarray(getattr(checks, f)[order]) for f in CheckPoints.__dataclass_fields__}
+    starts = np.searchsorted(fields["interval"], np.arange(n_int + 1)).astype(np.int64)
+    return starts, fields
+
+
+class GriddedDP(Backend):
+    name = "dp"
+    description = "phase-plane dynamic programming on the s grid (numba), Lagrangian time and joint weights"
+    transcription = "s grid"
+    default_options = {"levels": 100, "refine": True, "refine_band": 3.0, "refine_levels": None,
+                       "weight_iters": 16, "mu_rtol": 1e-3, "verify_rounds": 4}
+
+    def __init__(self, problem: Problem, K: int, **options):
+        super().__init__(problem, K, **options)
+        M = self.options["levels"]
+        if not isinstance(M, (int, np.integer)) or M < 3:
+            raise SolverOptionError(f"dp: levels must be an integer >= 3, got {M!r}")
+        self.grid = grid = SGrid(problem, K, interior=1)
+        self.checks = grid.regular_points()
+        robot = problem.robot
+        joints = list(problem.life_joints)
+        b0 = grid.original_b()
+        self.d_ref = float(grid.damage(b0).max())
+        self._damage_data = (
+            np.ascontiguousarray(grid.theta), np.ascontiguousarray(grid.m_out[:, :, joints]),
+            np.ascontiguousarray(grid.c_out[:, :, joints]), np.ascontiguousarray(grid.G[:, :, joints]),
+            np.ascontiguousarray(grid.ds * grid.quadrature[None, :, None] * np.abs(grid.dq_ds[:, :, joints])
+                                 / np.array([robot.reducers[j].life_lambda for j in joints]) / self.d_ref),
+            np.array([robot.reducers[j].life_exponent for j in joints]))
+        self.mvc = self._maximum_velocity_curve()
+        self.levels = np.linspace(0.0, 1.0, M)[None, :] * self.mvc[:, None]
+        self._tables = self._tabulate(self.levels)  # the first call also compiles (or loads) the kernels
+
+    def _maximum_velocity_curve(self) -> np.ndarray:
+        """Highest sd at every node with a = 0: speed limits, cap, and drive torque (bisection in b,
+        over the check points at that node from both adjacent intervals)."""
+        grid, ch, robot = self.grid, self.checks, self.problem.robot
+        n_int = grid.n_nodes - 1
+        node = ch.interval + (ch.theta >= 1.0)
+        at_node = (ch.theta == 0.0) | (ch.theta == 1.0)
+        b_hi = np.full(grid.n_nodes, self.problem.path_speed_max ** 2)
+        np.minimum.at(b_hi, node[at_node], ch.b_max[at_node])
+
+        def feasible(b):  # per node: all its points within the torque limits at a = 0
+            bp = b[node[at_node]][:, None]
+            base = ch.c_drv[at_node] * bp + ch.g[at_node] + ch.viscous[at_node] * np.sqrt(bp)
+            ok_rows = np.all((base + ch.coulomb_hi[at_node] <= robot.torque_max_nm)
+                             & (base + ch.coulomb_lo[at_node] >= -robot.torque_max_nm), axis=1)
+            ok = np.ones(grid.n_nodes, dtype=bool)
+            np.logical_and.at(ok, node[at_node], ok_rows)
+            return ok
+
+        lo, hi = np.zeros(grid.n_nodes), b_hi.copy()
+        top_ok = feasible(hi)
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            ok = feasible(mid)
+            lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
+        b = np.where(top_ok, b_hi, lo)
+        assert n_int == grid.n_nodes - 1
+        return np.sqrt(b)
+
+    def _tabulate(self, levels: np.ndarray):
+        grid, robot = self.grid, self.problem.robot
+        n_int = grid.n_nodes - 1
+        starts, f = _points_by_interval(self.checks, n_int)
+        args = (f["theta"], f["m_drv"], f["c_drv"], f["g"], f["viscous"], f["coulomb_hi"], f["coulomb_lo"],
+                f["b_max"], robot.torque_max_nm)
+        lo, hi = _band(levels, grid.ds, starts, *args)
+        width = int(max(1, (hi - lo + 1).max()))
+        lo = np.minimum(lo, levels.shape[1] - 1)
+        time, damage = _tabulate(levels, grid.ds, lo, width, starts, *args, *self._damage_data)
+        return lo, time, damage
+
+    # --- the Lagrangian outer loop ------------------------------------------------------------
+    def _optimise(self, tables, cycle_s: float, weights: np.ndarray, mu: float, iterations: int, first_step: float):
+        """(best levels path or None, upper bound, lower bound, passes, mu, weights), starting
+        from joint weights `weights` and time price `mu`."""
+        lo, time, damage = tables
+        best_path, upper, lower, passes = None, np.inf, -np.inf, 0
+        for it in range(iterations):
+            # bracket the least time price whose optimum meets the cycle time
+            path, t, d = _sweep(time, damage, lo, weights, mu)
+            passes += 1
+            if path[0] < 0:
+                return None, np.inf, np.inf, passes, mu, weights
+            mu_lo, mu_hi = (mu, mu) if t > cycle_s else (mu, mu)
+            while t > cycle_s:
+                mu_lo, mu_hi = mu_hi, mu_hi * 4.0
+                if mu_hi > 1e12:
+                    return None, np.inf, np.inf, passes, mu, weights
+                path, t, d = _sweep(time, damage, lo, weights, mu_hi)
+                passes += 1
+            feasible = (path, t, d)
+            if mu_lo == mu_hi:  # mu already feasible: walk down to find a bracket
+                while mu_lo > 1e-12:
+                    mu_lo /= 4.0
+                    p2, t2, d2 = _sweep(time, damage, lo, weights, mu_lo)
+                    passes += 1
+                    if t2 > cycle_s:
+                        break
+                    feasible, mu_hi = (p2, t2, d2), mu_lo
+                else:
+                    mu_lo = 0.0
+            while mu_hi > mu_lo * (1.0 + self.options["mu_rtol"]) and mu_lo > 0.0:
+                mid = np.sqrt(mu_lo * mu_hi)
+                p2, t2, d2 = _sweep(time, damage, lo, weights, mid)
+                passes += 1
+                if t2 <= cycle_s:
+                    feasible, mu_hi = (p2, t2, d2), mid
+                else:
+                    mu_lo = mid
+            path, t, d = feasible
+            mu = mu_hi
+            lower = max(lower, float(weights @ d + mu * (t - cycle_s)))
+            worst = float(d.max())
+            if worst < upper:
+                upper, best_path = worst, path.copy()
+            # move weight towards the joints with the largest damage
+            step = first_step / np.sqrt(it + 1.0)
+            weights = weights * np.exp(step * (d / max(worst, 1e-300) - 1.0))
+            weights /= weights.sum()
+        return best_path, upper, lower, passes, mu, weights
+
+    def _b_of(self, levels: np.ndarray, path: np.ndarray) -> np.ndarray:
+        return levels[np.arange(levels.shape[0]), path] ** 2
+
+    def solve(self, x0: Retiming | None = None) -> RawResult:
+        cycle = self.problem.cycle_time_s
+        levels, tables = self.levels, self._tables
+        history, passes, rounds = [], 0, 0
+        n_life = len(self.problem.life_joints)
+        weights, mu = np.full(n_life, 1.0 / n_life), 1.0
+        iterations, first_step = self.options["weight_iters"], 2.0
+        stages = ["coarse"] + (["refined"] if self.options["refine"] else [])
+        for stage in stages:
+            while True:
+                path, upper, lower, n_pass, mu, weights = self._optimise(tables, cycle, weights, mu,
+                                                                         iterations, first_step)
+                passes += n_pass
+                if path is None:
+                    return RawResult(Status.INFEASIBLE, None, nit=passes, history=tuple(history),
+                                     message=f"no sequence of the {levels.shape[1]} speed levels meets the limits "
+                                             f"within the cycle time {cycle:.4f} s ({stage} grid); raise levels or K")
+                b = self._b_of(levels, path)
+                bad, theta, worst_ratio = self.grid.worst_violations(b)
+                history.append(IterationRecord(upper * self.d_ref, max(worst_ratio - 1.0, 0.0)))
+                if bad.size == 0:
+                    break
+                if rounds == self.options["verify_rounds"]:
+                    return RawResult(Status.MAX_ITER, None, nit=passes, history=tuple(history),
+                                     message=f"limits still exceeded between check points after {rounds} rounds "
+                                             f"(worst ratio {worst_ratio:.5f})")
+                self.checks = CheckPoints.concatenate([self.checks, self.grid.check_points(bad, theta)])
+                tables = self._tabulate(levels)
+                rounds += 1
+            if stage == "coarse" and self.options["refine"]:
+                spacing = self.mvc / (levels.shape[1] - 1)
+                centre = levels[np.arange(levels.shape[0]), path]
+                half = self.options["refine_band"] * spacing
+                low = np.clip(centre - half, 0.0, self.mvc)
+                high = np.clip(centre + half, 0.0, self.mvc)
+                n_fine = self.options["refine_levels"] or max(11, levels.shape[1] // 4)
+                levels = low[:, None] + np.linspace(0.0, 1.0, n_fine)[None, :] * (high - low)[:, None]
+                tables = self._tabulate(levels)
+                # the refined problem is a perturbation: start from the coarse multipliers, small steps
+                iterations, first_step = max(2, iterations // 4), 0.5
+        gap = (upper - lower) / upper if upper > 0 else 0.0
+        return RawResult(
+            Status.OPTIMAL, self.grid.retiming(b), objective=upper * self.d_ref, nit=passes,
+            message=f"{passes} DP sweeps; duality gap {100 * gap:.3f} % on the grid; {rounds} verification "
+                    f"round(s); worst dense limit ratio {worst_ratio:.5f}",
+            history=tuple(history),
+            extras={"b": b, "duality_gap": gap, "upper_bound": upper * self.d_ref,
+                    "lower_bound": lower * self.d_ref, "time_price": mu, "joint_weights": weights,
+                    "levels": levels.shape[1], "band_width": tables[1].shape[2], "grid_damage": self.grid.damage(b)})

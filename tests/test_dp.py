@@ -1,0 +1,65 @@
+"""The gridded DP back-end (numba), checked against the convex reference."""
+
+import pytest
+
+from pathlife.problems import evaluate, load_problem
+from pathlife.solvers import SolverOptionError, Status, solve
+
+from solver_agreement import assert_agrees_with_convex
+
+
+@pytest.fixture(scope="module")
+def planar():
+    return load_problem("planar2-swing")
+
+
+def test_dp_reaches_the_convex_optimum_on_the_toy_arm():
+    """Within 1 % of the convex optimum after the 1 kHz evaluator (measured: 0.14 % at 50 x 50)."""
+    assert_agrees_with_convex("planar2-swing", "dp", K=60, rtol=0.01, levels=60)
+
+
+def test_dp_on_m16ib_is_feasible_and_close_to_convex(xz):
+    solution = solve(xz, "dp", K=60, levels=60)
+    evaluation = evaluate(xz, solution.retiming)
+    assert solution.success and evaluation.feasible, (solution.message, evaluation.violations)
+    convex = evaluate(xz, solve(xz, "convex", K=60).retiming)
+    assert evaluation.worst_life_kh == pytest.approx(convex.worst_life_kh, rel=0.01)
+
+
+def test_reported_bounds_bracket_the_result(planar):
+    solution = solve(planar, "dp", K=40, levels=40)
+    x = solution.extras
+    assert x["lower_bound"] <= x["upper_bound"] * (1 + 1e-9)
+    assert x["duality_gap"] == pytest.approx((x["upper_bound"] - x["lower_bound"]) / x["upper_bound"])
+    assert solution.objective == x["upper_bound"]
+
+
+def test_a_finer_grid_never_loses_more_than_the_stated_gap(planar):
+    lives = {}
+    gaps = {}
+    for size in (30, 90):
+        solution = solve(planar, "dp", K=size, levels=size)
+        lives[size] = evaluate(planar, solution.retiming).worst_life_kh
+        gaps[size] = solution.extras["duality_gap"]
+    assert lives[90] >= lives[30] * (1 - gaps[90] - gaps[30])
+
+
+def test_dp_meets_a_shorter_cycle_time(planar):
+    faster = planar.replace(cycle_time_s=0.9 * planar.cycle_time_s)
+    solution = solve(faster, "dp", K=40, levels=40)
+    evaluation = evaluate(faster, solution.retiming)
+    assert solution.success and evaluation.feasible and evaluation.motion_time_s <= faster.cycle_time_s
+
+
+def test_too_few_levels_for_the_cycle_time_is_a_status(planar):
+    """Near T_min a coarse level grid has no admissible sequence: a status, and the original back."""
+    from pathlife.solvers import minimum_cycle_time
+    tight = planar.replace(cycle_time_s=1.0005 * minimum_cycle_time(planar).cycle_time_s)
+    solution = solve(tight, "dp", K=20, levels=5)
+    assert solution.status is Status.INFEASIBLE and "levels" in solution.message
+    assert solution.retiming.duration_s == pytest.approx(planar.original_cycle_time_s)
+
+
+def test_bad_levels_option(planar):
+    with pytest.raises(SolverOptionError, match="levels"):
+        solve(planar, "dp", K=20, levels=2)
