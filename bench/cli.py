@@ -16,6 +16,8 @@ from ..solvers import DEFAULT_SOLVER, SOLVERS, minimum_cycle_time, solve
 from . import figures
 from .outputs import trace_frame, write_frame, write_json
 from .report import evaluation_table
+from .reports import write_reports
+from .runner import DEFAULT, QUICK, Sweep, run_sweep
 
 
 def _progress(message: str) -> None:
@@ -137,6 +139,38 @@ def _cmd_pareto(args) -> int:
     return 0
 
 
+def _cmd_bench(args) -> int:
+    base = QUICK if args.quick else DEFAULT
+    solvers = tuple(args.solvers) if args.solvers else base.solvers
+    for name in solvers:
+        if name not in SOLVERS:
+            raise PathlifeError(f"unknown solver {name!r}; the registry has: {', '.join(SOLVERS)}")
+    sizes = {s: tuple(args.sizes) if args.sizes else base.sizes.get(s, (20, 50, 100)) for s in solvers}
+    sweep = Sweep(problems=tuple(args.problems) if args.problems else base.problems, solvers=solvers,
+                  sizes=sizes, repeats=args.repeats if args.repeats else base.repeats,
+                  budget_s=args.budget if args.budget else base.budget_s)
+    for name in sweep.problems:
+        load_problem(name)  # bad names fail now, not after an hour
+    try:
+        from tqdm import tqdm
+        bar = tqdm(total=sum(len(v) for v in sizes.values()) * len(sweep.problems) * sweep.repeats,
+                   desc="bench", unit="run", file=sys.stderr)
+
+        def progress(done, total, label):
+            bar.set_postfix_str(label)
+            bar.update(1)
+    except ImportError:  # tqdm is a dependency; this only guards a stripped install
+        def progress(done, total, label):
+            _progress(f"[{done}/{total}] {label}")
+    frame = run_sweep(sweep, progress)
+    written = write_reports(frame, sweep, Path(args.out), "quick" if args.quick else "full",
+                            pareto_points=8 if args.quick else 16)
+    print((Path(args.out) / "table2.md").read_text())
+    print((Path(args.out) / "table3.md").read_text())
+    print(f"wrote {len(written)} files to {args.out}/")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="pathlife",
@@ -189,6 +223,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-factor", type=float, default=1.5, help="last cycle time / original (default 1.5)")
     p.add_argument("--out", default="reports", metavar="DIR")
     p.set_defaults(func=_cmd_pareto)
+
+    p = sub.add_parser("bench", help="benchmark the back-ends; write tables and figures to reports/",
+                       description="Problems x solvers x sizes x repeats, one run at a time, judged at 1 kHz; "
+                                   "writes runs.csv, table2.md, table3.md, figures and an index.")
+    p.add_argument("--quick", action="store_true", help="a reduced sweep (about 3 minutes on 2 cores)")
+    p.add_argument("--problems", nargs="+", metavar="NAME")
+    p.add_argument("--solvers", nargs="+", metavar="NAME")
+    p.add_argument("--sizes", nargs="+", type=int, metavar="K", help="grid sizes for every solver")
+    p.add_argument("--repeats", type=int, metavar="N")
+    p.add_argument("--budget", type=float, metavar="SECONDS", help="skip larger sizes once a solve takes longer")
+    p.add_argument("--out", default="reports", metavar="DIR")
+    p.set_defaults(func=_cmd_bench)
     return parser
 
 

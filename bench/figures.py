@@ -99,3 +99,51 @@ def pareto(rows: list[dict], original_cycle_s: float, original_life_kh: float, p
     ax.set_xlabel("cycle time [s]"); ax.set_ylabel("worst-case reducer life [kh]")
     ax.set_title(title); ax.grid(alpha=0.3); ax.legend(fontsize=8)
     return _save(fig, path)
+
+
+def _tcp(problem: Problem, ev: Evaluation) -> np.ndarray:
+    """TCP positions (m) along the evaluator's samples, by forward kinematics."""
+    return np.array([problem.robot.tool_pose(q).translation for q in ev.trace.q_rad])
+
+
+def tcp_positions(problem: Problem, original: Evaluation, optimised: Evaluation, path: Path) -> Path:
+    """The paper's Fig. 4: TCP x, y, z over time, original vs life-optimal (same path, new timing)."""
+    fig, axes = plt.subplots(1, 3, figsize=(12.6, 3.2), sharex=True)
+    fig.suptitle("TCP position")
+    for ev, style in ((original, ORIGINAL), (optimised, OPTIMISED)):
+        p = _tcp(problem, ev)
+        for k, ax in enumerate(axes):
+            ax.plot(ev.trace.t_s, p[:, k], **style)
+    for k, ax in enumerate(axes):
+        ax.set_title("xyz"[k]); ax.set_xlabel("t [s]"); ax.set_ylabel(f"{'xyz'[k]} [m]")
+    axes[0].legend(fontsize=8)
+    return _save(fig, path)
+
+
+def point_to_point(problem: Problem, original: Evaluation, optimised: Evaluation, path: Path,
+                   every_s: float = 0.1) -> Path:
+    """The paper's Fig. 5: where the TCP is at the same instants on the two timings (x-z plane)."""
+    p0, p1 = _tcp(problem, original), _tcp(problem, optimised)
+    fig, ax = plt.subplots(figsize=(6.0, 5.0))
+    ax.plot(p0[:, 0], p0[:, 2], color="lightgrey", lw=3, label="path")
+    step = max(1, int(round(every_s * original.rate_hz)))
+    idx = np.arange(0, min(len(p0), len(p1)), step)
+    for k in idx:
+        ax.plot([p0[k, 0], p1[k, 0]], [p0[k, 2], p1[k, 2]], color="k", lw=0.6)
+    ax.plot(p0[idx, 0], p0[idx, 2], "o", color="tab:blue", ms=4, label="original")
+    ax.plot(p1[idx, 0], p1[idx, 2], "o", color="tab:red", ms=4, label="life-optimal")
+    ax.set_xlabel("x [m]"); ax.set_ylabel("z [m]"); ax.set_aspect("equal")
+    ax.set_title(f"TCP at the same instants (every {every_s:g} s)"); ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def cpu_vs_k(frame, problem_name: str, path: Path) -> Path:
+    """Median solve time against K on log-log axes, one line per back-end."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    sub = frame[(frame.problem == problem_name) & frame["success"].astype(bool)]
+    for solver, runs in sub.groupby("solver", sort=False):
+        med = runs.groupby("K")["solve_s"].median()
+        ax.loglog(med.index, med.values, "o-", label=solver)
+    ax.set_xlabel("K (grid size)"); ax.set_ylabel("solve time [s]"); ax.grid(alpha=0.3, which="both")
+    ax.set_title(f"{problem_name}: solve time vs grid size"); ax.legend(fontsize=8)
+    return _save(fig, path)

@@ -1,0 +1,64 @@
+"""pytest-benchmark timings of the hot kernels and one small solve per back-end.
+
+In the normal test run (--benchmark-disable) each runs once as a test; CI also runs this
+folder with benchmarks enabled and writes the JSON beside the reports. No speed is asserted.
+"""
+
+import numpy as np
+import pytest
+
+from pathlife.problems import ProjectedDynamics, evaluate, load_problem
+from pathlife.solvers import solve
+from pathlife.solvers.dp_numba import GriddedDP, _sweep
+
+
+@pytest.fixture(scope="module")
+def xz():
+    return load_problem("m16ib-xz")
+
+
+@pytest.fixture(scope="module")
+def planar():
+    return load_problem("planar2-swing")
+
+
+@pytest.mark.benchmark(group="problem")
+def test_projected_dynamics_build(benchmark, xz):
+    dyn = benchmark(ProjectedDynamics, xz.robot, xz.path, 4001)
+    assert dyn.s_nodes.size == 4001
+
+
+@pytest.mark.benchmark(group="problem")
+def test_projected_dynamics_at_1000_points(benchmark, xz):
+    s = np.random.default_rng(0).uniform(0, 1, 1000)
+    coeff = benchmark(xz.dynamics.at, s)
+    assert coeff.m_drv.shape == (1000, 6)
+
+
+@pytest.mark.benchmark(group="evaluator")
+def test_evaluator_1khz(benchmark, xz):
+    evaluation = benchmark(evaluate, xz, xz.original_retiming())
+    assert evaluation.feasible
+
+
+@pytest.mark.benchmark(group="convex")
+def test_convex_solve_planar_k20(benchmark, planar):
+    solution = benchmark.pedantic(solve, args=(planar, "convex"), kwargs={"K": 20}, rounds=3, iterations=1)
+    assert solution.success
+
+
+@pytest.mark.benchmark(group="dp")
+def test_dp_solve_planar_30x30(benchmark, planar):
+    solve(planar, "dp", K=10, levels=10)  # JIT warm-up (or cache load), untimed
+    solution = benchmark.pedantic(solve, args=(planar, "dp"), kwargs={"K": 30, "levels": 30}, rounds=3,
+                                  iterations=1)
+    assert solution.success
+
+
+@pytest.mark.benchmark(group="dp")
+def test_dp_sweep_kernel_100x100(benchmark, xz):
+    backend = GriddedDP(xz, 100, **{**GriddedDP.default_options, "levels": 100})
+    lo, time, damage = backend._tables
+    weights = np.full(damage.shape[3], 1.0 / damage.shape[3])
+    path, total_time, total_damage = benchmark(_sweep, time, damage, lo, weights, 1.0)
+    assert path[0] >= 0 and np.isfinite(total_time)

@@ -1,0 +1,40 @@
+import pandas as pd
+
+from pathlife.bench.cli import main
+from pathlife.bench.runner import Sweep, loglog_slope, run_sweep
+
+
+def test_sweep_gives_one_tidy_row_per_run():
+    sweep = Sweep(problems=("planar2-swing",), solvers=("convex", "dp"), sizes={"convex": (10, 20), "dp": (10,)},
+                  repeats=2)
+    seen = []
+    frame = run_sweep(sweep, lambda done, total, label: seen.append((done, total)))
+    assert len(frame) == 6 and seen[-1] == (6, 6)
+    for column in ("problem", "solver", "K", "repeat", "status", "life_J1_kh", "life_J2_kh", "worst_life_kh",
+                   "gain", "max_torque_ratio", "max_speed_ratio", "cycle_time_s", "setup_s", "solve_s", "nit"):
+        assert column in frame.columns
+    assert frame["feasible"].all() and (frame["gain"] > 0).all()
+
+
+def test_a_back_end_over_budget_is_skipped_with_the_reason():
+    sweep = Sweep(problems=("planar2-swing",), solvers=("convex",), sizes={"convex": (10, 20, 30)}, repeats=1,
+                  budget_s=0.0)
+    frame = run_sweep(sweep)
+    assert list(frame.status[1:]) == ["skipped", "skipped"]
+    assert frame.message.iloc[1].startswith("skipped: K = 10 took")
+
+
+def test_loglog_slope():
+    frame = pd.DataFrame({"K": [10, 100, 1000], "solve_s": [0.1, 1.0, 10.0], "success": [True] * 3})
+    assert abs(loglog_slope(frame) - 1.0) < 1e-12
+
+
+def test_bench_cli_writes_the_reports(tmp_path, capsys):
+    code = main(["bench", "--quick", "--problems", "planar2-swing", "--sizes", "10", "20", "--out", str(tmp_path)])
+    assert code == 0
+    names = {p.name for p in tmp_path.iterdir()}
+    for name in ("runs.csv", "table2.md", "table3.md", "README.md", "fig3_joints_planar2-swing.png",
+                 "fig5_mapping_planar2-swing.png", "cpu_vs_K_planar2-swing.png", "pareto_planar2-swing.png"):
+        assert name in names
+    assert "| convex |" in (tmp_path / "table2.md").read_text()
+    assert "log-log slope" in (tmp_path / "table3.md").read_text()
