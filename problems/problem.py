@@ -67,6 +67,14 @@ class ProjectedDynamics:
         m = robot.rnea(q, zero, d1) - g
         c = robot.rnea(q, d1, d2) - g
         self._spline = CubicSpline(self.s_nodes, np.stack([m, c, g], axis=1), axis=0)
+        self._spline_ds = (self._spline.derivative(1), self._spline.derivative(2))
+
+    def slopes_at(self, s, order: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(d^k m/ds^k, d^k c/ds^k, d^k g/ds^k) for k = order (1 or 2) of the reducer-side
+        coefficients, each (len(s), n): the splines' derivatives."""
+        s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
+        dm, dc, dg = np.moveaxis(self._spline_ds[order - 1](s), 1, 0)
+        return dm, dc, dg
 
     def at(self, s) -> PathCoefficients:
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)

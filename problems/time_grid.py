@@ -1,0 +1,317 @@
+"""The time-grid transcription (the paper's sections III-IV, DESIGN.md section 3).
+
+K equal steps of dt = T / K. Knot states z_k = (s_k, sd_k, sdd_k), k = 0..K, and jerk inputs
+v_k, k = 0..K-1, with the exact third-order discretisation of eq. (8):
+    z_{k+1} = A z_k + B v_k,  A = [[1, dt, dt^2/2], [0, 1, dt], [0, 0, 1]],  B = [dt^3/6, dt^2/2, dt],
+s_0 = 0, s_K = 1, sd >= 0. Inside step k the motion is the exact cubic (the paper's
+reconstruction) s(tau) = s_k + sd_k tau + sdd_k tau^2/2 + v_k tau^3/6, so every quantity at a
+point tau of the step is a function of (s, sd, sdd)(tau), each LINEAR in (z_k, v_k).
+
+Limits hold at the knots and, with interior = m, at m points inside every step
+(tau = p dt / (m + 1)); m = 0 is the paper's knot-only formulation. The cost of joint i,
+integral |f_i'(s)| sd |tau_out,i|^c dt / lambda_i, is the paper's rectangle rule on the knots
+(dt sum_k J_k, eq. 9) for m = 0 and composite Simpson over the m + 2 points of every step
+for odd m. Variables are scaled to the original duration T0: S = s, V = sd T0, A = sdd T0^2,
+and the jerk as the acceleration increment over a step, U = v T0^3 dt' (time t' = t / T0,
+dt' = dt / T0): all O(1) from K = 10 to 10 000 (a raw jerk enters the states through dt^3 / 6
+and made the SQP's steps in it hundreds of times too long).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.interpolate import PPoly
+
+from ..models.errors import ProblemError
+from .problem import Problem
+from .retiming import Retiming
+from .evaluate import S_TOLERANCE
+from .s_grid import VERIFY_RATE_HZ, VERIFY_TOLERANCE, simpson_weights
+
+
+@dataclass(frozen=True)
+class PointValues:
+    """Quantities at every transcription point with their gradients w.r.t. the point's scaled
+    (S, V, A); arrays (n_points, n) and (n_points, n, 3)."""
+
+    tau_up: np.ndarray
+    tau_lo: np.ndarray
+    dtau: np.ndarray        # same for both (Coulomb is piecewise constant)
+    speed: np.ndarray       # |qd| [rad/s]
+    dspeed: np.ndarray
+    density: np.ndarray     # damage density per life joint |f'| sd |tau_out|^c / lambda [1/h]
+    ddensity: np.ndarray
+
+
+class TimeGrid:
+    """The time-grid transcription of `problem` with K steps and `interior` points per step."""
+
+    def __init__(self, problem: Problem, K: int, interior: int = 3):
+        if not isinstance(K, (int, np.integer)) or K < 2:
+            raise ProblemError(f"the time grid needs K >= 2 steps, got {K!r}")
+        if not isinstance(interior, (int, np.integer)) or interior < 0 or (interior > 0 and interior % 2 == 0):
+            raise ProblemError(f"interior must be 0 (knots only, the paper) or an odd number, got {interior!r}")
+        self.problem, self.K, self.interior = problem, int(K), int(interior)
+        self.T0 = problem.original_cycle_time_s
+        self.dt = problem.cycle_time_s / self.K / self.T0          # scaled step
+        self.n_x = 4 * self.K + 3
+        # evaluation points: every step's start and interior points, and the final knot
+        frac = np.arange(self.interior + 1) / (self.interior + 1)
+        self.step = np.append(np.repeat(np.arange(self.K), frac.size), self.K - 1)
+        self.tau = np.append(np.tile(frac * self.dt, self.K), self.dt)
+        self.maps = self._linear_maps(self.tau)  # (n_points, 3, 4): (S, V, A) from (S_k, V_k, A_k, U_k)
+        # quadrature points: m + 2 per step (start, interior, end)
+        q_frac = np.arange(self.interior + 2) / (self.interior + 1)
+        self.q_step = np.repeat(np.arange(self.K), q_frac.size)
+        self.q_tau = np.tile(q_frac * self.dt, self.K)
+        self.q_maps = self._linear_maps(self.q_tau)
+        if self.interior == 0:
+            w = np.array([1.0, 0.0])                              # rectangle on the knots (eq. 9)
+        else:
+            w = simpson_weights(q_frac.size)
+        self.q_weight = np.tile(w * self.dt, self.K)              # integral over scaled time
+
+    def _linear_maps(self, tau: np.ndarray) -> np.ndarray:
+        """(S, V, A) at offset tau of a step from its (S_k, V_k, A_k, U_k), U = jerk * dt."""
+        one, zero, dt = np.ones_like(tau), np.zeros_like(tau), self.dt
+        return np.stack([np.stack([one, tau, tau ** 2 / 2, tau ** 3 / 6 / dt], -1),
+                         np.stack([zero, one, tau, tau ** 2 / 2 / dt], -1),
+                         np.stack([zero, zero, one, tau / dt], -1)], axis=1)
+
+    # --- layout ----------------------------------------------------------------------------
+    def step_vars(self, x: np.ndarray) -> np.ndarray:
+        """(K, 4) rows (S_k, V_k, A_k, U_k)."""
+        return np.concatenate([x, [0.0]]).reshape(self.K + 1, 4)[:-1]
+
+    def initial_guess(self) -> np.ndarray:
+        """The original timing s = t / T0 (the paper's start) if T = T0, else uniform at the new T."""
+        T_ratio = self.problem.cycle_time_s / self.T0
+        x = np.zeros(self.n_x)
+        x[0::4] = np.linspace(0.0, 1.0, self.K + 1)
+        x[1::4] = 1.0 / T_ratio
+        return x
+
+    def dynamics(self) -> tuple[np.ndarray, np.ndarray]:
+        """Equalities E x = e: s_0 = 0, s_K = 1 and z_{k+1} = A z_k + B v_k (dense E)."""
+        dt = self.dt
+        A = np.array([[1.0, dt, dt ** 2 / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+        B = np.array([dt ** 2 / 6, dt / 2, 1.0])  # times U = v dt
+        E = np.zeros((3 * self.K + 2, self.n_x))
+        for k in range(self.K):
+            rows = slice(3 * k, 3 * k + 3)
+            E[rows, 4 * k:4 * k + 3] = A
+            E[rows, 4 * k + 3] = B
+            E[rows, 4 * (k + 1):4 * (k + 1) + 3] = -np.eye(3)
+        E[3 * self.K, 0] = 1.0
+        E[3 * self.K + 1, 4 * self.K] = 1.0
+        e = np.zeros(3 * self.K + 2)
+        e[-1] = 1.0
+        return E, e
+
+    def path_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """Linear rows G x <= h keeping every point on the path and moving forwards:
+        S_p <= 1, -S_p <= 0, -V_p <= 0 (the knots alone would let the cubic overshoot s = 1,
+        where the path and its dynamics are not defined, or run backwards between knots)."""
+        n_p = self.step.size
+        rows = np.zeros((3, n_p, self.n_x))
+        for c4 in range(4):
+            cols = 4 * self.step + c4
+            rows[0, np.arange(n_p), cols] = self.maps[:, 0, c4]
+            rows[1, np.arange(n_p), cols] = -self.maps[:, 0, c4]
+            rows[2, np.arange(n_p), cols] = -self.maps[:, 1, c4]
+        h = np.concatenate([np.ones(n_p), np.zeros(2 * n_p)])
+        return rows.reshape(3 * n_p, self.n_x), h
+
+    # --- values at points ------------------------------------------------------------------
+    def _states(self, x: np.ndarray, step: np.ndarray, maps: np.ndarray) -> np.ndarray:
+        return np.einsum("prc,pc->pr", maps, self.step_vars(x)[step])
+
+    def point_values(self, x: np.ndarray, quadrature: bool = False) -> PointValues:
+        step, maps = (self.q_step, self.q_maps) if quadrature else (self.step, self.maps)
+        return self._values(x, step, maps)
+
+    def add_points(self, steps: np.ndarray, taus: np.ndarray) -> None:
+        """Impose the limits also at (step, tau) (scaled tau in [0, dt])."""
+        self.step = np.concatenate([self.step, np.asarray(steps, dtype=int)])
+        self.tau = np.concatenate([self.tau, np.asarray(taus, dtype=float)])
+        self.maps = self._linear_maps(self.tau)
+
+    def worst_violations(self, x: np.ndarray, tolerance: float = VERIFY_TOLERANCE):
+        """Dense check of the drive-torque and speed limits inside every step, at points
+        VERIFY_RATE_HZ apart in the original timing (at least 16 a step), and of sd >= 0.
+        Returns (steps, taus, max_ratio): each step whose worst ratio exceeds 1 + tolerance with
+        the tau of its worst point, each step where sd < -S_TOLERANCE (the evaluator's) with the
+        tau of its lowest sd, and the
+        largest limit ratio seen."""
+        per_step = max(16, int(np.ceil(self.dt * self.T0 * VERIFY_RATE_HZ)) + 1)
+        frac = np.linspace(0.0, 1.0, per_step)
+        step = np.repeat(np.arange(self.K), per_step)
+        tau = np.tile(frac * self.dt, self.K)
+        pv = self._values(x, step, self._linear_maps(tau))
+        robot = self.problem.robot
+        ratio = np.maximum.reduce([pv.tau_up / robot.torque_max_nm, -pv.tau_lo / robot.torque_max_nm,
+                                   pv.speed / robot.speed_max_rad_s]).max(axis=1).reshape(self.K, per_step)
+        worst = ratio.argmax(axis=1)
+        bad = np.flatnonzero(ratio[np.arange(self.K), worst] > 1.0 + tolerance)
+        # the cubic's sd is quadratic inside a step: it may dip below zero between points
+        speed = self._states(x, step, self._linear_maps(tau))[:, 1].reshape(self.K, per_step)
+        slowest = speed.argmin(axis=1)
+        backwards = np.setdiff1d(np.flatnonzero(speed[np.arange(self.K), slowest] < -S_TOLERANCE * self.T0), bad)
+        steps = np.concatenate([bad, backwards])
+        taus = np.concatenate([frac[worst[bad]], frac[slowest[backwards]]]) * self.dt
+        return steps, taus, float(ratio.max())
+
+    def _values(self, x: np.ndarray, step: np.ndarray, maps: np.ndarray) -> PointValues:
+        S, V, Acc = self._states(x, step, maps).T
+        problem, robot = self.problem, self.problem.robot
+        T0 = self.T0
+        sd, sdd = V / T0, Acc / T0 ** 2                       # physical path speed and acceleration
+        c = problem.dynamics.at(S)
+        dm, dc, dg = problem.dynamics.slopes_at(S)
+        d2, d3 = problem.path.d2q_ds2(S), problem.path.d3q_ds3(S)
+        Ir, fv = robot.reflected_inertia_kgm2, robot.viscous_friction_nm_s_per_rad
+        # drive torque and its gradient in physical (s, sd, sdd)
+        base = c.m_drv * sdd[:, None] + c.c_drv * sd[:, None] ** 2 + c.g + c.viscous_nm_s * sd[:, None]
+        sign = np.sign(c.dq_ds)
+        per_step_hi = np.full((self.K, robot.n_joints), -1.0)
+        per_step_lo = np.full((self.K, robot.n_joints), 1.0)
+        np.maximum.at(per_step_hi, step, sign)
+        np.minimum.at(per_step_lo, step, sign)
+        fc = robot.coulomb_friction_nm
+        d_ds = ((dm + Ir * d2) * sdd[:, None] + (dc + Ir * d3) * sd[:, None] ** 2 + dg + fv * d2 * sd[:, None])
+        d_dsd = 2.0 * c.c_drv * sd[:, None] + c.viscous_nm_s
+        d_dsdd = c.m_drv
+        dtau = np.stack([d_ds, d_dsd / T0, d_dsdd / T0 ** 2], axis=-1)   # w.r.t. scaled (S, V, A)
+        speed = np.abs(c.dq_ds) * sd[:, None]
+        dspeed = np.stack([sign * d2 * sd[:, None], np.abs(c.dq_ds) / T0, np.zeros_like(speed)], axis=-1)
+        # damage density on tau_out for the life joints
+        joints = list(problem.life_joints)
+        tau_out = c.m_out * sdd[:, None] + c.c_out * sd[:, None] ** 2 + c.g
+        dout = np.stack([dm * sdd[:, None] + dc * sd[:, None] ** 2 + dg, 2.0 * c.c_out * sd[:, None] / T0,
+                         c.m_out / T0 ** 2], axis=-1)[:, joints]
+        expo = np.array([robot.reducers[j].life_exponent for j in joints])
+        lam = np.array([robot.reducers[j].life_lambda for j in joints])
+        t_abs = np.abs(tau_out[:, joints])
+        a1 = np.abs(c.dq_ds[:, joints])
+        powc = t_abs ** expo
+        density = a1 * sd[:, None] * powc / lam
+        dpow = expo * t_abs ** (expo - 1.0) * np.sign(tau_out[:, joints])
+        ddensity = (a1 * sd[:, None] / lam)[..., None] * dpow[..., None] * dout
+        ddensity[..., 0] += (np.sign(c.dq_ds[:, joints]) * d2[:, joints] * sd[:, None] * powc / lam)
+        ddensity[..., 1] += a1 * powc / lam / T0
+        return PointValues(base + fc * per_step_hi[step], base + fc * per_step_lo[step], dtau, speed, dspeed,
+                           density, ddensity)
+
+    def point_hessians(self, x: np.ndarray, quadrature: bool = False):
+        """Second derivatives w.r.t. each point's scaled (S, V, A): drive torque and speed per
+        joint, (n_points, n, 3, 3), and the damage density per life joint, (n_points, L, 3, 3).
+        With tau = M sdd + C sd^2 + G + F sd (M = m_drv, C = c_drv, F = fv f'):
+        tau_ss = M'' sdd + C'' sd^2 + G'' + F'' sd, tau_s,sd = 2 C' sd + F', tau_s,sdd = M',
+        tau_sd,sd = 2 C; density w u(tau_out), w = |f'| sd / lambda, u = |tau|^c:
+        H = u Hw + u' (dw dtau^T + dtau dw^T) + w u'' dtau dtau^T + w u' Htau."""
+        step, maps = (self.q_step, self.q_maps) if quadrature else (self.step, self.maps)
+        S, V, Acc = self._states(x, step, maps).T
+        problem, robot, T0 = self.problem, self.problem.robot, self.T0
+        sd, sdd = (V / T0)[:, None], (Acc / T0 ** 2)[:, None]
+        c = problem.dynamics.at(S)
+        dm, dc, dg = problem.dynamics.slopes_at(S, 1)
+        d2m, d2c, d2g = problem.dynamics.slopes_at(S, 2)
+        path = problem.path
+        f2, f3, f4 = path.d2q_ds2(S), path.d3q_ds3(S), path.d4q_ds4(S)
+        Ir, fv = robot.reflected_inertia_kgm2, robot.viscous_friction_nm_s_per_rad
+        scale = np.array([1.0, 1.0 / T0, 1.0 / T0 ** 2])
+        D = scale[:, None] * scale[None, :]
+
+        def hess(tss, tsv, tsa, tvv, scaled=True):
+            z = np.zeros_like(tss)
+            h = np.stack([np.stack([tss, tsv, tsa], -1), np.stack([tsv, tvv, z], -1),
+                          np.stack([tsa, z, z], -1)], -2)
+            return h * D if scaled else h
+        h_tau = hess((d2m + Ir * f3) * sdd + (d2c + Ir * f4) * sd ** 2 + d2g + fv * f3 * sd,
+                     2.0 * (dc + Ir * f3) * sd + fv * f2, dm + Ir * f2, 2.0 * c.c_drv)
+        sign = np.sign(c.dq_ds)
+        zero = np.zeros_like(sign)
+        h_speed = hess(sign * f3 * sd, sign * f2, zero, zero)
+        joints = list(problem.life_joints)
+        expo = np.array([robot.reducers[j].life_exponent for j in joints])
+        lam = np.array([robot.reducers[j].life_lambda for j in joints])
+        sdj = np.broadcast_to(sd, (S.size, len(joints)))
+        tau = (c.m_out * sdd + c.c_out * sd ** 2 + c.g)[:, joints]
+        g_tau = np.stack([(dm * sdd + dc * sd ** 2 + dg)[:, joints], (2.0 * c.c_out * sd)[:, joints],
+                          c.m_out[:, joints]], -1)
+        h_out = hess((d2m * sdd + d2c * sd ** 2 + d2g)[:, joints], (2.0 * dc * sd)[:, joints], dm[:, joints],
+                     2.0 * c.c_out[:, joints], scaled=False)
+        a = np.abs(c.dq_ds[:, joints]) / lam
+        a1 = sign[:, joints] * f2[:, joints] / lam
+        a2 = sign[:, joints] * f3[:, joints] / lam
+        w = a * sdj
+        g_w = np.stack([a1 * sdj, a, np.zeros_like(a)], -1)
+        h_w = np.zeros(w.shape + (3, 3))
+        h_w[..., 0, 0], h_w[..., 0, 1], h_w[..., 1, 0] = a2 * sdj, a1, a1
+        t_abs = np.abs(tau)
+        u = t_abs ** expo
+        u1 = expo * t_abs ** (expo - 1.0) * np.sign(tau)
+        u2 = expo * (expo - 1.0) * t_abs ** (expo - 2.0)
+        outer = lambda p, q: p[..., :, None] * q[..., None, :]  # noqa: E731
+        h_density = (u[..., None, None] * h_w + u1[..., None, None] * (outer(g_w, g_tau) + outer(g_tau, g_w))
+                     + (w * u2)[..., None, None] * outer(g_tau, g_tau) + (w * u1)[..., None, None] * h_out) * D
+        return h_tau, h_speed, h_density
+
+    def step_blocks(self, point_hessian: np.ndarray, quadrature: bool = False) -> np.ndarray:
+        """Per-step 4x4 blocks sum_p L_p^T H_p L_p of per-point 3x3 Hessians (n_points, 3, 3)."""
+        step, maps = (self.q_step, self.q_maps) if quadrature else (self.step, self.maps)
+        local = np.einsum("pri,prs,psj->pij", maps, point_hessian, maps)
+        blocks = np.zeros((self.K, 4, 4))
+        np.add.at(blocks, step, local)
+        return blocks
+
+    def chain(self, grad_point: np.ndarray, quadrature: bool = False) -> np.ndarray:
+        """Gradients w.r.t. each point's (S, V, A), shape (n_points, ..., 3), to gradients w.r.t.
+        x, shape (n_points, ..., n_x): each point depends on its step's (S_k, V_k, A_k, J_k) only."""
+        step, maps = (self.q_step, self.q_maps) if quadrature else (self.step, self.maps)
+        local = np.einsum("p...r,prc->p...c", grad_point, maps)   # (n_points, ..., 4)
+        n_p = step.size
+        flat = local.reshape(n_p, -1, 4)
+        out = np.zeros((n_p, flat.shape[1], self.n_x))
+        rows = np.arange(n_p)
+        for c4 in range(4):  # within one point the four columns differ, so no index repeats
+            out[rows, :, 4 * step + c4] += flat[:, :, c4]
+        return out.reshape(grad_point.shape[:-1] + (self.n_x,))
+
+    def chain_sparse(self, grad_point: np.ndarray) -> sp.csr_matrix:
+        """Like chain for (n_points, n, 3) gradients, as a sparse (n_points * n, n_x) matrix:
+        each row has the 4 entries of its step (rows ordered point-major)."""
+        local = np.einsum("pjr,prc->pjc", grad_point, self.maps)     # (n_points, n, 4)
+        n_p, n = local.shape[:2]
+        rows = np.repeat(np.arange(n_p * n), 4)
+        cols = (4 * np.repeat(self.step, n)[:, None] + np.arange(4)).ravel()
+        return sp.csr_matrix((local.ravel(), (rows, cols)), shape=(n_p * n, self.n_x))
+
+    def damage(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(damage per life joint [s/h] in physical time, its gradient (n_life, n_x))."""
+        pv = self.point_values(x, quadrature=True)
+        w = self.q_weight * self.T0
+        value = w @ pv.density
+        grad = self.chain(pv.ddensity * w[:, None, None], quadrature=True).sum(axis=0)
+        return value, grad
+
+    def states_of(self, retiming: Retiming) -> np.ndarray:
+        """x of a retiming on this grid: its knot states, jerks by differences of sdd."""
+        T0 = self.T0
+        s, sd, sdd = retiming.sample(np.arange(self.K + 1) * self.dt * T0)
+        x = np.zeros(self.n_x)
+        x[0::4], x[1::4], x[2::4] = s, sd * T0, sdd * T0 ** 2
+        x[3::4] = np.diff(x[2::4])
+        return x
+
+    def retiming(self, x: np.ndarray) -> Retiming:
+        """The paper's cubic reconstruction as a PPoly in physical time."""
+        rows = self.step_vars(x)
+        T0 = self.T0
+        jerk = rows[:, 3] / self.dt / T0 ** 3
+        coeffs = np.stack([jerk / 6, rows[:, 2] / 2 / T0 ** 2, rows[:, 1] / T0, rows[:, 0]])
+        breaks = np.arange(self.K + 1) * self.dt * T0
+        return Retiming(PPoly(coeffs, breaks))

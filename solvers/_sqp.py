@@ -1,0 +1,298 @@
+"""One SQP loop on the time-grid NLP, shared by sqp_sparse (the paper's method) and sqp_dense.
+
+NLP (problems/time_grid.py, scaled variables x; bounds 0 <= S <= 1, 0 <= V <= kappa):
+    form "paper":    minimise D_i(x) / d_ref, i = argmax_i D_i at the current iterate (eq. 12)
+    form "epigraph": minimise t  s.t.  D_i(x) / d_ref <= t  for every life joint
+    subject to E x = e (exact dynamics, s_0 = 0, s_K = 1) and c(x) <= 0: drive torque / limit
+    - 1 (both signs) and speed / limit - 1 at every point.
+Each iteration solves the QP
+    min g.d + 1/2 d^T H d  s.t.  E d = e - E x,  c + J d <= 0,  bounds
+with Clarabel straight from scipy.sparse matrices (no cvxpy: it would re-canonicalise every
+iteration) inside a trust region |d|_inf <= radius (grown after a full step, shrunk to the
+accepted step otherwise: the path's rest ends leave directions the objective barely sees, in
+which unbounded QP steps were hundreds of times too long), then a backtracking line search on the l1 merit f + rho (|E x - e|_1 + sum max(c, 0))
+with rho >= 2 max |multiplier|. H comes from the back-end: the paper's K blocks of 4 x 4
+Hessians of the one-step Lagrangians made positive definite (sparse), or a dense BFGS matrix.
+Converged when the constraint violation is below tolerance and either the step or the
+objective's change over the last three iterations is (OPTIMAL); at the
+iteration limit MAX_ITER; a QP the solver cannot solve is ERROR or INFEASIBLE.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import clarabel
+import numpy as np
+import scipy.sparse as sp
+
+from ..problems.problem import Problem
+from ..problems.retiming import Retiming
+from ..problems.time_grid import TimeGrid
+from .base import IterationRecord, RawResult, SolverOptionError, Status
+
+FORMS = ("paper", "epigraph")
+
+
+class TimeGridNLP:
+    """The time-grid NLP in y = x (paper form) or y = (x, t) (epigraph form)."""
+
+    def __init__(self, problem: Problem, K: int, interior: int, form: str):
+        if form not in FORMS:
+            raise SolverOptionError(f"form must be one of {FORMS}, got {form!r}")
+        self.grid = TimeGrid(problem, K, interior)
+        self.form = form
+        self.problem = problem
+        self.E_x, self.e = self.grid.dynamics()
+        self.n_x = self.grid.n_x
+        self.n = self.n_x + (1 if form == "epigraph" else 0)
+        self.E = sp.csr_matrix(np.hstack([self.E_x, np.zeros((self.E_x.shape[0], self.n - self.n_x))]))
+        x0 = self.grid.initial_guess()
+        self.d_ref = float(self.grid.damage(x0)[0].max())
+        robot = problem.robot
+        self.tau_max, self.speed_max = robot.torque_max_nm, robot.speed_max_rad_s
+        lb = np.full(self.n, -np.inf)
+        ub = np.full(self.n, np.inf)
+        lb[0:self.n_x:4], ub[0:self.n_x:4] = 0.0, 1.0
+        lb[1:self.n_x:4], ub[1:self.n_x:4] = 0.0, problem.path_speed_cap
+        self.lb, self.ub = lb, ub
+        self.refresh()
+
+    def refresh(self) -> None:
+        """Rebuild what depends on the grid's points (after TimeGrid.add_points)."""
+        G, h = self.grid.path_rows()
+        self.G, self.h = sp.csr_matrix(G), h
+
+    def start(self, x: np.ndarray | None = None) -> np.ndarray:
+        x = self.grid.initial_guess() if x is None else x
+        if self.form == "paper":
+            return x
+        return np.append(x, self.grid.damage(x)[0].max() / self.d_ref)
+
+    # objective and constraints ---------------------------------------------------------------
+    def damages(self, y):
+        value, grad = self.grid.damage(y[:self.n_x])
+        return value / self.d_ref, grad / self.d_ref
+
+    def objective(self, y, damages=None):
+        """(f, gradient, index of the worst joint)."""
+        value, grad = damages if damages is not None else self.damages(y)
+        worst = int(np.argmax(value))
+        if self.form == "paper":
+            return float(value[worst]), grad[worst], worst
+        g = np.zeros(self.n)
+        g[-1] = 1.0
+        return float(y[-1]), g, worst
+
+    def inequalities(self, y, damages=None):
+        """(c, sparse Jacobian J): c <= 0. Rows: torque up, torque down, speed (point-major), then
+        the epigraph rows D_i - t (epigraph form only), then the linear path rows G y - h."""
+        grid = self.grid
+        pv = grid.point_values(y[:self.n_x])
+        d_tau = grid.chain_sparse(pv.dtau / self.tau_max[None, :, None])
+        d_speed = grid.chain_sparse(pv.dspeed / self.speed_max[None, :, None])
+        c = [(pv.tau_up / self.tau_max - 1.0).ravel(), (-pv.tau_lo / self.tau_max - 1.0).ravel(),
+             (pv.speed / self.speed_max - 1.0).ravel()]
+        J = [d_tau, -d_tau, d_speed]
+        if self.form == "epigraph":
+            value, grad = damages if damages is not None else self.damages(y)
+            c.append(value - y[-1])
+            J.append(sp.csr_matrix(grad))
+        c.append(self.G @ y[:self.n_x] - self.h)
+        J.append(self.G)
+        J = sp.vstack(J, format="csr")
+        if self.n > self.n_x:  # the epigraph's t: -1 in the damage rows
+            t_col = np.zeros(J.shape[0])
+            t_col[3 * pv.speed.size:3 * pv.speed.size + len(self.problem.life_joints)] = -1.0
+            J = sp.hstack([J, sp.csr_matrix(t_col[:, None])], format="csr")
+        return np.concatenate(c), J
+
+    def lagrangian_blocks(self, y, mu: np.ndarray, worst: int) -> np.ndarray:
+        """The K one-step 4 x 4 Hessian blocks of the Lagrangian (eq. 13) for multipliers mu of
+        the inequalities (and, in the epigraph form, of the damage rows)."""
+        grid = self.grid
+        x = y[:self.n_x]
+        h_tau, h_speed, _ = grid.point_hessians(x)
+        n_pts, n = h_tau.shape[:2]
+        m_up, m_lo, m_sp = (mu[k * n_pts * n:(k + 1) * n_pts * n].reshape(n_pts, n) for k in range(3))
+        per_point = (np.einsum("pj,pjab->pab", (m_up - m_lo) / self.tau_max, h_tau)
+                     + np.einsum("pj,pjab->pab", m_sp / self.speed_max, h_speed))
+        blocks = grid.step_blocks(per_point)
+        _, _, h_density = grid.point_hessians(x, quadrature=True)
+        if self.form == "paper":
+            joint_weight = np.zeros(len(self.problem.life_joints))
+            joint_weight[worst] = 1.0
+        else:
+            joint_weight = mu[3 * n_pts * n:3 * n_pts * n + len(self.problem.life_joints)]
+        w = grid.q_weight * grid.T0 / self.d_ref
+        blocks += grid.step_blocks(np.einsum("p,j,pjab->pab", w, joint_weight, h_density), quadrature=True)
+        return blocks
+
+    def violation(self, y, c=None) -> float:  # noqa: D102
+        c = self.inequalities(y)[0] if c is None else c
+        return float(max(np.abs(self.E @ y - self.e).max(), max(0.0, c.max()), 0.0))
+
+
+def positive_definite(blocks: np.ndarray, floor: float) -> np.ndarray:
+    """Each symmetric block with its eigenvalues raised to at least `floor`."""
+    vals, vecs = np.linalg.eigh(0.5 * (blocks + np.swapaxes(blocks, 1, 2)))
+    return np.einsum("kij,kj,klj->kil", vecs, np.maximum(vals, floor), vecs)
+
+
+def block_diagonal(nlp: TimeGridNLP, blocks: np.ndarray, floor: float) -> sp.csc_matrix:
+    """The sparse Hessian: the step blocks on x, a small floor on the final knot (and t)."""
+    K = blocks.shape[0]
+    parts = [sp.block_diag(list(blocks), format="csc"), sp.identity(nlp.n - 4 * K, format="csc") * floor]
+    return sp.block_diag(parts, format="csc")
+
+
+@dataclass
+class QPResult:
+    step: np.ndarray | None
+    multipliers: np.ndarray | None
+    status: str
+
+
+def solve_qp(nlp: TimeGridNLP, y, H, g, c, J, radius: float) -> QPResult:
+    """min g.d + 1/2 d^T H d  s.t. E d = e - E y, J d <= -c, and the bounds and trust region
+    max(lb - y, -radius) <= d <= min(ub - y, radius) (Clarabel)."""
+    n = nlp.n
+    eye = sp.identity(n, format="csr")
+    # a row that no step within the trust region can make active is left out (multiplier 0)
+    reach = np.asarray(abs(J).sum(axis=1)).ravel() * radius
+    keep = np.flatnonzero(c + reach > 0.0)
+    A = sp.vstack([nlp.E, J[keep], -eye, eye], format="csc")
+    b = np.concatenate([nlp.e - nlp.E @ y, -c[keep], -np.maximum(nlp.lb - y, -radius), np.minimum(nlp.ub - y, radius)])
+    cones = [clarabel.ZeroConeT(nlp.E.shape[0]), clarabel.NonnegativeConeT(A.shape[0] - nlp.E.shape[0])]
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    solution = clarabel.DefaultSolver(sp.triu(sp.csc_matrix(H)).tocsc(), g, A, b, cones, settings).solve()
+    status = str(solution.status)
+    if status not in ("Solved", "AlmostSolved"):
+        return QPResult(None, None, status)
+    z = np.asarray(solution.z)
+    multipliers = np.zeros(J.shape[0])
+    multipliers[keep] = z[nlp.E.shape[0]:nlp.E.shape[0] + keep.size]
+    return QPResult(np.asarray(solution.x), multipliers, status)
+
+
+@dataclass
+class LoopOptions:
+    maxiter: int = 200
+    tol_step: float = 1e-6
+    tol_violation: float = 1e-7
+    tol_objective: float = 1e-9
+    hessian_floor: float = 1e-6
+    initial_radius: float = 1.0
+    max_radius: float = 10.0
+
+
+def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions, update=None,
+             reference: tuple[float, float] | None = None) -> RawResult:
+    """The shared SQP iteration. hessian(y, mu, worst) -> H (sparse or dense); update(s, q) is
+    called after each accepted step with the step s and the change q of the Lagrangian gradient
+    (for quasi-Newton back-ends). reference = (worst damage, violation) the result must not be
+    worse than (default: those of y0)."""
+    y = y0.copy()
+    damages = nlp.damages(y)
+    f, g, worst = nlp.objective(y, damages)
+    c, J = nlp.inequalities(y, damages)
+    mu = np.zeros(c.size)
+    rho = 1.0
+    start_f, start_violation = (float(damages[0].max()), nlp.violation(y, c)) if reference is None else reference
+    history = [IterationRecord(f, nlp.violation(y, c))]
+    switches, last_worst = 0, worst
+    radius = options.initial_radius
+    for it in range(1, options.maxiter + 1):
+        H = hessian(y, mu, worst)
+        qp = solve_qp(nlp, y, H, g, c, J, radius)
+        if qp.step is None:
+            status = Status.INFEASIBLE if "Infeasible" in qp.status else Status.ERROR
+            return RawResult(status, None, nit=it, history=tuple(history),
+                             message=f"QP subproblem {qp.status} at iteration {it}")
+        d, mu_qp = qp.step, np.maximum(qp.multipliers, 0.0)
+        rho = max(rho, 2.0 * float(np.abs(mu_qp).max(initial=0.0)))
+
+        def merit(yy, ff, cc):
+            return ff + rho * (np.abs(nlp.E @ yy - nlp.e).sum() + np.maximum(cc, 0.0).sum())
+
+        phi0 = merit(y, f, c)
+        slope = g @ d - rho * (np.abs(nlp.E @ y - nlp.e).sum() + np.maximum(c, 0.0).sum())
+        alpha = 1.0
+        while True:
+            y_new = np.clip(y + alpha * d, nlp.lb, nlp.ub)
+            dmg_new = nlp.damages(y_new)
+            f_new = nlp.objective(y_new, dmg_new)[0] if nlp.form == "epigraph" else float(dmg_new[0][worst])
+            c_new, J_new = nlp.inequalities(y_new, dmg_new)
+            if merit(y_new, f_new, c_new) <= phi0 + 1e-4 * alpha * min(slope, 0.0) or alpha < 1e-8:
+                break
+            alpha *= 0.5
+        # trust region: grow after a full step, else shrink to the step that was accepted
+        radius = min(2.0 * radius, options.max_radius) if alpha == 1.0 else max(alpha * np.abs(d).max(), 1e-8)
+        grad_lag_old = g + J.T @ mu_qp
+        y = y_new
+        damages = dmg_new
+        f, g, worst = nlp.objective(y, damages)
+        c, J = c_new, J_new
+        mu = mu + alpha * (mu_qp - mu)
+        if update is not None:
+            update(alpha * d, (g + J.T @ mu_qp) - grad_lag_old)
+        if worst != last_worst:
+            switches += 1
+            last_worst = worst
+        violation = nlp.violation(y, c)
+        history.append(IterationRecord(f, violation))
+        recent = [h.objective for h in history[-4:]]
+        settled = len(recent) == 4 and max(recent) - min(recent) <= options.tol_objective * abs(recent[-1])
+        if violation <= options.tol_violation and (np.abs(alpha * d).max() <= options.tol_step or settled):
+            return _finish(nlp, y, Status.OPTIMAL, it, history, switches, start_f, start_violation,
+                           f"converged in {it} iterations (step {np.abs(alpha * d).max():.1e}, objective "
+                           f"change {max(recent) - min(recent):.1e} over the last 3)")
+    return _finish(nlp, y, Status.MAX_ITER, options.maxiter, history, switches, start_f, start_violation,
+                   f"stopped at the iteration limit {options.maxiter}")
+
+
+def _finish(nlp, y, status, it, history, switches, start_f, start_violation, message) -> RawResult:
+    worst = float(nlp.damages(y)[0].max())
+    violation = nlp.violation(y)
+    extras = {"x": y[:nlp.n_x], "worst_joint_switches": switches, "max_violation": violation,
+              "grid_damage": nlp.damages(y)[0] * nlp.d_ref}
+    if status is Status.OPTIMAL and (violation > max(1e-6, start_violation) or worst > start_f * (1 + 1e-9)):
+        return RawResult(Status.ERROR, None, nit=it, history=tuple(history), extras=extras,
+                         message=message + f"; but the result is worse or less feasible than the start "
+                                           f"(violation {violation:.1e}, worst damage {worst:.6f} vs {start_f:.6f})")
+    retiming = nlp.grid.retiming(y[:nlp.n_x]) if status is Status.OPTIMAL else None
+    if status is not Status.OPTIMAL:
+        extras["last_retiming"] = nlp.grid.retiming(y[:nlp.n_x])
+    return RawResult(status, retiming, objective=worst * nlp.d_ref, nit=it, history=tuple(history),
+                     message=message + f"; the worst joint changed {switches} time(s)", extras=extras)
+
+
+def verified(nlp: TimeGridNLP, y0: np.ndarray, run, rounds: int) -> RawResult:
+    """run(y, reference) until its result passes the dense check of every step; a step that breaks a limit
+    between points gets its worst point added and the solve continues from the last iterate."""
+    y, total_it, added = y0, 0, 0
+    reference = (float(nlp.damages(y0)[0].max()), nlp.violation(y0))
+    for round_ in range(rounds + 1):
+        raw = run(y, reference)
+        total_it += raw.nit
+        if not raw.status.success:
+            return RawResult(raw.status, None, nit=total_it, message=raw.message, history=raw.history,
+                             extras=raw.extras)
+        x = raw.extras["x"]
+        bad, taus, worst_ratio = nlp.grid.worst_violations(x)
+        if bad.size == 0:
+            return RawResult(raw.status, raw.retiming, objective=raw.objective, nit=total_it, history=raw.history,
+                             message=raw.message + f"; {round_} refinement round(s), {added} points added, "
+                                                   f"worst dense limit ratio {worst_ratio:.5f}",
+                             extras={**raw.extras, "refine_rounds": round_, "dense_limit_ratio": worst_ratio})
+        nlp.grid.add_points(bad, taus)
+        nlp.refresh()
+        added += bad.size
+        y = np.concatenate([x, y0[nlp.n_x:]]) if nlp.n > nlp.n_x else x
+        if nlp.n > nlp.n_x:
+            y[-1] = nlp.damages(y)[0].max()
+    return RawResult(Status.MAX_ITER, None, nit=total_it, history=raw.history,
+                     extras={**raw.extras, "last_retiming": nlp.grid.retiming(x)},
+                     message=f"limits still exceeded between points after {rounds} refinement rounds "
+                             f"(worst ratio {worst_ratio:.5f}); raise K or interior")

@@ -1,0 +1,40 @@
+"""The paper's method: SQP with the sparse Hessian of subproblem (13).
+
+At every iteration the worst joint i (eq. 12) is fixed, the Lagrangian splits into K one-step
+Lagrangians, and the Hessian is K blocks of 4 x 4 (one per step's (s, sd, sdd, v)), computed
+analytically (TimeGrid.point_hessians) and each made positive definite by raising its
+eigenvalues to a floor. The QP is solved by Clarabel from scipy.sparse matrices.
+`form="epigraph"` replaces the fixed worst joint by t >= D_i for all joints (no switching of i
+between iterations; the damage rows' multipliers weight the Hessian blocks).
+"""
+
+from __future__ import annotations
+
+from ..problems.problem import Problem
+from ..problems.retiming import Retiming
+from ._sqp import LoopOptions, TimeGridNLP, block_diagonal, positive_definite, sqp_loop, verified
+from .base import Backend, RawResult
+
+
+class SparseSQP(Backend):
+    name = "sqp-sparse"
+    description = "the paper's SQP: K blocks of 4x4 Hessians (eq. 13), QP by Clarabel from scipy.sparse"
+    transcription = "time grid"
+    default_options = {"interior": 3, "form": "paper", "maxiter": 300, "tol_step": 1e-6,
+                       "tol_violation": 1e-7, "tol_objective": 1e-9, "hessian_floor": 1e-6, "refine_rounds": 4}
+
+    def __init__(self, problem: Problem, K: int, **options):
+        super().__init__(problem, K, **options)
+        self.nlp = TimeGridNLP(problem, K, self.options["interior"], self.options["form"])
+        self.loop = LoopOptions(self.options["maxiter"], self.options["tol_step"], self.options["tol_violation"],
+                                self.options["tol_objective"], self.options["hessian_floor"])
+
+    def _hessian(self, y, mu, worst):
+        blocks = positive_definite(self.nlp.lagrangian_blocks(y, mu, worst), self.loop.hessian_floor)
+        return block_diagonal(self.nlp, blocks, self.loop.hessian_floor)
+
+    def solve(self, x0: Retiming | None = None) -> RawResult:
+        start = None if x0 is None else self.nlp.grid.states_of(x0)
+        return verified(self.nlp, self.nlp.start(start),
+                        lambda y, ref: sqp_loop(self.nlp, y, self._hessian, self.loop, reference=ref),
+                        self.options["refine_rounds"])

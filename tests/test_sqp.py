@@ -1,0 +1,62 @@
+"""The time-grid back-ends: the paper's sparse SQP and scipy's SLSQP."""
+
+import pytest
+
+from pathlife.problems import evaluate, load_problem
+from pathlife.solvers import Status, solve
+
+from solver_agreement import assert_agrees_with_convex
+
+
+@pytest.fixture(scope="module")
+def planar():
+    return load_problem("planar2-swing")
+
+
+@pytest.mark.parametrize("solver, K", [("sqp-sparse", 20), ("sqp-sparse", 50), ("slsqp", 20)])
+def test_time_grid_back_ends_reach_the_convex_optimum(solver, K):
+    """Within 0.5 % of the convex optimum at 1 kHz (measured on planar2-swing: sqp-sparse
+    7.3520 kh at K = 20, slsqp the same; convex 7.368 kh). SLSQP at K = 50 hits its iteration
+    limit (500), which is reported as MAX_ITER, so it is not tested here."""
+    assert_agrees_with_convex("planar2-swing", solver, K=K, rtol=0.005)
+
+
+def test_sqp_epigraph_form_agrees(planar):
+    paper = evaluate(planar, solve(planar, "sqp-sparse", K=20).retiming).worst_life_kh
+    epigraph = solve(planar, "sqp-sparse", K=20, form="epigraph")
+    assert epigraph.success
+    assert evaluate(planar, epigraph.retiming).worst_life_kh == pytest.approx(paper, rel=2e-3)
+
+
+def test_sqp_is_never_worse_than_its_start(planar):
+    solution = solve(planar, "sqp-sparse", K=20)
+    assert solution.success
+    assert solution.history[-1].objective <= solution.history[0].objective
+    start = evaluate(planar, planar.original_retiming()).worst_life_kh
+    assert evaluate(planar, solution.retiming).worst_life_kh >= start
+
+
+def test_a_shorter_feasible_cycle_time_still_solves(planar):
+    faster = planar.replace(cycle_time_s=0.9 * planar.cycle_time_s)
+    solution = solve(faster, "sqp-sparse", K=20)
+    evaluation = evaluate(faster, solution.retiming)
+    assert solution.success and evaluation.feasible
+    assert evaluation.motion_time_s == pytest.approx(faster.cycle_time_s)
+
+
+@pytest.mark.parametrize("name, K", [("planar2-swing", 10), ("m16ib-xz", 20)])
+def test_the_evaluator_catches_the_knot_only_violation(name, K):
+    """The paper's formulation (interior = 0, no refinement) meets the limits at the knots only;
+    at 1 kHz its solution exceeds the torque limit (measured 2.26x on planar2 at K = 10, 1.72x on
+    m16ib at K = 20), so the back-end does not call it a success."""
+    problem = load_problem(name)
+    solution = solve(problem, "sqp-sparse", K=K, interior=0, refine_rounds=0)
+    assert not solution.success  # planar2: "limits exceeded between points"; m16ib: iteration limit
+    knot_only = evaluate(problem, solution.extras["last_retiming"])
+    assert not knot_only.feasible and max(knot_only.max_torque_ratio) > 1.1
+
+
+def test_a_non_converged_sqp_says_so_and_returns_the_original(planar):
+    solution = solve(planar, "sqp-sparse", K=20, maxiter=3)
+    assert solution.status is Status.MAX_ITER
+    assert solution.retiming.duration_s == pytest.approx(planar.original_cycle_time_s)

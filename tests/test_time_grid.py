@@ -1,0 +1,126 @@
+"""The time-grid transcription: exact discretisation, gradients against finite differences."""
+
+import numpy as np
+import pytest
+
+from pathlife.models import ProblemError
+from pathlife.problems import evaluate, load_problem
+from pathlife.problems.time_grid import TimeGrid
+
+
+@pytest.fixture(scope="module")
+def planar():
+    return load_problem("planar2-swing")
+
+
+def _inside_point(grid, rng):
+    """A perturbed start whose points all stay inside s in (0, 1) (the splines are clipped outside)."""
+    x = grid.initial_guess()
+    x[1::4] *= 1.0 + rng.normal(0, 0.05, x[1::4].size)
+    x[2::4] += rng.normal(0, 0.05, x[2::4].size)
+    x[3::4] += rng.normal(0, 0.05, x[3::4].size)
+    x[0] = 0.02
+    return x
+
+
+def _states(grid, x, quadrature=False):
+    step, maps = (grid.q_step, grid.q_maps) if quadrature else (grid.step, grid.maps)
+    return np.einsum("prc,pc->pr", maps, grid.step_vars(x)[step])
+
+
+@pytest.mark.parametrize("interior", [0, 3])
+def test_gradients_match_finite_differences(planar, rng, interior):
+    grid = TimeGrid(planar, 6, interior)
+    x = _inside_point(grid, rng)
+    inside = (_states(grid, x)[:, 0] > 1e-3) & (_states(grid, x)[:, 0] < 1 - 1e-3)
+    pv = grid.point_values(x)
+    jac_tau, jac_speed = grid.chain(pv.dtau), grid.chain(pv.dspeed)
+    _, jac_damage = grid.damage(x)
+    h = 1e-6
+    for i in range(grid.n_x):
+        e = np.zeros(grid.n_x)
+        e[i] = h
+        up, down = grid.point_values(x + e), grid.point_values(x - e)
+        same_sign = np.all(up.tau_up - up.tau_lo == down.tau_up - down.tau_lo, axis=1)  # no Coulomb flip
+        keep = inside & same_sign
+        fd_tau = (up.tau_up - down.tau_up) / (2 * h)
+        assert np.allclose(fd_tau[keep], jac_tau[keep, :, i], rtol=1e-5, atol=1e-4 * np.abs(jac_tau).max())
+        fd_speed = (up.speed - down.speed) / (2 * h)
+        assert np.allclose(fd_speed[keep], jac_speed[keep, :, i], rtol=1e-5, atol=1e-7)
+        fd_damage = (grid.damage(x + e)[0] - grid.damage(x - e)[0]) / (2 * h)
+        assert np.allclose(fd_damage, jac_damage[:, i], rtol=1e-4, atol=1e-6 * np.abs(jac_damage).max())
+
+
+def test_the_discretisation_is_exact(planar):
+    """Knots produced by z_{k+1} = A z_k + B v_k lie on the cubic reconstruction."""
+    grid = TimeGrid(planar, 5, 1)
+    E, e = grid.dynamics()
+    x = np.zeros(grid.n_x)
+    x[1], x[2] = 0.7, 0.3
+    x[3::4] = np.linspace(0.4, -0.8, grid.K)
+    for k in range(grid.K):  # roll the dynamics forward (U = jerk * dt)
+        S, V, A, U = x[4 * k:4 * k + 4]
+        dt = grid.dt
+        x[4 * k + 4:4 * k + 7] = [S + V * dt + A * dt**2 / 2 + U * dt**2 / 6, V + A * dt + U * dt / 2, A + U]
+    assert np.abs((E @ x - e)[:-2]).max() < 1e-12
+    retiming = grid.retiming(x)
+    s, sd, sdd = retiming.sample(np.arange(grid.K + 1) * grid.dt * grid.T0)
+    assert s == pytest.approx(x[0::4], abs=1e-12)
+    assert sd * grid.T0 == pytest.approx(x[1::4], abs=1e-12)
+
+
+def test_original_timing_is_the_start_and_reproduces_the_original(planar):
+    grid = TimeGrid(planar, 20, 3)
+    x = grid.initial_guess()
+    E, e = grid.dynamics()
+    assert np.abs(E @ x - e).max() < 1e-12
+    ev = evaluate(planar, grid.retiming(x))
+    original = evaluate(planar, planar.original_retiming())
+    assert ev.worst_life_kh == pytest.approx(original.worst_life_kh, rel=1e-9)
+    damage, _ = grid.damage(x)
+    assert planar.cycle_time_s / damage / 1000 == pytest.approx(list(original.life_kh.values()), rel=5e-3)
+
+
+@pytest.mark.parametrize("kwargs, message", [(dict(K=1), "K >= 2"), (dict(K=10, interior=2), "odd")])
+def test_bad_sizes(planar, kwargs, message):
+    with pytest.raises(ProblemError, match=message):
+        TimeGrid(planar, **kwargs)
+
+
+def _sum_hessian_by_differences(grid, x, gradient_of, mask, h=1e-6):
+    """Central differences of the x-gradient of sum over masked points of a per-point quantity."""
+    columns = []
+    for i in range(grid.n_x):
+        e = np.zeros(grid.n_x)
+        e[i] = h
+        columns.append(((gradient_of(x + e) - gradient_of(x - e)) / (2 * h))[mask].sum(axis=0))
+    return np.array(columns).T
+
+
+@pytest.mark.parametrize("which", ["torque", "speed", "damage"])
+def test_hessian_blocks_match_finite_differences(planar, rng, which):
+    """The step blocks (eq. 13) of each per-point Hessian equal the Hessian, by central
+    differences of the analytic gradients, of the sum of that quantity over the points."""
+    grid = TimeGrid(planar, 6, 3)
+    x = _inside_point(grid, rng)
+    quadrature = which == "damage"
+    h_tau, h_speed, h_density = grid.point_hessians(x, quadrature=quadrature)
+    S = _states(grid, x, quadrature)[:, 0]
+    inside = (S > 1e-3) & (S < 1 - 1e-3)
+    j = 1  # the second joint (moving, with a reducer)
+    point_hessian = {"torque": h_tau, "speed": h_speed, "damage": h_density}[which][:, j]
+    field = {"torque": "dtau", "speed": "dspeed", "damage": "ddensity"}[which]
+    blocks = grid.step_blocks(np.where(inside[:, None, None], point_hessian, 0.0), quadrature=quadrature)
+    analytic = np.zeros((grid.n_x, grid.n_x))
+    for k in range(grid.K):
+        analytic[4 * k:4 * k + 4, 4 * k:4 * k + 4] = blocks[k]
+    step_maps = (grid.q_step, grid.q_maps) if quadrature else (grid.step, grid.maps)
+
+    def gradient_of(xx):
+        values = grid._values(xx, *step_maps)
+        return grid.chain(getattr(values, field), quadrature=quadrature)[:, j]
+
+    numeric = _sum_hessian_by_differences(grid, x, gradient_of, inside)
+    scale = np.abs(analytic).max()
+    assert scale > 0
+    assert np.allclose(numeric, analytic, rtol=1e-4, atol=1e-5 * scale)
