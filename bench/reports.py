@@ -13,7 +13,7 @@ from ..solvers import minimum_cycle_time, solve
 from . import figures
 from .outputs import write_atomic, write_frame
 from .runner import Sweep, machine, size_options
-from .tables import table2, table3
+from .tables import knot_only_table, table2, table3
 
 DEFAULT_TABLE2_K = 100
 
@@ -73,6 +73,10 @@ def write_reports(frame: pd.DataFrame, sweep: Sweep, out: Path, label: str, pare
             written.append(figures.pareto(rows, problem.original_cycle_time_s, original.worst_life_kh,
                                           out / f"pareto_{name}.png", f"{name}: worst-case life vs cycle time"))
     written.append(_write_text(out / "table2.md", "# Table II: reducer lives\n\n" + "\n\n".join(t2) + "\n"))
+    if "sqp-sparse" in sweep.solvers:
+        sizes = (10, 20) if label == "quick" else (10, 20, 50, 100)
+        written.append(_write_text(out / "knot_only.md", "# Knot-only vs verified\n\n"
+                                   + "\n\n".join(knot_only_table(name, sizes) for name in sweep.problems) + "\n"))
     written.append(_write_text(out / "table3.md", "# Table III: CPU time against grid size\n\n"
                                + "\n\n".join(t3) + "\n"))
     m = machine()
@@ -88,6 +92,7 @@ def write_reports(frame: pd.DataFrame, sweep: Sweep, out: Path, label: str, pare
         "max torque and speed ratios, cycle time, setup_s, solve_s, solve_cpu_s, nit, message |",
         "| `table2.md` | the paper's Table II for us: lives per joint, original vs each back-end |",
         "| `table3.md` | the paper's Table III for us: solve time vs K per back-end, log-log slopes |",
+        "| `knot_only.md` | the paper's knot-only formulation: what it claims vs what the 1 kHz evaluator measures |",
         "| `fig3_joints_*.png` | joint trajectories, original vs life-optimal (best back-end) |",
         "| `fig4_tcp_*.png`, `fig5_mapping_*.png` | TCP positions over time; where the TCP is at the same instants |",
         "| `fig6_7_costs_*.png` | instantaneous and cumulative reducer cost |",

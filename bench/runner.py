@@ -38,10 +38,12 @@ class Sweep:
     options: dict[str, dict] = field(default_factory=dict)  # per solver, extra options
 
 
-QUICK = Sweep(problems=("m16ib-xz",), solvers=("convex", "dp"),
-              sizes={"convex": (10, 20, 50, 100), "dp": (20, 50, 100)}, repeats=1, budget_s=30.0)
-DEFAULT = Sweep(problems=("m16ib-xz", "planar2-swing"), solvers=("convex", "dp"),
-                sizes={"convex": (10, 20, 30, 50, 100, 200, 500, 1000), "dp": (10, 20, 30, 50, 100, 200, 500)},
+QUICK = Sweep(problems=("m16ib-xz",), solvers=("convex", "dp", "sqp-sparse", "slsqp"),
+              sizes={"convex": (10, 20, 50, 100), "dp": (20, 50, 100), "sqp-sparse": (10, 20, 50),
+                     "slsqp": (10, 20)}, repeats=1, budget_s=30.0)
+DEFAULT = Sweep(problems=("m16ib-xz", "planar2-swing"), solvers=("convex", "dp", "sqp-sparse", "slsqp"),
+                sizes={"convex": (10, 20, 30, 50, 100, 200, 500, 1000), "dp": (10, 20, 30, 50, 100, 200, 500),
+                       "sqp-sparse": (10, 20, 30, 50, 100, 200), "slsqp": (10, 20, 30, 50)},
                 repeats=3, budget_s=60.0)
 
 
@@ -103,9 +105,10 @@ def run_sweep(sweep: Sweep, progress=None) -> pd.DataFrame:
 
 
 def loglog_slope(frame: pd.DataFrame) -> float:
-    """Least-squares slope of log(solve_s) against log(K) (median over repeats), or nan."""
+    """Least-squares slope of log(solve_s) against log(K) (median over repeats) over the sizes
+    that succeeded, or nan with fewer than 3 of them."""
     ok = frame[frame["success"].astype(bool)]
-    if ok["K"].nunique() < 2:
+    if ok["K"].nunique() < 3:
         return math.nan
     med = ok.groupby("K")["solve_s"].median()
     return float(np.polyfit(np.log(med.index.to_numpy(float)), np.log(med.to_numpy(float)), 1)[0])

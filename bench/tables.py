@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pandas as pd
 
 from ..problems import evaluate, load_problem
@@ -77,4 +78,29 @@ def table3(frame: pd.DataFrame, problem_name: str) -> str:
     if problem_name.startswith("m16ib"):
         lines.append("The paper's times (its Table III) are MATLAB on a 2015 machine, for its SQP variants; "
                      "they are quoted for the shape of the growth, not as a like-for-like comparison.")
+    return "\n".join(lines)
+
+
+def knot_only_table(problem_name: str, sizes: tuple[int, ...] = (10, 20, 50, 100)) -> str:
+    """The paper's formulation (limits and cost at the knots only) against what the 1 kHz
+    evaluator measures on the same trajectory, and the verified default (interior points)."""
+    from ..solvers import solve
+    problem = load_problem(problem_name)
+    original = evaluate(problem, problem.original_retiming())
+    lines = [f"### {problem_name}: knot-only (interior = 0, the paper) vs verified (sqp-sparse)", "",
+             f"Original worst life {original.worst_life_kh:.2f} kh. \"claimed\" is the NLP's own worst life "
+             "(its knot-sum cost); \"measured\" is the common evaluator's on the same trajectory.", "",
+             "| K | knot-only: claimed kh | knot-only: measured kh | knot-only: max torque ratio | "
+             "verified: status | verified: measured kh | verified: max torque ratio |",
+             "|---|---|---|---|---|---|---|"]
+    for K in sizes:
+        knot = solve(problem, "sqp-sparse", K=K, interior=0, refine_rounds=0)
+        claimed = problem.cycle_time_s / float(np.max(knot.extras["grid_damage"])) / 1000.0
+        trajectory = knot.retiming if knot.success else knot.extras["last_retiming"]
+        measured = evaluate(problem, trajectory)
+        verified = solve(problem, "sqp-sparse", K=K)
+        checked = evaluate(problem, verified.retiming)
+        lines.append(f"| {K} | {claimed:.2f} | {measured.worst_life_kh:.2f} | {max(measured.max_torque_ratio):.3f} | "
+                     f"{verified.status.value} | {checked.worst_life_kh:.2f}"
+                     f"{'' if verified.success else ' (original kept)'} | {max(checked.max_torque_ratio):.3f} |")
     return "\n".join(lines)

@@ -153,25 +153,27 @@ def linear_move_path(robot: RobotModel, move: LinearMove, q_start, *, rate_hz: f
     if rotation.shape != (3, 3) or not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-9):
         raise ProblemError("tool_rotation must be a 3x3 rotation matrix")
     waypoints = np.asarray(move.waypoints_m, dtype=float)
-    q = np.asarray(q_start, dtype=float)
-    for i, point in enumerate(waypoints):
-        try:
-            q = robot.inverse_kinematics(pin.SE3(rotation, point), q)
-        except IKError as exc:
-            raise ProblemError(f"waypoint {i} at {np.round(point, 4).tolist()} m is unreachable "
-                               f"with the given tool orientation: {exc}") from None
+    _track(robot, rotation, waypoints, q_start,
+           lambda i, point: f"waypoint {i} at {np.round(point, 4).tolist()} m is unreachable with the given tool "
+                            f"orientation")
     geometry = BlendedPolyline(waypoints, move.blend_m)
     sigma_of_t = scurve(geometry.length_m, move.speed_m_s, move.accel_m_s2, move.jerk_m_s3)
     duration = sigma_of_t.x[-1]
     t = np.linspace(0.0, duration, int(np.ceil(duration * rate_hz)) + 1)
-    positions = geometry.position(sigma_of_t(t))
-    qs = np.empty((t.size, robot.n_joints))
+    qs = _track(robot, rotation, geometry.position(sigma_of_t(t)), q_start,
+                lambda k, point: f"the path at {np.round(point, 4).tolist()} m (t = {t[k]:.3f} s) is unreachable")
+    return JointPath.from_samples(t, qs, ends="rest")
+
+
+def _track(robot: RobotModel, rotation: np.ndarray, points: np.ndarray, q_start, where) -> np.ndarray:
+    """IK of every point with the fixed tool rotation, each warm-started from the previous one;
+    an unreachable point raises ProblemError with where(index, point) and the IK's reason."""
+    qs = np.empty((len(points), robot.n_joints))
     q = np.asarray(q_start, dtype=float)
-    for k, point in enumerate(positions):
+    for k, point in enumerate(points):
         try:
             q = robot.inverse_kinematics(pin.SE3(rotation, point), q)
         except IKError as exc:
-            raise ProblemError(f"the path at {np.round(point, 4).tolist()} m (t = {t[k]:.3f} s) "
-                               f"is unreachable: {exc}") from None
+            raise ProblemError(f"{where(k, point)}: {exc}") from None
         qs[k] = q
-    return JointPath.from_samples(t, qs, ends="rest")
+    return qs

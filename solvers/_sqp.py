@@ -7,6 +7,7 @@ NLP (problems/time_grid.py, scaled variables x; bounds 0 <= S <= 1, 0 <= V <= ka
     - 1 (both signs) and speed / limit - 1 at every point.
 Each iteration solves the QP
     min g.d + 1/2 d^T H d  s.t.  E d = e - E x,  c + J d <= 0,  bounds
+(elastic: with slacks on what is violated at the current iterate, so it is always solvable)
 with Clarabel straight from scipy.sparse matrices (no cvxpy: it would re-canonicalise every
 iteration) inside a trust region |d|_inf <= radius (grown after a full step, shrunk to the
 accepted step otherwise: the path's rest ends leave directions the objective barely sees, in
@@ -64,7 +65,15 @@ class TimeGridNLP:
         self.G, self.h = sp.csr_matrix(G), h
 
     def start(self, x: np.ndarray | None = None) -> np.ndarray:
-        x = self.grid.initial_guess() if x is None else x
+        """The start in y: the original timing, or x projected onto the dynamics E x = e
+        (least squares: a timing sampled from elsewhere, e.g. the DP's, is not an exact
+        third-order motion, and no step inside the trust region could repair that)."""
+        if x is None:
+            x = self.grid.initial_guess()
+        else:
+            E = self.E_x
+            x = x - E.T @ np.linalg.lstsq(E @ E.T, E @ x - self.e, rcond=None)[0]
+            x = np.clip(x, self.lb[:self.n_x], self.ub[:self.n_x])
         if self.form == "paper":
             return x
         return np.append(x, self.grid.damage(x)[0].max() / self.d_ref)
@@ -153,27 +162,49 @@ class QPResult:
     status: str
 
 
-def solve_qp(nlp: TimeGridNLP, y, H, g, c, J, radius: float) -> QPResult:
-    """min g.d + 1/2 d^T H d  s.t. E d = e - E y, J d <= -c, and the bounds and trust region
-    max(lb - y, -radius) <= d <= min(ub - y, radius) (Clarabel)."""
+def solve_qp(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: float) -> QPResult:
+    """min g.d + 1/2 d^T H d + penalty * sum(slacks)
+    s.t. E d + p - n = e - E y,  c + J d <= w  (for rows violated now),  J d <= -c (the others),
+         max(lb - y, -radius) <= d <= min(ub - y, radius),  p, n, w >= 0   (Clarabel).
+    The slacks (elastic mode) make the QP solvable from a start that breaks the constraints,
+    e.g. a timing taken from another back-end; they are only there while something is violated."""
     n = nlp.n
-    eye = sp.identity(n, format="csr")
     # a row that no step within the trust region can make active is left out (multiplier 0)
     reach = np.asarray(abs(J).sum(axis=1)).ravel() * radius
     keep = np.flatnonzero(c + reach > 0.0)
-    A = sp.vstack([nlp.E, J[keep], -eye, eye], format="csc")
-    b = np.concatenate([nlp.e - nlp.E @ y, -c[keep], -np.maximum(nlp.lb - y, -radius), np.minimum(nlp.ub - y, radius)])
-    cones = [clarabel.ZeroConeT(nlp.E.shape[0]), clarabel.NonnegativeConeT(A.shape[0] - nlp.E.shape[0])]
+    violated = np.flatnonzero(c[keep] > 0.0)
+    eq_residual = nlp.e - nlp.E @ y
+    n_eq = nlp.E.shape[0]
+    elastic_eq = bool(np.abs(eq_residual).max() > 1e-12)
+    n_slack = (2 * n_eq if elastic_eq else 0) + violated.size
+    eye = sp.identity(n, format="csr")
+    blocks_eq = [nlp.E] + ([sp.identity(n_eq), -sp.identity(n_eq)] if elastic_eq else []) \
+        + ([sp.csr_matrix((n_eq, violated.size))] if violated.size else [])
+    rows_in = J[keep]
+    w_cols = sp.csr_matrix((-np.ones(violated.size), (violated, np.arange(violated.size))),
+                           shape=(keep.size, violated.size))
+    blocks_in = [rows_in] + ([sp.csr_matrix((keep.size, 2 * n_eq))] if elastic_eq else []) \
+        + ([w_cols] if violated.size else [])
+    zero_slack = sp.csr_matrix((n, n_slack))
+    A = sp.vstack([sp.hstack(blocks_eq), sp.hstack(blocks_in), sp.hstack([-eye, zero_slack]),
+                   sp.hstack([eye, zero_slack])], format="csc")
+    b = np.concatenate([eq_residual, -c[keep], -np.maximum(nlp.lb - y, -radius), np.minimum(nlp.ub - y, radius)])
+    if n_slack:
+        A = sp.vstack([A, sp.hstack([sp.csr_matrix((n_slack, n)), -sp.identity(n_slack)])], format="csc")
+        b = np.concatenate([b, np.zeros(n_slack)])
+    P = sp.block_diag([sp.csc_matrix(H), sp.csc_matrix((n_slack, n_slack))], format="csc")
+    q = np.concatenate([g, np.full(n_slack, penalty)])
+    cones = [clarabel.ZeroConeT(n_eq), clarabel.NonnegativeConeT(A.shape[0] - n_eq)]
     settings = clarabel.DefaultSettings()
     settings.verbose = False
-    solution = clarabel.DefaultSolver(sp.triu(sp.csc_matrix(H)).tocsc(), g, A, b, cones, settings).solve()
+    solution = clarabel.DefaultSolver(sp.triu(P).tocsc(), q, A, b, cones, settings).solve()
     status = str(solution.status)
     if status not in ("Solved", "AlmostSolved"):
         return QPResult(None, None, status)
     z = np.asarray(solution.z)
     multipliers = np.zeros(J.shape[0])
-    multipliers[keep] = z[nlp.E.shape[0]:nlp.E.shape[0] + keep.size]
-    return QPResult(np.asarray(solution.x), multipliers, status)
+    multipliers[keep] = z[n_eq:n_eq + keep.size]
+    return QPResult(np.asarray(solution.x)[:n], multipliers, status)
 
 
 @dataclass
@@ -205,7 +236,7 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions, up
     radius = options.initial_radius
     for it in range(1, options.maxiter + 1):
         H = hessian(y, mu, worst)
-        qp = solve_qp(nlp, y, H, g, c, J, radius)
+        qp = solve_qp(nlp, y, H, g, c, J, radius, penalty=max(10.0, 10.0 * rho))
         if qp.step is None:
             status = Status.INFEASIBLE if "Infeasible" in qp.status else Status.ERROR
             return RawResult(status, None, nit=it, history=tuple(history),

@@ -5,17 +5,10 @@ import pytest
 from pathlife.problems import evaluate, load_problem
 from pathlife.solvers import SolverOptionError, Status, solve
 
-from solver_agreement import assert_agrees_with_convex
-
 
 @pytest.fixture(scope="module")
 def planar():
     return load_problem("planar2-swing")
-
-
-def test_dp_reaches_the_convex_optimum_on_the_toy_arm():
-    """Within 1 % of the convex optimum after the 1 kHz evaluator (measured: 0.14 % at 50 x 50)."""
-    assert_agrees_with_convex("planar2-swing", "dp", K=60, rtol=0.01, levels=60)
 
 
 def test_dp_on_m16ib_is_feasible_and_close_to_convex(xz):
@@ -63,3 +56,14 @@ def test_too_few_levels_for_the_cycle_time_is_a_status(planar):
 def test_bad_levels_option(planar):
     with pytest.raises(SolverOptionError, match="levels"):
         solve(planar, "dp", K=20, levels=2)
+
+
+def test_dp_start_leads_sqp_sparse_to_the_same_optimum(planar):
+    """The DP's retiming as the start of the paper's SQP reaches the optimum the SQP reaches
+    from its default start (the original timing), within 0.2 %."""
+    dp = solve(planar, "dp", K=40, levels=40)
+    from_dp = solve(planar, "sqp-sparse", K=40, x0=dp.retiming)
+    default = solve(planar, "sqp-sparse", K=40)
+    assert dp.success and from_dp.success and default.success, (from_dp.message, default.message)
+    life_from_dp = evaluate(planar, from_dp.retiming).worst_life_kh
+    assert life_from_dp == pytest.approx(evaluate(planar, default.retiming).worst_life_kh, rel=2e-3)

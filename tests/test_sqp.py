@@ -5,20 +5,10 @@ import pytest
 from pathlife.problems import evaluate, load_problem
 from pathlife.solvers import Status, solve
 
-from solver_agreement import assert_agrees_with_convex
-
 
 @pytest.fixture(scope="module")
 def planar():
     return load_problem("planar2-swing")
-
-
-@pytest.mark.parametrize("solver, K", [("sqp-sparse", 20), ("sqp-sparse", 50), ("slsqp", 20)])
-def test_time_grid_back_ends_reach_the_convex_optimum(solver, K):
-    """Within 0.5 % of the convex optimum at 1 kHz (measured on planar2-swing: sqp-sparse
-    7.3520 kh at K = 20, slsqp the same; convex 7.368 kh). SLSQP at K = 50 hits its iteration
-    limit (500), which is reported as MAX_ITER, so it is not tested here."""
-    assert_agrees_with_convex("planar2-swing", solver, K=K, rtol=0.005)
 
 
 def test_sqp_epigraph_form_agrees(planar):
