@@ -240,7 +240,9 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions, up
         if qp.step is None:
             status = Status.INFEASIBLE if "Infeasible" in qp.status else Status.ERROR
             return RawResult(status, None, nit=it, history=tuple(history),
-                             message=f"QP subproblem {qp.status} at iteration {it}")
+                             message=f"QP subproblem {qp.status} at iteration {it}",
+                             extras={"x": y[:nlp.n_x], "grid_damage": nlp.damages(y)[0] * nlp.d_ref,
+                                     "last_retiming": nlp.grid.retiming(y[:nlp.n_x])})
         d, mu_qp = qp.step, np.maximum(qp.multipliers, 0.0)
         rho = max(rho, 2.0 * float(np.abs(mu_qp).max(initial=0.0)))
 
@@ -248,7 +250,11 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions, up
             return ff + rho * (np.abs(nlp.E @ yy - nlp.e).sum() + np.maximum(cc, 0.0).sum())
 
         phi0 = merit(y, f, c)
-        slope = g @ d - rho * (np.abs(nlp.E @ y - nlp.e).sum() + np.maximum(c, 0.0).sum())
+        # predicted merit change: the model's objective change and the linearised violation the
+        # step leaves (the elastic QP need not remove all of it)
+        violation_now = np.abs(nlp.E @ y - nlp.e).sum() + np.maximum(c, 0.0).sum()
+        violation_model = np.abs(nlp.E @ (y + d) - nlp.e).sum() + np.maximum(c + J @ d, 0.0).sum()
+        slope = g @ d - rho * (violation_now - violation_model)
         alpha = 1.0
         while True:
             y_new = np.clip(y + alpha * d, nlp.lb, nlp.ub)
@@ -259,6 +265,7 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions, up
                 break
             alpha *= 0.5
         # trust region: grow after a full step, else shrink to the step that was accepted
+        radius_used = radius
         radius = min(2.0 * radius, options.max_radius) if alpha == 1.0 else max(alpha * np.abs(d).max(), 1e-8)
         grad_lag_old = g + J.T @ mu_qp
         y = y_new
@@ -275,7 +282,8 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions, up
         history.append(IterationRecord(f, violation))
         recent = [h.objective for h in history[-4:]]
         settled = len(recent) == 4 and max(recent) - min(recent) <= options.tol_objective * abs(recent[-1])
-        if violation <= options.tol_violation and (np.abs(alpha * d).max() <= options.tol_step or settled):
+        inside = np.abs(d).max() < 0.5 * radius_used  # a step the trust region did not cut: a real stop
+        if violation <= options.tol_violation and inside and (np.abs(alpha * d).max() <= options.tol_step or settled):
             return _finish(nlp, y, Status.OPTIMAL, it, history, switches, start_f, start_violation,
                            f"converged in {it} iterations (step {np.abs(alpha * d).max():.1e}, objective "
                            f"change {max(recent) - min(recent):.1e} over the last 3)")
