@@ -43,7 +43,7 @@ QUICK = Sweep(problems=("m16ib-xz",), solvers=("convex", "dp", "sqp-sparse", "sl
                      "slsqp": (10, 20)}, repeats=1, budget_s=30.0)
 DEFAULT = Sweep(problems=("m16ib-xz", "planar2-swing"), solvers=("convex", "dp", "sqp-sparse", "slsqp"),
                 sizes={"convex": (10, 20, 30, 50, 100, 200, 500, 1000), "dp": (10, 20, 30, 50, 100, 200, 500),
-                       "sqp-sparse": (10, 20, 30, 50, 100, 200), "slsqp": (10, 20, 30, 50)},
+                       "sqp-sparse": (10, 20, 30, 50, 100, 200), "slsqp": (10, 20, 30)},
                 repeats=3, budget_s=60.0)
 
 

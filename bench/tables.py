@@ -40,6 +40,10 @@ def table2(frame: pd.DataFrame, problem_name: str, K: int) -> str:
     for solver, runs in sub.groupby("solver", sort=False):
         med = runs.median(numeric_only=True)
         ok = bool(runs["feasible"].all())
+        if not runs["success"].all():
+            lines.append(f"| {solver} | " + " | ".join("—" for _ in joints)
+                         + f" | — | — | no: {runs.status.iloc[0]}, original kept |")
+            continue
         lines.append(f"| {solver} | " + " | ".join(_fmt(med[f'life_{j}_kh']) for j in joints)
                      + f" | {_fmt(med['worst_life_kh'])} | {100 * med['gain']:+.1f} % | {'yes' if ok else 'no'} |")
     if problem_name.startswith("m16ib"):

@@ -216,6 +216,7 @@ class LoopOptions:
     hessian_floor: float = 1e-6
     initial_radius: float = 1.0
     max_radius: float = 10.0
+    min_stop_radius: float = 1e-3
 
 
 def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions, update=None,
@@ -282,7 +283,18 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions, up
         history.append(IterationRecord(f, violation))
         recent = [h.objective for h in history[-4:]]
         settled = len(recent) == 4 and max(recent) - min(recent) <= options.tol_objective * abs(recent[-1])
-        inside = np.abs(d).max() < 0.5 * radius_used  # a step the trust region did not cut: a real stop
+        # a real stop: the QP step was not cut by the trust region, or the region has not
+        # collapsed; under a collapsed region (failed line searches shrink it to ~1e-8 at an
+        # optimum and at a stall alike) probe with a fresh QP at radius 1: a stationary point
+        # predicts no decrease there, a stall does, and then the region is reset
+        inside = np.abs(d).max() < 0.5 * radius_used or radius_used >= options.min_stop_radius
+        if violation <= options.tol_violation and settled and not inside:
+            probe = solve_qp(nlp, y, hessian(y, mu, worst), g, c, J, 1.0, penalty=max(10.0, 10.0 * rho))
+            if probe.step is not None:
+                predicted = -(g @ probe.step + 0.5 * probe.step @ (hessian(y, mu, worst) @ probe.step))
+                inside = predicted <= options.tol_objective * abs(f)
+                if not inside:
+                    radius = options.initial_radius
         if violation <= options.tol_violation and inside and (np.abs(alpha * d).max() <= options.tol_step or settled):
             return _finish(nlp, y, Status.OPTIMAL, it, history, switches, start_f, start_violation,
                            f"converged in {it} iterations (step {np.abs(alpha * d).max():.1e}, objective "

@@ -11,9 +11,9 @@ def planar():
     return load_problem("planar2-swing")
 
 
-@pytest.mark.xfail(strict=True, reason="the epigraph form stalls at 0.791 of the original damage on planar2 "
-                                        "K = 20 (the paper form reaches 0.767) since the QP became elastic: "
-                                        "its trust region collapses; open in issue 3")
+@pytest.mark.xfail(strict=True, reason="the epigraph form stops at a stationary point of its own NLP, "
+                                        "7.129 kh on planar2 K = 20, below the paper form's 7.352 kh (the "
+                                        "time-grid NLP is not convex); open in issue 3")
 def test_sqp_epigraph_form_agrees(planar):
     paper = evaluate(planar, solve(planar, "sqp-sparse", K=20).retiming).worst_life_kh
     epigraph = solve(planar, "sqp-sparse", K=20, form="epigraph")
