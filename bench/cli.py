@@ -7,7 +7,6 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from ..models.errors import PathlifeError
@@ -15,6 +14,7 @@ from ..problems import CATALOG, OBJECTIVES, evaluate, load_problem
 from ..solvers import DEFAULT_SOLVER, SOLVERS, minimum_cycle_time, solve
 from . import figures
 from .outputs import trace_frame, write_frame, write_json
+from .pareto import pareto_rows
 from .report import evaluation_table
 from .reports import write_reports
 from .runner import DEFAULT, QUICK, Sweep, run_sweep
@@ -109,25 +109,8 @@ def _cmd_solve(args) -> int:
 
 def _cmd_pareto(args) -> int:
     problem = load_problem(args.problem)
-    fastest = minimum_cycle_time(problem)
-    if fastest is None:
-        raise PathlifeError(f"{problem.name}: no timing of this path meets the limits")
-    if args.points < 2:
-        raise PathlifeError(f"--points must be at least 2, got {args.points}")
+    rows = pareto_rows(problem, args.solver, args.K, args.points, args.max_factor, _progress)
     original = evaluate(problem, problem.original_retiming())
-    rows = [dict(cycle_time_s=fastest.cycle_time_s, solver="toppra (time-optimal)", status="optimal",
-                 feasible=evaluate(problem.replace(cycle_time_s=fastest.cycle_time_s), fastest.retiming).feasible,
-                 worst_life_kh=evaluate(problem.replace(cycle_time_s=fastest.cycle_time_s),
-                                        fastest.retiming).worst_life_kh, solve_s=fastest.solve_s)]
-    times = np.linspace(fastest.cycle_time_s, args.max_factor * problem.original_cycle_time_s, args.points)[1:]
-    for k, cycle in enumerate(times, 1):
-        _progress(f"[{k}/{len(times)}] T = {cycle:.4f} s ...")
-        p = problem.replace(cycle_time_s=float(cycle))
-        solution = solve(p, args.solver, K=args.K)
-        ev = evaluate(p, solution.retiming)
-        ok = solution.success and ev.feasible
-        rows.append(dict(cycle_time_s=float(cycle), solver=args.solver, status=solution.status.value, feasible=ok,
-                         worst_life_kh=ev.worst_life_kh if ok else float("nan"), solve_s=solution.solve_s))
     frame = pd.DataFrame(rows)
     out = Path(args.out)
     write_frame(out / f"pareto_{problem.name}.csv", frame)

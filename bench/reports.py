@@ -5,13 +5,13 @@ from __future__ import annotations
 import datetime
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from ..problems import evaluate, load_problem
-from ..solvers import minimum_cycle_time, solve
+from ..solvers import solve
 from . import figures
 from .outputs import write_atomic, write_frame
+from .pareto import pareto_rows
 from .runner import Sweep, machine, size_options
 from .tables import knot_only_table, table2, table3
 
@@ -28,22 +28,6 @@ def _best(frame: pd.DataFrame, problem_name: str, K: int) -> str | None:
     if ok.empty:
         return None
     return str(ok.groupby("solver")["worst_life_kh"].median().idxmax())
-
-
-def _pareto_rows(problem_name: str, solver: str, K: int, points: int) -> list[dict]:
-    problem = load_problem(problem_name)
-    fastest = minimum_cycle_time(problem)
-    rows = [dict(cycle_time_s=fastest.cycle_time_s, solver="toppra", feasible=True,
-                 worst_life_kh=evaluate(problem.replace(cycle_time_s=fastest.cycle_time_s),
-                                        fastest.retiming).worst_life_kh)]
-    for cycle in np.linspace(fastest.cycle_time_s, 1.5 * problem.original_cycle_time_s, points)[1:]:
-        p = problem.replace(cycle_time_s=float(cycle))
-        sol = solve(p, solver, K=K, **size_options(solver, K))
-        ev = evaluate(p, sol.retiming)
-        ok = sol.success and ev.feasible
-        rows.append(dict(cycle_time_s=float(cycle), solver=solver, feasible=ok,
-                         worst_life_kh=ev.worst_life_kh if ok else float("nan")))
-    return rows
 
 
 def write_reports(frame: pd.DataFrame, sweep: Sweep, out: Path, label: str, pareto_points: int = 16) -> list[Path]:
@@ -68,7 +52,7 @@ def write_reports(frame: pd.DataFrame, sweep: Sweep, out: Path, label: str, pare
                     figures.torques_against_limits(problem, original, optimised, out / f"torques_{name}.png"),
                     figures.cpu_vs_k(frame, name, out / f"cpu_vs_K_{name}.png")]
         if pareto_points >= 2:
-            rows = _pareto_rows(name, "convex" if "convex" in sweep.solvers else best, K2, pareto_points)
+            rows = pareto_rows(problem, "convex" if "convex" in sweep.solvers else best, K2, pareto_points)
             written.append(write_frame(out / f"pareto_{name}.csv", pd.DataFrame(rows)))
             written.append(figures.pareto(rows, problem.original_cycle_time_s, original.worst_life_kh,
                                           out / f"pareto_{name}.png", f"{name}: worst-case life vs cycle time"))

@@ -28,7 +28,6 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..problems.problem import Problem
-from ..problems.retiming import Retiming
 from ..problems.time_grid import TimeGrid
 from .base import IterationRecord, RawResult, SolverOptionError, Status
 

@@ -195,7 +195,6 @@ class GriddedDP(Backend):
         """Highest sd at every node with a = 0: speed limits, cap, and drive torque (bisection in b,
         over the check points at that node from both adjacent intervals)."""
         grid, ch, robot = self.grid, self.checks, self.problem.robot
-        n_int = grid.n_nodes - 1
         node = ch.interval + (ch.theta >= 1.0)
         at_node = (ch.theta == 0.0) | (ch.theta == 1.0)
         b_hi = np.full(grid.n_nodes, self.problem.path_speed_max ** 2)
@@ -216,9 +215,7 @@ class GriddedDP(Backend):
             mid = 0.5 * (lo + hi)
             ok = feasible(mid)
             lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
-        b = np.where(top_ok, b_hi, lo)
-        assert n_int == grid.n_nodes - 1
-        return np.sqrt(b)
+        return np.sqrt(np.where(top_ok, b_hi, lo))
 
     def _tabulate(self, levels: np.ndarray):
         grid, robot = self.grid, self.problem.robot
@@ -244,7 +241,7 @@ class GriddedDP(Backend):
             passes += 1
             if path[0] < 0:
                 return None, np.inf, np.inf, passes, mu, weights
-            mu_lo, mu_hi = (mu, mu) if t > cycle_s else (mu, mu)
+            mu_lo = mu_hi = mu
             while t > cycle_s:
                 mu_lo, mu_hi = mu_hi, mu_hi * 4.0
                 if mu_hi > 1e12:

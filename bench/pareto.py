@@ -1,0 +1,36 @@
+"""The life vs cycle-time sweep: T_min (toppra) to max_factor x the original cycle time."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..models.errors import PathlifeError
+from ..problems import evaluate
+from ..problems.problem import Problem
+from ..solvers import minimum_cycle_time, solve
+from .runner import size_options
+
+
+def pareto_rows(problem: Problem, solver: str, K: int, points: int, max_factor: float = 1.5,
+                progress=None) -> list[dict]:
+    """One row per cycle time: the time-optimal timing at T_min, then `solver` at points - 1
+    cycle times up to max_factor x the original; lives from the 1 kHz evaluator."""
+    if points < 2:
+        raise PathlifeError(f"a Pareto sweep needs at least 2 points, got {points}")
+    fastest = minimum_cycle_time(problem)
+    if fastest is None:
+        raise PathlifeError(f"{problem.name}: no timing of this path meets the limits")
+    at_t_min = evaluate(problem.replace(cycle_time_s=fastest.cycle_time_s), fastest.retiming)
+    rows = [dict(cycle_time_s=fastest.cycle_time_s, solver="toppra (time-optimal)", status="optimal",
+                 feasible=at_t_min.feasible, worst_life_kh=at_t_min.worst_life_kh, solve_s=fastest.solve_s)]
+    times = np.linspace(fastest.cycle_time_s, max_factor * problem.original_cycle_time_s, points)[1:]
+    for k, cycle in enumerate(times, 1):
+        if progress:
+            progress(f"[{k}/{len(times)}] T = {cycle:.4f} s ...")
+        p = problem.replace(cycle_time_s=float(cycle))
+        solution = solve(p, solver, K=K, **size_options(solver, K))
+        ev = evaluate(p, solution.retiming)
+        ok = solution.success and ev.feasible
+        rows.append(dict(cycle_time_s=float(cycle), solver=solver, status=solution.status.value, feasible=ok,
+                         worst_life_kh=ev.worst_life_kh if ok else float("nan"), solve_s=solution.solve_s))
+    return rows
