@@ -22,8 +22,8 @@ SETTINGS = {
     ("slsqp", "m16ib-xz"): (20, 0.01, {}),
 }
 KNOWN_SHORTFALLS = {
-    ("sqp-sparse", "m16ib-xz"): "on m16ib-xz it converges at K = 10 only (37.83 kh); K = 20 runs out of "
-                                "refinement rounds, K = 50 and 100 end in a Clarabel QP failure (issue 3)",
+    ("sqp-sparse", "m16ib-xz"): "does not converge on m16ib-xz yet: MAX_ITER (iteration limit or refinement "
+                                "rounds) at K = 10 ... 30, a Clarabel QP failure at K = 50 ... 200 (issue 3)",
     ("slsqp", "m16ib-xz"): "39.54 kh at K = 20, 4.3 % below the optimum: the coarse time grid (K > 30 is too slow)",
 }
 
