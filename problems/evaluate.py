@@ -71,9 +71,6 @@ class Evaluation:
     def feasible(self) -> bool:
         return not self.violations
 
-    def objective_life_kh(self, objective: str) -> float:
-        return self.worst_life_kh if objective == "worst" else self.sum_life_kh
-
     def to_dict(self) -> dict:
         """JSON-ready: the keys of `pathlife evaluate --json` (inf lives become None)."""
         out = {k: v for k, v in asdict(self).items() if k != "trace"}

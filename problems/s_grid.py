@@ -5,10 +5,9 @@ i the path acceleration sdd = a_i = (b_{i+1} - b_i) / (2 ds) is constant, which 
 linear in s on the interval (exact) and the interval time 2 ds / (sd_i + sd_{i+1}).
 Every interval is judged at P = interior + 2 points s_i + theta_p ds, theta_p = p / (P - 1)
 (start, `interior` points inside, end), with b_p = (1 - theta_p) b_i + theta_p b_{i+1}, so
-each torque is affine in (b_i, b_{i+1}):
-    tau[i, p] = A[i, p] b_i + B[i, p] b_{i+1} + G[i, p]      (+ friction for tau_drv)
-with A = -m / (2 ds) + (1 - theta_p) c, B = m / (2 ds) + theta_p c (projected coefficients at p);
-equivalently tau = m a_i + c b_p + g, the form a solver that keeps a as a variable uses.
+each torque is affine in (a_i, b_i, b_{i+1}) and so in (b_i, b_{i+1}):
+    tau[i, p] = m(s_p) a_i + c(s_p) b_p + g(s_p)      (+ friction for tau_drv)
+with the projected coefficients at the point (check_points gathers them for the limits).
 Limits hold at all P points of every interval (both ends of an interval use its own a, so
 both sides of the jump in sdd at a node are covered).
 Friction in tau_drv: Coulomb fc * sigma with sigma the sign of f' (for a limit, the extreme
@@ -94,25 +93,9 @@ class SGrid:
         shape = points.shape + (problem.robot.n_joints,)
         self.m_out, self.c_out = coeff.m_out.reshape(shape), coeff.c_out.reshape(shape)
         self.m_drv, self.c_drv = coeff.m_drv.reshape(shape), coeff.c_drv.reshape(shape)
-        w1 = self.theta[None, :, None]
-        w0 = 1.0 - w1
-        half_inv_ds = 0.5 / self.ds
-        self.out_A = -self.m_out * half_inv_ds + w0 * self.c_out
-        self.out_B = self.m_out * half_inv_ds + w1 * self.c_out
-        self.drv_A = -self.m_drv * half_inv_ds + w0 * self.c_drv
-        self.drv_B = self.m_drv * half_inv_ds + w1 * self.c_drv
         self.G = coeff.g.reshape(shape)
         self.dq_ds = coeff.dq_ds.reshape(shape)
-        sign = np.sign(self.dq_ds)
-        fc = problem.robot.coulomb_friction_nm
-        self.coulomb_hi = fc * sign.max(axis=1)   # (N-1, n): Coulomb term bounding tau_drv above
-        self.coulomb_lo = fc * sign.min(axis=1)   # ... and below
         self.viscous = problem.robot.viscous_friction_nm_s_per_rad * self.dq_ds  # times sqrt(b_p)
-        # b bounds at every point from the speed limits |f'(s_p)| sqrt(b_p) <= speed_max, and the cap
-        speed = problem.robot.speed_max_rad_s
-        with np.errstate(divide="ignore"):
-            b_speed = np.min((speed / np.abs(self.dq_ds)) ** 2, axis=2)  # (N-1, P), inf where f' = 0
-        self.b_max_points = np.minimum(b_speed, problem.path_speed_max ** 2)  # (N-1, P)
 
     # --- check points -------------------------------------------------------------------
     def check_points(self, interval: np.ndarray, theta: np.ndarray) -> CheckPoints:
@@ -172,13 +155,8 @@ class SGrid:
 
     def tau_out(self, b: np.ndarray) -> np.ndarray:
         """Reducer output torque at the interval points, (N-1, P, n) [N m]."""
-        return self.out_A * b[:-1, None, None] + self.out_B * b[1:, None, None] + self.G
-
-    def tau_drv_bounds(self, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(highest, lowest) drive torque at the interval points over the Coulomb signs [N m]."""
-        base = (self.drv_A * b[:-1, None, None] + self.drv_B * b[1:, None, None] + self.G
-                + self.viscous * np.sqrt(np.maximum(self.b_points(b), 0.0))[:, :, None])
-        return base + self.coulomb_hi[:, None, :], base + self.coulomb_lo[:, None, :]
+        a = (b[1:] - b[:-1]) / (2.0 * self.ds)
+        return self.m_out * a[:, None, None] + self.c_out * self.b_points(b)[:, :, None] + self.G
 
     def damage(self, b: np.ndarray) -> np.ndarray:
         """Per-joint damage of one cycle (composite Simpson on the points) [s/h], (n_life,)."""

@@ -1,4 +1,4 @@
-"""One SQP loop on the time-grid NLP, shared by sqp_sparse (the paper's method) and sqp_dense.
+"""One SQP loop on the time-grid NLP, for sqp_sparse (the paper's method) and any later variant.
 
 NLP (problems/time_grid.py, scaled variables x; bounds 0 <= S <= 1, 0 <= V <= kappa):
     form "paper":    minimise D_i(x) / d_ref, i = argmax_i D_i at the current iterate (eq. 12)
@@ -12,8 +12,8 @@ with Clarabel straight from scipy.sparse matrices (no cvxpy: it would re-canonic
 iteration) inside a trust region |d|_inf <= radius (grown after a full step, shrunk to the
 accepted step otherwise: the path's rest ends leave directions the objective barely sees, in
 which unbounded QP steps were hundreds of times too long), then a backtracking line search on the l1 merit f + rho (|E x - e|_1 + sum max(c, 0))
-with rho >= 2 max |multiplier|. H comes from the back-end: the paper's K blocks of 4 x 4
-Hessians of the one-step Lagrangians made positive definite (sparse), or a dense BFGS matrix.
+with rho >= 2 max |multiplier|. H comes from the back-end: for sqp_sparse the paper's K
+blocks of 4 x 4 Hessians of the one-step Lagrangians made positive definite.
 Converged when the constraint violation is below tolerance and either the step or the
 objective's change over the last three iterations is (OPTIMAL); at the
 iteration limit MAX_ITER; a QP the solver cannot solve is ERROR or INFEASIBLE.
@@ -136,7 +136,8 @@ class TimeGridNLP:
         blocks += grid.step_blocks(np.einsum("p,j,pjab->pab", w, joint_weight, h_density), quadrature=True)
         return blocks
 
-    def violation(self, y, c=None) -> float:  # noqa: D102
+    def violation(self, y, c=None) -> float:
+        """Largest breach of the dynamics or of an inequality at y (0 when feasible)."""
         c = self.inequalities(y)[0] if c is None else c
         return float(max(np.abs(self.E @ y - self.e).max(), max(0.0, c.max()), 0.0))
 
@@ -218,12 +219,10 @@ class LoopOptions:
     min_stop_radius: float = 1e-3
 
 
-def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions, update=None,
+def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
              reference: tuple[float, float] | None = None) -> RawResult:
-    """The shared SQP iteration. hessian(y, mu, worst) -> H (sparse or dense); update(s, q) is
-    called after each accepted step with the step s and the change q of the Lagrangian gradient
-    (for quasi-Newton back-ends). reference = (worst damage, violation) the result must not be
-    worse than (default: those of y0)."""
+    """The shared SQP iteration. hessian(y, mu, worst) -> H (sparse or dense). reference =
+    (worst damage, violation) the result must not be worse than (default: those of y0)."""
     y = y0.copy()
     damages = nlp.damages(y)
     f, g, worst = nlp.objective(y, damages)
@@ -267,14 +266,11 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions, up
         # trust region: grow after a full step, else shrink to the step that was accepted
         radius_used = radius
         radius = min(2.0 * radius, options.max_radius) if alpha == 1.0 else max(alpha * np.abs(d).max(), 1e-8)
-        grad_lag_old = g + J.T @ mu_qp
         y = y_new
         damages = dmg_new
         f, g, worst = nlp.objective(y, damages)
         c, J = c_new, J_new
         mu = mu + alpha * (mu_qp - mu)
-        if update is not None:
-            update(alpha * d, (g + J.T @ mu_qp) - grad_lag_old)
         if worst != last_worst:
             switches += 1
             last_worst = worst
@@ -288,9 +284,10 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions, up
         # predicts no decrease there, a stall does, and then the region is reset
         inside = np.abs(d).max() < 0.5 * radius_used or radius_used >= options.min_stop_radius
         if violation <= options.tol_violation and settled and not inside:
-            probe = solve_qp(nlp, y, hessian(y, mu, worst), g, c, J, 1.0, penalty=max(10.0, 10.0 * rho))
+            H_here = hessian(y, mu, worst)
+            probe = solve_qp(nlp, y, H_here, g, c, J, 1.0, penalty=max(10.0, 10.0 * rho))
             if probe.step is not None:
-                predicted = -(g @ probe.step + 0.5 * probe.step @ (hessian(y, mu, worst) @ probe.step))
+                predicted = -(g @ probe.step + 0.5 * probe.step @ (H_here @ probe.step))
                 inside = predicted <= options.tol_objective * abs(f)
                 if not inside:
                     radius = options.initial_radius
@@ -303,10 +300,11 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions, up
 
 
 def _finish(nlp, y, status, it, history, switches, start_f, start_violation, message) -> RawResult:
-    worst = float(nlp.damages(y)[0].max())
+    damage = nlp.damages(y)[0]
+    worst = float(damage.max())
     violation = nlp.violation(y)
     extras = {"x": y[:nlp.n_x], "worst_joint_switches": switches, "max_violation": violation,
-              "grid_damage": nlp.damages(y)[0] * nlp.d_ref}
+              "grid_damage": damage * nlp.d_ref}
     if status is Status.OPTIMAL and (violation > max(1e-6, start_violation) or worst > start_f * (1 + 1e-9)):
         return RawResult(Status.ERROR, None, nit=it, history=tuple(history), extras=extras,
                          message=message + f"; but the result is worse or less feasible than the start "
