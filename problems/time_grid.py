@@ -111,19 +111,24 @@ class TimeGrid:
         e[-1] = 1.0
         return E, e
 
-    def path_rows(self) -> tuple[np.ndarray, np.ndarray]:
+    def path_rows(self) -> tuple[sp.csr_matrix, np.ndarray]:
         """Linear rows G x <= h keeping every point on the path and moving forwards:
-        S_p <= 1, -S_p <= 0, -V_p <= 0 (the knots alone would let the cubic overshoot s = 1,
-        where the path and its dynamics are not defined, or run backwards between knots)."""
-        n_p = self.step.size
-        rows = np.zeros((3, n_p, self.n_x))
-        for c4 in range(4):
-            cols = 4 * self.step + c4
-            rows[0, np.arange(n_p), cols] = self.maps[:, 0, c4]
-            rows[1, np.arange(n_p), cols] = -self.maps[:, 0, c4]
-            rows[2, np.arange(n_p), cols] = -self.maps[:, 1, c4]
-        h = np.concatenate([np.ones(n_p), np.zeros(2 * n_p)])
-        return rows.reshape(3 * n_p, self.n_x), h
+        S_p <= 1, -S_p <= 0, -V_p <= 0 at every point (the knots alone would let the cubic overshoot
+        s = 1, where the path and its dynamics are not defined), and -(V_k + A_k dt / 2) <= 0 for
+        every step: with V_k >= 0 and V_{k+1} >= 0 these are the Bernstein coefficients of the
+        step's quadratic sd(tau), so sd >= 0 holds on the whole step, not only at its points
+        (a dip below zero between points was found again after each point added near a rest end)."""
+        n_p, K = self.step.size, self.K
+        cols = (4 * self.step[:, None] + np.arange(4)).ravel()
+        point = np.repeat(np.arange(n_p), 4)
+        S_row, V_row = self.maps[:, 0, :].ravel(), self.maps[:, 1, :].ravel()
+        steps = np.arange(K)
+        rows = np.concatenate([point, n_p + point, 2 * n_p + point, 3 * n_p + steps, 3 * n_p + steps])
+        columns = np.concatenate([cols, cols, cols, 4 * steps + 1, 4 * steps + 2])
+        values = np.concatenate([S_row, -S_row, -V_row, np.full(K, -1.0), np.full(K, -self.dt / 2)])
+        G = sp.csr_matrix((values, (rows, columns)), shape=(3 * n_p + K, self.n_x))
+        h = np.concatenate([np.ones(n_p), np.zeros(2 * n_p + K)])
+        return G, h
 
     # --- values at points ------------------------------------------------------------------
     def _states(self, x: np.ndarray, step: np.ndarray, maps: np.ndarray) -> np.ndarray:
@@ -142,26 +147,33 @@ class TimeGrid:
     def worst_violations(self, x: np.ndarray, tolerance: float = VERIFY_TOLERANCE):
         """Dense check of the drive-torque and speed limits inside every step, at points
         VERIFY_RATE_HZ apart in the original timing (at least 16 a step), and of sd >= 0.
-        Returns (steps, taus, max_ratio): each step whose worst ratio exceeds 1 + tolerance with
-        the tau of its worst point, each step where sd < -S_TOLERANCE (the evaluator's) with the
-        tau of its lowest sd, and the
-        largest limit ratio seen."""
+        Returns (steps, taus, max_ratio): for every gap between two neighbouring transcription
+        points in which a limit ratio exceeds 1 + tolerance, the (step, tau) of its worst dense
+        point (one point a step was too few: the optimum moved the breach to the next gap, round
+        after round); for every step where sd < -S_TOLERANCE (the evaluator's), the tau of its
+        lowest sd; and the largest limit ratio seen."""
         per_step = max(16, int(np.ceil(self.dt * self.T0 * VERIFY_RATE_HZ)) + 1)
         frac = np.linspace(0.0, 1.0, per_step)
         step = np.repeat(np.arange(self.K), per_step)
         tau = np.tile(frac * self.dt, self.K)
-        pv = self._values(x, step, self._linear_maps(tau))
+        maps = self._linear_maps(tau)
+        pv = self._values(x, step, maps)
         robot = self.problem.robot
         ratio = np.maximum.reduce([pv.tau_up / robot.torque_max_nm, -pv.tau_lo / robot.torque_max_nm,
-                                   pv.speed / robot.speed_max_rad_s]).max(axis=1).reshape(self.K, per_step)
-        worst = ratio.argmax(axis=1)
-        bad = np.flatnonzero(ratio[np.arange(self.K), worst] > 1.0 + tolerance)
+                                   pv.speed / robot.speed_max_rad_s]).max(axis=1)
+        # the gap of every dense point: keys step + tau / dt, searched among the points' keys
+        shrink = 1.0 - 1e-9
+        keys = np.sort(self.step + self.tau / self.dt * shrink)
+        gap = np.searchsorted(keys, step + frac[np.tile(np.arange(per_step), self.K)] * shrink, side="right")
+        bad = np.flatnonzero(ratio > 1.0 + tolerance)
+        order = bad[np.lexsort((-ratio[bad], gap[bad]))]          # by gap, worst first
+        worst = order[np.r_[True, gap[order][1:] != gap[order][:-1]]] if order.size else order
         # the cubic's sd is quadratic inside a step: it may dip below zero between points
-        speed = self._states(x, step, self._linear_maps(tau))[:, 1].reshape(self.K, per_step)
+        speed = self._states(x, step, maps)[:, 1].reshape(self.K, per_step)
         slowest = speed.argmin(axis=1)
-        backwards = np.setdiff1d(np.flatnonzero(speed[np.arange(self.K), slowest] < -S_TOLERANCE * self.T0), bad)
-        steps = np.concatenate([bad, backwards])
-        taus = np.concatenate([frac[worst[bad]], frac[slowest[backwards]]]) * self.dt
+        backwards = np.flatnonzero(speed[np.arange(self.K), slowest] < -S_TOLERANCE * self.T0)
+        steps = np.concatenate([step[worst], backwards])
+        taus = np.concatenate([tau[worst], frac[slowest[backwards]] * self.dt])
         return steps, taus, float(ratio.max())
 
     def _values(self, x: np.ndarray, step: np.ndarray, maps: np.ndarray) -> PointValues:
@@ -176,11 +188,7 @@ class TimeGrid:
         # drive torque and its gradient in physical (s, sd, sdd)
         base = c.m_drv * sdd[:, None] + c.c_drv * sd[:, None] ** 2 + c.g + c.viscous_nm_s * sd[:, None]
         sign = np.sign(c.dq_ds)
-        per_step_hi = np.full((self.K, robot.n_joints), -1.0)
-        per_step_lo = np.full((self.K, robot.n_joints), 1.0)
-        np.maximum.at(per_step_hi, step, sign)
-        np.minimum.at(per_step_lo, step, sign)
-        fc = robot.coulomb_friction_nm
+        coulomb_up, coulomb_lo = self.coulomb_nm(sign, step)
         d_ds = ((dm + Ir * d2) * sdd[:, None] + (dc + Ir * d3) * sd[:, None] ** 2 + dg + fv * d2 * sd[:, None])
         d_dsd = 2.0 * c.c_drv * sd[:, None] + c.viscous_nm_s
         d_dsdd = c.m_drv
@@ -202,8 +210,23 @@ class TimeGrid:
         ddensity = (a1 * sd[:, None] / lam)[..., None] * dpow[..., None] * dout
         ddensity[..., 0] += (np.sign(c.dq_ds[:, joints]) * d2[:, joints] * sd[:, None] * powc / lam)
         ddensity[..., 1] += a1 * powc / lam / T0
-        return PointValues(base + fc * per_step_hi[step], base + fc * per_step_lo[step], dtau, speed, dspeed,
-                           density, ddensity)
+        return PointValues(base + coulomb_up, base + coulomb_lo, dtau, speed, dspeed, density, ddensity)
+
+    def coulomb_nm(self, sign: np.ndarray, step: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The Coulomb friction for the upper and the lower torque limit at every point, given
+        sign(f'(S)) at the points (n_points, n): fc times the largest (upper) and the smallest
+        (lower) sign among the points of the point's step, since the joint may reverse inside
+        it. Piecewise constant in x: it carries no gradient."""
+        per_step_hi = np.full((self.K, sign.shape[1]), -1.0)
+        per_step_lo = np.full((self.K, sign.shape[1]), 1.0)
+        np.maximum.at(per_step_hi, step, sign)
+        np.minimum.at(per_step_lo, step, sign)
+        fc = self.problem.robot.coulomb_friction_nm
+        return fc * per_step_hi[step], fc * per_step_lo[step]
+
+    def point_states(self, x: np.ndarray) -> np.ndarray:
+        """(S, V, A) at every point, (n_points, 3)."""
+        return self._states(x, self.step, self.maps)
 
     def point_hessians(self, x: np.ndarray, quadrature: bool = False):
         """Second derivatives w.r.t. each point's scaled (S, V, A): drive torque and speed per

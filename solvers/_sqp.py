@@ -61,7 +61,7 @@ class TimeGridNLP:
     def refresh(self) -> None:
         """Rebuild what depends on the grid's points (after TimeGrid.add_points)."""
         G, h = self.grid.path_rows()
-        self.G, self.h = sp.csr_matrix(G), h
+        self.G, self.h = G, h
 
     def start(self, x: np.ndarray | None = None) -> np.ndarray:
         """The start in y: the original timing, or x projected onto the dynamics E x = e
@@ -316,9 +316,16 @@ def _finish(nlp, y, status, it, history, switches, start_f, start_violation, mes
                      message=message + f"; the worst joint changed {switches} time(s)", extras=extras)
 
 
-def verified(nlp: TimeGridNLP, y0: np.ndarray, run, rounds: int) -> RawResult:
-    """run(y, reference) until its result passes the dense check of every step; a step that breaks a limit
-    between points gets its worst point added and the solve continues from the last iterate."""
+def add_time_points(nlp: TimeGridNLP, x: np.ndarray, steps: np.ndarray, taus: np.ndarray) -> None:
+    """The default refinement: impose the limits also at (step, tau)."""
+    nlp.grid.add_points(steps, taus)
+    nlp.refresh()
+
+
+def verified(nlp: TimeGridNLP, y0: np.ndarray, run, rounds: int, add_points=add_time_points) -> RawResult:
+    """run(y, reference) until its result passes the dense check of every step; the worst point of
+    every gap that breaks a limit is handed to add_points(nlp, x, steps, taus) and the solve continues
+    from the last iterate."""
     y, total_it, added = y0, 0, 0
     reference = (float(nlp.damages(y0)[0].max()), nlp.violation(y0))
     for round_ in range(rounds + 1):
@@ -334,8 +341,7 @@ def verified(nlp: TimeGridNLP, y0: np.ndarray, run, rounds: int) -> RawResult:
                              message=raw.message + f"; {round_} refinement round(s), {added} points added, "
                                                    f"worst dense limit ratio {worst_ratio:.5f}",
                              extras={**raw.extras, "refine_rounds": round_, "dense_limit_ratio": worst_ratio})
-        nlp.grid.add_points(bad, taus)
-        nlp.refresh()
+        add_points(nlp, x, bad, taus)
         added += bad.size
         y = np.concatenate([x, y0[nlp.n_x:]]) if nlp.n > nlp.n_x else x
         if nlp.n > nlp.n_x:

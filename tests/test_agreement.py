@@ -20,6 +20,9 @@ SETTINGS = {
     ("slsqp", "planar2-swing"): (20, 0.005, {}),
     ("sqp-sparse", "m16ib-xz"): (50, 0.01, {}),
     ("slsqp", "m16ib-xz"): (20, 0.01, {}),
+    # IPOPT: measured 0.2 % (planar2, K = 20) and 0.65 % (m16ib, K = 50)
+    ("ipopt", "planar2-swing"): (20, 0.005, {}),
+    ("ipopt", "m16ib-xz"): (50, 0.01, {}),
 }
 KNOWN_SHORTFALLS = {
     ("sqp-sparse", "m16ib-xz"): "does not converge on m16ib-xz yet: MAX_ITER (iteration limit or refinement "

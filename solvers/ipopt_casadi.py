@@ -1,0 +1,304 @@
+"""The outside peer: the time-grid NLP written in CasADi, exact Hessians, solved by IPOPT.
+
+The same NLP as the SQP back-ends (solvers/_sqp.py, epigraph form, which an interior-point
+method needs since max_i D_i is not smooth): the same scaled variables y = (x, t), the same
+points (knots, `interior` points per step, points added by the dense check), the same
+quadrature, bounds and linear rows, taken from one TimeGridNLP:
+    minimise t
+    s.t. E x = e;  D_i(x) / d_ref <= t;  path rows G x <= h;
+         -1 <= tau_drv / tau_max <= 1 and +-f'(S) sd / speed_max <= 1 at every point.
+The speed limit |f'| sd <= max is written as its two smooth halves. The path-dependent
+coefficients m(s), c(s), g(s), f'(s), f''(s) enter through one CasADi B-spline interpolant
+(cubic, on the projected dynamics' 16001 nodes), so CasADi's AD gives exact first and second
+derivatives; the per-point functions are mapped over the points (Function.map) and expanded
+to SX. The Coulomb term is piecewise constant in x (TimeGrid.coulomb_nm): it is a parameter,
+fixed at the start of a solve and re-solved (warm) until the signs at the solution agree.
+
+Refinement differs from the SQP's in one respect, and why: a breach the dense check finds
+becomes a point pinned in s, not in time. The M-16iB path's torque has kinks in s (where the
+original S-curve's jerk jumps and at the blend ends); a point fixed in time lets the next
+solve slide the kink into another gap, and it did, round after round (m16ib-xz K = 20: the
+worst ratio 1.027, 1.022, 1.025, 1.051, 1.018, ... over 8 rounds). A pinned point j has its
+own variable theta_j in [0, dt] inside its step k_j with S_k(theta_j) = s_j, and the limits
+at (s_j, V_k(theta_j), A_k(theta_j)); k_j follows the solution (re-solved when it moves).
+
+Settings (chosen by measurement on m16ib-xz and planar2, K = 20 ... 1000; see the README):
+MUMPS (the linear solver that ships with CasADi's IPOPT), exact Hessian, tol 1e-8 with
+acceptable_tol 1e-6, mu_strategy "adaptive", no output. The start is the original timing.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+
+from ..problems.problem import Problem
+from ..problems.retiming import Retiming
+from ._sqp import TimeGridNLP, add_time_points, verified
+from .base import Backend, RawResult, SolverOptionError, Status
+
+_IPOPT_STATUS = {
+    "Solve_Succeeded": Status.OPTIMAL,
+    "Solved_To_Acceptable_Level": Status.OPTIMAL_INACCURATE,
+    "Maximum_Iterations_Exceeded": Status.MAX_ITER,
+    "Maximum_CpuTime_Exceeded": Status.MAX_ITER,
+    "Maximum_WallTime_Exceeded": Status.MAX_ITER,
+    "Infeasible_Problem_Detected": Status.INFEASIBLE,
+}
+
+#: At most this many solves with updated Coulomb signs (each warm-started from the last).
+COULOMB_ROUNDS = 4
+
+#: The barrier parameter a warm re-solve starts from.
+WARM_MU_INIT = 1e-2
+
+
+def _dm(matrix: sp.spmatrix) -> ca.DM:
+    """A scipy.sparse matrix as a sparse CasADi DM."""
+    m = sp.csc_matrix(matrix)
+    return ca.DM(ca.Sparsity(m.shape[0], m.shape[1], m.indptr.tolist(), m.indices.tolist()), m.data.tolist())
+
+
+class IpoptCasadi(Backend):
+    name = "ipopt"
+    description = "CasADi + IPOPT on the time-grid NLP (epigraph form, exact Hessians, MUMPS)"
+    transcription = "time grid"
+    default_options = {"interior": 3, "maxiter": 3000, "tol": 1e-8, "acceptable_tol": 1e-6,
+                       "mu_strategy": "monotone", "feasibility_tol": 1e-6, "refine_rounds": 8, "ipopt": {}, "expand": False}
+
+    @classmethod
+    def availability(cls) -> tuple[bool, str]:
+        if not ca.has_nlpsol("ipopt"):
+            return False, "this CasADi build has no IPOPT plugin"
+        return True, ""
+
+    def __init__(self, problem: Problem, K: int, **options):
+        super().__init__(problem, K, **options)
+        if not isinstance(self.options["ipopt"], dict):
+            raise SolverOptionError(f"option 'ipopt' must be a dict of IPOPT options, got {self.options['ipopt']!r}")
+        self.nlp = TimeGridNLP(problem, K, self.options["interior"], "epigraph")
+        self._coefficients = self._interpolant()
+        self._pinned_s = np.empty(0)
+        self._last = None
+        self._build(np.empty(0, dtype=int))
+        self._solver(warm=False)
+
+    # --- the model -------------------------------------------------------------------------
+    def _interpolant(self) -> ca.Function:
+        """s -> (m, c, g, f', f'') stacked, (5 n,), a cubic B-spline through the projected
+        dynamics' nodes."""
+        dynamics, path = self.problem.dynamics, self.problem.path
+        s = dynamics.s_nodes
+        c = dynamics.at(s)
+        values = np.hstack([c.m_out, c.c_out, c.g, path.dq_ds(s), path.d2q_ds2(s)])  # (n_nodes, 5 n)
+        return ca.interpolant("coefficients", "bspline", [s], values.ravel(order="C"))
+
+    def _point_functions(self) -> tuple[ca.Function, ca.Function]:
+        """The limit rows at one point, (S, V, A, Coulomb up, Coulomb down) -> (4 n,), and the
+        damage density per life joint at one point, (S, V, A) -> (L,) [1/h]."""
+        problem, robot = self.problem, self.problem.robot
+        n, T0 = robot.n_joints, self.nlp.grid.T0
+        S, V, A = ca.SX.sym("S"), ca.SX.sym("V"), ca.SX.sym("A")
+        coulomb_up, coulomb_lo = ca.SX.sym("cu", n), ca.SX.sym("cl", n)
+        coef = self._coefficients(S)
+        m, c, g, f1, f2 = (coef[k * n:(k + 1) * n] for k in range(5))
+        sd, sdd = V / T0, A / T0 ** 2
+        Ir, fv = ca.DM(robot.reflected_inertia_kgm2), ca.DM(robot.viscous_friction_nm_s_per_rad)
+        base = (m + Ir * f1) * sdd + (c + Ir * f2) * sd ** 2 + g + fv * f1 * sd
+        tau_max, speed_max = ca.DM(robot.torque_max_nm), ca.DM(robot.speed_max_rad_s)
+        limits = ca.vertcat((base + coulomb_up) / tau_max - 1.0, -(base + coulomb_lo) / tau_max - 1.0,
+                            f1 * sd / speed_max - 1.0, -f1 * sd / speed_max - 1.0)
+        joints = list(problem.life_joints)
+        density = ca.vertcat(*[
+            ca.fabs(f1[j]) * sd * ca.fabs(m[j] * sdd + c[j] * sd ** 2 + g[j]) ** robot.reducers[j].life_exponent
+            / robot.reducers[j].life_lambda for j in joints])
+        return (ca.Function("limits", [S, V, A, coulomb_up, coulomb_lo], [limits]),
+                ca.Function("density", [S, V, A], [density]))
+
+    def _state_map(self, step: np.ndarray, maps: np.ndarray) -> ca.DM:
+        """(3 n_points, n_x) sparse: the points' (S, V, A), point-major, from x."""
+        n_p = step.size
+        rows = np.repeat(np.arange(3 * n_p), 4)
+        cols = (4 * np.repeat(step, 3)[:, None] + np.arange(4)).ravel()
+        return _dm(sp.csr_matrix((maps.ravel(), (rows, cols)), shape=(3 * n_p, self.nlp.n_x)))
+
+    def _build(self, pin_step: np.ndarray) -> None:
+        """The CasADi NLP and its IPOPT solver for the grid's current points, in
+        z = (x, t, C, theta): C (L x (K + 1)) is the damage accumulated up to each knot, scaled
+        by d_ref, the standard quadrature-state lifting (C_0 = 0, C_{k+1} = C_k + the step's
+        quadrature, C_K <= t). Without it every D_i is a dense Jacobian row, and CasADi's
+        colouring needed n_x directional derivatives per Jacobian (measured: 95 ms a call, 9 s
+        to build, at K = 100 on m16ib-xz). theta: the pinned points' offsets in their steps
+        pin_step (constants: as a parameter, the step selection made every pinned row dense).
+        The x and t parts are the shared NLP's. Parameters: the Coulomb terms."""
+        nlp, grid = self.nlp, self.nlp.grid
+        n, n_p, L, K = self.problem.robot.n_joints, grid.step.size, len(self.problem.life_joints), grid.K
+        n_pin = self._pinned_s.size
+        limits_fn, density_fn = self._point_functions()
+        z = ca.MX.sym("z", nlp.n + L * (K + 1) + n_pin)
+        x, t = z[:nlp.n_x], z[nlp.n_x]
+        accumulated = ca.reshape(z[nlp.n:nlp.n + L * (K + 1)], L, K + 1)
+        theta = z[nlp.n + L * (K + 1):].T
+        n_all = n_p + n_pin
+        coulomb = ca.MX.sym("coulomb", 2 * n * n_all)
+        states = ca.reshape(ca.mtimes(self._state_map(grid.step, grid.maps), x), 3, n_p)
+        rows = ca.reshape(x[:4 * K], 4, K)[:, pin_step.tolist()]   # (4, n_pin): (S, V, A, U) of the steps
+        dt = grid.dt
+        pin_S = rows[0, :] + rows[1, :] * theta + rows[2, :] * theta ** 2 / 2 + rows[3, :] * theta ** 3 / (6 * dt)
+        pin_V = rows[1, :] + rows[2, :] * theta + rows[3, :] * theta ** 2 / (2 * dt)
+        pin_A = rows[2, :] + rows[3, :] * theta / dt
+        S_all = ca.horzcat(states[0, :], ca.DM(self._pinned_s).T)
+        V_all, A_all = ca.horzcat(states[1, :], pin_V), ca.horzcat(states[2, :], pin_A)
+        limits = limits_fn.map(n_all)(S_all, V_all, A_all, ca.reshape(coulomb[:n * n_all], n, n_all),
+                                      ca.reshape(coulomb[n * n_all:], n, n_all))
+        n_q = grid.q_step.size
+        q_states = ca.reshape(ca.mtimes(self._state_map(grid.q_step, grid.q_maps), x), 3, n_q)
+        density = density_fn.map(n_q)(q_states[0, :], q_states[1, :], q_states[2, :])  # (L, n_q)
+        self._step_weights = sp.csr_matrix((grid.q_weight * grid.T0 / nlp.d_ref, (np.arange(n_q), grid.q_step)),
+                                           shape=(n_q, K))
+        step_damage = ca.mtimes(density, _dm(self._step_weights))                              # (L, K)
+        g = ca.vertcat(ca.mtimes(_dm(nlp.E_x), x) - ca.DM(nlp.e),
+                       ca.vec(accumulated[:, 1:] - accumulated[:, :-1] - step_damage),
+                       (pin_S - ca.DM(self._pinned_s).T).T,
+                       accumulated[:, K] - t, ca.mtimes(_dm(nlp.G), x) - ca.DM(nlp.h), ca.vec(limits))
+        n_eq = nlp.E_x.shape[0] + L * K + n_pin
+        self._lbg = np.concatenate([np.zeros(n_eq), np.full(L + nlp.G.shape[0] + 4 * n * n_all, -np.inf)])
+        self._ubg = np.zeros(self._lbg.size)
+        free = np.full(L * K, np.inf)
+        self._lbz = np.concatenate([nlp.lb, np.zeros(L), -free, np.zeros(n_pin)])   # C_0 = 0; 0 <= theta <= dt
+        self._ubz = np.concatenate([nlp.ub, np.zeros(L), free, np.full(n_pin, dt)])
+        self._model = {"x": z, "f": t, "g": g, "p": coulomb}
+        self._solvers = {}
+        self._built_for = (n_p, pin_step.copy())
+        self._blocks = [nlp.E_x.shape[0] + L * K, n_pin, L + nlp.G.shape[0], 4 * n * n_all]  # rows of g
+
+    def _solver(self, warm: bool) -> ca.Function:
+        """IPOPT on the current model, cold (the first solve) or warm (a re-solve from the last
+        solution's primal and dual values, which took 0 iterations where nothing changed)."""
+        if warm not in self._solvers:
+            ipopt = {"print_level": 0, "sb": "yes", "max_iter": self.options["maxiter"], "tol": self.options["tol"],
+                     "acceptable_tol": self.options["acceptable_tol"], "mu_strategy": self.options["mu_strategy"],
+                     "linear_solver": "mumps"}
+            if warm:
+                ipopt.update({"warm_start_init_point": "yes", "mu_init": WARM_MU_INIT, **{
+                    key: 1e-9 for key in ("warm_start_bound_push", "warm_start_bound_frac", "warm_start_slack_bound_push",
+                                          "warm_start_slack_bound_frac", "warm_start_mult_bound_push")}})
+            ipopt.update(self.options["ipopt"])
+            self._solvers[warm] = ca.nlpsol("ipopt_time_grid", "ipopt", self._model,
+                                            {"expand": self.options["expand"], "print_time": False, "ipopt": ipopt})
+        return self._solvers[warm]
+
+    def _warm_multipliers(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The last solve's multipliers laid out for the current model: every block of g (and
+        theta in z) only grew at its end when points were pinned, so the old values are each
+        block's prefix and the new rows start at 0. None when the time points changed."""
+        last = self._last
+        if last is None or last["n_points"] != self._built_for[0]:
+            return None
+        lam_g = np.zeros(sum(self._blocks))
+        new_start, old_start = np.cumsum([0] + self._blocks[:-1]), np.cumsum([0] + last["blocks"][:-1])
+        for new0, old0, old_size in zip(new_start, old_start, last["blocks"]):
+            lam_g[new0:new0 + old_size] = last["lam_g"][old0:old0 + old_size]
+        lam_x = np.zeros(self._lbz.size)
+        lam_x[:last["lam_x"].size] = last["lam_x"]
+        return lam_x, lam_g
+
+    def _pin(self, nlp: TimeGridNLP, x: np.ndarray, steps: np.ndarray, taus: np.ndarray) -> None:
+        """Refinement: pin a point at the path parameter s of every limit breach (see the module's
+        doc); where sd < 0 between points (s is not monotone there) add a point in time."""
+        S, V, _ = nlp.grid._states(x, np.asarray(steps, dtype=int), nlp.grid._linear_maps(np.asarray(taus))).T
+        backwards = V < 0.0
+        self._pinned_s = np.concatenate([self._pinned_s, np.clip(S[~backwards], 0.0, 1.0)])
+        if backwards.any():
+            add_time_points(nlp, x, steps[backwards], taus[backwards])
+
+    def _locate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The step of every pinned s on the timing x and its offset theta in it (bisection on the
+        step's cubic, which is non-decreasing where sd >= 0)."""
+        grid = self.nlp.grid
+        knots_s = x[0:grid.n_x:4]
+        step = np.clip(np.searchsorted(knots_s, self._pinned_s, side="right") - 1, 0, grid.K - 1)
+        rows = grid.step_vars(x)[step]
+        lo, hi = np.zeros(step.size), np.full(step.size, grid.dt)
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            below = (rows[:, 0] + rows[:, 1] * mid + rows[:, 2] * mid ** 2 / 2
+                     + rows[:, 3] * mid ** 3 / (6 * grid.dt)) < self._pinned_s
+            lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+        return step, 0.5 * (lo + hi)
+
+    def _lifted(self, y: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """z = (x, t, C, theta) of y = (x, t): C accumulated from the shared NLP's density."""
+        grid = self.nlp.grid
+        density = grid.point_values(y[:self.nlp.n_x], quadrature=True).density      # (n_q, L)
+        step_damage = (self._step_weights.T @ density).T                               # (L, K)
+        accumulated = np.hstack([np.zeros((step_damage.shape[0], 1)), np.cumsum(step_damage, axis=1)])
+        return np.concatenate([y, accumulated.T.ravel(), theta])  # C column-major, as ca.reshape reads
+
+    def _coulomb(self, y: np.ndarray, pin_step: np.ndarray) -> np.ndarray:
+        """The Coulomb terms at every point and pinned point (TimeGrid.coulomb_nm over both),
+        point-major with joints fastest."""
+        grid = self.nlp.grid
+        S = np.concatenate([np.clip(grid.point_states(y[:self.nlp.n_x])[:, 0], 0.0, 1.0), self._pinned_s])
+        up, lo = grid.coulomb_nm(np.sign(self.problem.path.dq_ds(S)), np.concatenate([grid.step, pin_step]))
+        return np.concatenate([up.ravel(), lo.ravel()])
+
+    # --- the solve -------------------------------------------------------------------------
+    def _run(self, y0: np.ndarray, reference: tuple[float, float]) -> RawResult:
+        """IPOPT from y0, re-solved while the Coulomb signs or the pinned points' steps change."""
+        nlp = self.nlp
+        y, nit = y0, 0
+        step, theta = self._locate(y[:nlp.n_x])
+        coulomb = self._coulomb(y, step)
+        for _ in range(COULOMB_ROUNDS):
+            if nlp.grid.step.size != self._built_for[0] or not np.array_equal(step, self._built_for[1]):
+                self._build(step)
+            bounds = {"p": coulomb, "lbx": self._lbz, "ubx": self._ubz, "lbg": self._lbg, "ubg": self._ubg}
+            z0, multipliers, status = self._lifted(y, theta), self._warm_multipliers(), Status.ERROR
+            if multipliers is not None:   # warm, and cold from the same start if that fails
+                solver = self._solver(warm=True)
+                result = solver(x0=z0, lam_x0=multipliers[0], lam_g0=multipliers[1], **bounds)
+                stats = solver.stats()
+                nit += int(stats["iter_count"])
+                status = _IPOPT_STATUS.get(stats["return_status"], Status.ERROR)
+            if not status.success:
+                solver = self._solver(warm=False)
+                result = solver(x0=z0, **bounds)
+                stats = solver.stats()
+                nit += int(stats["iter_count"])
+                status = _IPOPT_STATUS.get(stats["return_status"], Status.ERROR)
+            y = np.asarray(result["x"]).ravel()[:nlp.n]
+            if not status.success:
+                break
+            self._last = {"n_points": self._built_for[0], "blocks": list(self._blocks),
+                          "lam_x": np.asarray(result["lam_x"]).ravel(), "lam_g": np.asarray(result["lam_g"]).ravel()}
+            new_step, theta = self._locate(y[:nlp.n_x])
+            new = self._coulomb(y, new_step)
+            if np.array_equal(new, coulomb) and np.array_equal(new_step, step):
+                break
+            step, coulomb = new_step, new
+        return self._judge(y, stats["return_status"], nit, reference)
+
+    def _judge(self, y: np.ndarray, ipopt_status: str, nit: int, reference: tuple[float, float]) -> RawResult:
+        """IPOPT's status, checked on the shared NLP's own constraint functions."""
+        nlp = self.nlp
+        status = _IPOPT_STATUS.get(ipopt_status, Status.ERROR)
+        worst = float(nlp.damages(y)[0].max())
+        violation = nlp.violation(y)
+        message = f"IPOPT: {ipopt_status} ({nit} iterations; max violation {violation:.1e})"
+        extras = {"x": y[:nlp.n_x], "ipopt_status": ipopt_status}
+        if status.success and violation > max(self.options["feasibility_tol"], reference[1]):
+            return RawResult(Status.ERROR, None, nit=nit, message=message + "; the result breaks the limits",
+                             extras=extras)
+        if status.success and worst > reference[0] * (1 + 1e-9):
+            return RawResult(Status.ERROR, None, nit=nit, message=message + "; worse than the start", extras=extras)
+        if not status.success:
+            extras["last_retiming"] = nlp.grid.retiming(y[:nlp.n_x])
+            return RawResult(status, None, nit=nit, message=message, extras=extras)
+        return RawResult(status, nlp.grid.retiming(y[:nlp.n_x]), objective=worst * nlp.d_ref, nit=nit,
+                         message=message, extras=extras)
+
+    def solve(self, x0: Retiming | None = None) -> RawResult:
+        start = None if x0 is None else self.nlp.grid.states_of(x0)
+        return verified(self.nlp, self.nlp.start(start), self._run, self.options["refine_rounds"], self._pin)
