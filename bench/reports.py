@@ -75,7 +75,8 @@ def write_reports(frame: pd.DataFrame, sweep: Sweep, out: Path, label: str, pare
         "| `runs.csv` | one row per run: problem, solver, K, repeat, status, lives per joint, worst life, gain, "
         "max torque and speed ratios, cycle time, setup_s, solve_s, solve_cpu_s, nit, message |",
         "| `table2.md` | the paper's Table II for us: lives per joint, original vs each back-end |",
-        "| `table3.md` | the paper's Table III for us: solve time vs K per back-end, log-log slopes |",
+        "| `table3.md` | the paper's Table III for us: solve time vs K per back-end, log-log slopes, the speed-up "
+        "against IPOPT at each K |",
         "| `knot_only.md` | the paper's knot-only formulation: what it claims vs what the 1 kHz evaluator measures |",
         "| `fig3_joints_*.png` | joint trajectories, original vs life-optimal (best back-end) |",
         "| `fig4_tcp_*.png`, `fig5_mapping_*.png` | TCP positions over time; where the TCP is at the same instants |",

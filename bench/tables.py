@@ -15,6 +15,8 @@ from .runner import loglog_slope
 #: robot data and path are not ours (our M-16iB inertials are an estimate): compare shapes,
 #: not numbers.
 PAPER_TABLE2_KH = {"Initial Trajectory": (1716.4, 203.4, 22.9), "Life-maximum Trajectory": (658.7, 126.6, 25.3)}
+#: The outside peer every back-end's speed is measured against.
+PEER = "ipopt"
 PAPER_TABLE3_S = {10: (42.1, 9.5), 20: (184.0, 21.2), 30: (404.2, 27.7), 50: (1185.6, 51.3), 100: (3615.2, 103.1)}
 
 
@@ -79,9 +81,30 @@ def table3(frame: pd.DataFrame, problem_name: str) -> str:
         lines.append(f"| {K} | " + " | ".join(cells) + extra)
     slopes = ", ".join(f"{s}: {loglog_slope(sub[sub.solver == s]):.2f}" for s in solvers)
     lines += ["", f"Fitted log-log slope of solve time against K: {slopes}."]
+    if PEER in solvers and len(solvers) > 1:
+        lines += ["", speedup_vs_peer(sub)]
     if problem_name.startswith("m16ib"):
         lines.append("The paper's times (its Table III) are MATLAB on a 2015 machine, for its SQP variants; "
                      "they are quoted for the shape of the growth, not as a like-for-like comparison.")
+    return "\n".join(lines)
+
+
+def _median_solve_s(runs: pd.DataFrame) -> float:
+    """Median solve time of the successful runs, nan unless every run succeeded."""
+    ok = runs[runs.status != "skipped"]
+    return float(ok.solve_s.median()) if not ok.empty and ok["success"].all() else math.nan
+
+
+def speedup_vs_peer(sub: pd.DataFrame) -> str:
+    """IPOPT's median solve time over each back-end's at the same K, in the same run (> 1: faster
+    than IPOPT); a dash where either did not succeed at every repeat."""
+    solvers = [s for s in dict.fromkeys(sub.solver) if s != PEER]
+    lines = [f"Speed-up against {PEER} (its solve time / the back-end's, same K, same run; > 1 is faster):", "",
+             "| K | " + " | ".join(solvers) + " |", "|---|" + "---|" * len(solvers)]
+    for K in sorted(sub.K.unique()):
+        peer = _median_solve_s(sub[(sub.solver == PEER) & (sub.K == K)])
+        cells = [_fmt(peer / _median_solve_s(sub[(sub.solver == s) & (sub.K == K)]), 2) for s in solvers]
+        lines.append(f"| {K} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 

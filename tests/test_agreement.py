@@ -25,8 +25,10 @@ SETTINGS = {
     ("ipopt", "m16ib-xz"): (50, 0.01, {}),
 }
 KNOWN_SHORTFALLS = {
-    ("sqp-sparse", "m16ib-xz"): "does not converge on m16ib-xz yet: MAX_ITER (iteration limit or refinement "
-                                "rounds) at K = 10 ... 30, a Clarabel QP failure at K = 50 ... 200 (issue 3)",
+    ("sqp-sparse", "m16ib-xz"): "stops 3-4 % below the optimum on m16ib-xz (39.5 kh at K = 50, 40.1 at K = 30, "
+                                "39.8 at K = 200: the line search collapses the trust region at a point that "
+                                "is not stationary), and Clarabel's QP ends InsufficientProgress at K = 100, 500 "
+                                "(issue 3)",
     ("slsqp", "m16ib-xz"): "39.54 kh at K = 20, 4.3 % below the optimum: the coarse time grid (K > 30 is too slow)",
 }
 

@@ -2,6 +2,7 @@ import pandas as pd
 
 from pathlife.bench.cli import main
 from pathlife.bench.runner import Sweep, loglog_slope, run_sweep
+from pathlife.bench.tables import speedup_vs_peer
 
 
 def test_sweep_gives_one_tidy_row_per_run():
@@ -27,6 +28,14 @@ def test_a_back_end_over_budget_is_skipped_with_the_reason():
 def test_loglog_slope():
     frame = pd.DataFrame({"K": [10, 100, 1000], "solve_s": [0.1, 1.0, 10.0], "success": [True] * 3})
     assert abs(loglog_slope(frame) - 1.0) < 1e-12
+
+
+def test_speedup_against_ipopt_is_the_ratio_of_medians_and_blank_on_failure():
+    frame = pd.DataFrame({"solver": ["ipopt"] * 3 + ["dp"] * 3, "K": [10, 10, 20, 10, 10, 20],
+                          "solve_s": [2.0, 4.0, 9.0, 1.0, 1.0, 3.0], "status": ["optimal"] * 5 + ["max_iter"],
+                          "success": [True] * 5 + [False]})
+    table = speedup_vs_peer(frame)
+    assert "| 10 | 3.00 |" in table and "| 20 | — |" in table
 
 
 def test_bench_cli_writes_the_reports(tmp_path, capsys):
