@@ -38,12 +38,14 @@ class Sweep:
     options: dict[str, dict] = field(default_factory=dict)  # per solver, extra options
 
 
-QUICK = Sweep(problems=("m16ib-xz",), solvers=("convex", "dp", "sqp-sparse", "slsqp", "ipopt"),
-              sizes={"convex": (10, 20, 50, 100), "dp": (20, 50, 100), "sqp-sparse": (10, 20, 50),
+QUICK = Sweep(problems=("m16ib-xz",), solvers=("convex", "dp", "sqp-sparse", "sqp-dense", "slsqp", "ipopt"),
+              sizes={"convex": (10, 20, 50, 100), "dp": (20, 50, 100), "sqp-sparse": (10, 20, 50), "sqp-dense": (10, 20),
                      "slsqp": (10, 20), "ipopt": (10, 20, 50)}, repeats=1, budget_s=30.0)
-DEFAULT = Sweep(problems=("m16ib-xz", "planar2-swing"), solvers=("convex", "dp", "sqp-sparse", "slsqp", "ipopt"),
+DEFAULT = Sweep(problems=("m16ib-xz", "planar2-swing"),
+                solvers=("convex", "dp", "sqp-sparse", "sqp-dense", "slsqp", "ipopt"),
                 sizes={"convex": (10, 20, 30, 50, 100, 200, 500, 1000), "dp": (10, 20, 30, 50, 100, 200, 500),
-                       "sqp-sparse": (10, 20, 30, 50, 100, 200), "slsqp": (10, 20, 30),
+                       "sqp-sparse": (10, 20, 30, 50, 100, 200, 500, 1000), "sqp-dense": (10, 20, 30, 50, 100, 200),
+                       "slsqp": (10, 20, 30),
                        "ipopt": (10, 20, 30, 50, 100, 200, 500, 1000)},
                 repeats=3, budget_s=60.0)
 

@@ -17,11 +17,12 @@ from .convex_clarabel import ConvexClarabel
 from .dp_numba import GriddedDP
 from .ipopt_casadi import IpoptCasadi
 from .scipy_slsqp import ScipySLSQP
+from .sqp_dense import DenseSQP
 from .sqp_sparse import SparseSQP
 from .time_optimal import TimeOptimal, minimum_cycle_time
 
-SOLVERS: dict[str, type[Backend]] = {cls.name: cls for cls in (GriddedDP, SparseSQP, ScipySLSQP, IpoptCasadi,
-                                                                ConvexClarabel)}
+SOLVERS: dict[str, type[Backend]] = {cls.name: cls for cls in (GriddedDP, SparseSQP, DenseSQP, ScipySLSQP,
+                                                                IpoptCasadi, ConvexClarabel)}
 
 #: DESIGN.md names sqp-sparse as the default; until that back-end lands the default is the
 #: convex reference, the only registered one.

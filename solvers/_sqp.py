@@ -199,12 +199,28 @@ def solve_qp(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: float) -> 
     settings.verbose = False
     solution = clarabel.DefaultSolver(sp.triu(P).tocsc(), q, A, b, cones, settings).solve()
     status = str(solution.status)
-    if status not in ("Solved", "AlmostSolved"):
+    if status == "InsufficientProgress" and _feasible(A, b, n_eq, np.asarray(solution.x)):
+        status = "InsufficientProgress (feasible iterate used)"
+    elif status not in ("Solved", "AlmostSolved"):
         return QPResult(None, None, status)
     z = np.asarray(solution.z)
     multipliers = np.zeros(J.shape[0])
     multipliers[keep] = z[n_eq:n_eq + keep.size]
     return QPResult(np.asarray(solution.x)[:n], multipliers, status)
+
+
+#: A QP iterate Clarabel stopped on for lack of progress is still used as a step when it
+#: meets the QP's own constraints to this accuracy (the line search then judges the step).
+QP_FEASIBILITY_TOL = 1e-8
+
+
+def _feasible(A: sp.csc_matrix, b: np.ndarray, n_eq: int, x: np.ndarray) -> bool:
+    """Whether x meets A x = b (first n_eq rows) and A x <= b (the rest) to QP_FEASIBILITY_TOL."""
+    if not np.all(np.isfinite(x)):
+        return False
+    residual = A @ x - b
+    return bool(np.abs(residual[:n_eq]).max(initial=0.0) <= QP_FEASIBILITY_TOL
+                and residual[n_eq:].max(initial=0.0) <= QP_FEASIBILITY_TOL)
 
 
 @dataclass
@@ -217,6 +233,8 @@ class LoopOptions:
     initial_radius: float = 1.0
     max_radius: float = 10.0
     min_stop_radius: float = 1e-3
+    stop_on_step_alone: bool = True   # False: a small step must come with a settled objective
+    tol_stationary: float = 1e-6      # the probe QP may predict at most this relative decrease
 
 
 def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
@@ -232,6 +250,7 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
     start_f, start_violation = (float(damages[0].max()), nlp.violation(y, c)) if reference is None else reference
     history = [IterationRecord(f, nlp.violation(y, c))]
     switches, last_worst = 0, worst
+    corrections, stalls = 0, 0
     radius = options.initial_radius
     for it in range(1, options.maxiter + 1):
         H = hessian(y, mu, worst)
@@ -254,15 +273,29 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
         violation_now = np.abs(nlp.E @ y - nlp.e).sum() + np.maximum(c, 0.0).sum()
         violation_model = np.abs(nlp.E @ (y + d) - nlp.e).sum() + np.maximum(c + J @ d, 0.0).sum()
         slope = g @ d - rho * (violation_now - violation_model)
+        def trial(step):
+            yy = np.clip(y + step, nlp.lb, nlp.ub)
+            dd = nlp.damages(yy)
+            ff = nlp.objective(yy, dd)[0] if nlp.form == "epigraph" else float(dd[0][worst])
+            cc, JJ = nlp.inequalities(yy, dd)
+            return yy, dd, ff, cc, JJ
+
         alpha = 1.0
-        while True:
-            y_new = np.clip(y + alpha * d, nlp.lb, nlp.ub)
-            dmg_new = nlp.damages(y_new)
-            f_new = nlp.objective(y_new, dmg_new)[0] if nlp.form == "epigraph" else float(dmg_new[0][worst])
-            c_new, J_new = nlp.inequalities(y_new, dmg_new)
-            if merit(y_new, f_new, c_new) <= phi0 + 1e-4 * alpha * min(slope, 0.0) or alpha < 1e-8:
-                break
+        y_new, dmg_new, f_new, c_new, J_new = trial(d)
+        if merit(y_new, f_new, c_new) > phi0 + 1e-4 * min(slope, 0.0):
+            # second-order correction (Nocedal & Wright 18.3): the full step was rejected, perhaps
+            # only for the curvature of the active limits (the Maratos effect); re-solve the QP
+            # with the constraints' values at y + d, c(y + d) + J (d' - d) <= 0, and try y + d'
+            corrected = solve_qp(nlp, y, H, g, c_new - J @ d, J, radius, penalty=max(10.0, 10.0 * rho))
+            if corrected.step is not None:
+                candidate = trial(corrected.step)
+                if merit(candidate[0], candidate[2], candidate[3]) <= phi0 + 1e-4 * min(slope, 0.0):
+                    d = corrected.step
+                    y_new, dmg_new, f_new, c_new, J_new = candidate
+                    corrections += 1
+        while merit(y_new, f_new, c_new) > phi0 + 1e-4 * alpha * min(slope, 0.0) and alpha >= 1e-8:
             alpha *= 0.5
+            y_new, dmg_new, f_new, c_new, J_new = trial(alpha * d)
         # trust region: grow after a full step, else shrink to the step that was accepted
         radius_used = radius
         radius = min(2.0 * radius, options.max_radius) if alpha == 1.0 else max(alpha * np.abs(d).max(), 1e-8)
@@ -283,20 +316,26 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
         # optimum and at a stall alike) probe with a fresh QP at radius 1: a stationary point
         # predicts no decrease there, a stall does, and then the region is reset
         inside = np.abs(d).max() < 0.5 * radius_used or radius_used >= options.min_stop_radius
-        if violation <= options.tol_violation and settled and not inside:
+        stationary = options.stop_on_step_alone and inside and np.abs(d).max() <= options.tol_step
+        if violation <= options.tol_violation and settled and not stationary:
+            # the objective stopped moving: an optimum, or a stall of the line search; a fresh
+            # QP at radius 1 tells them apart (an optimum predicts no decrease there)
             H_here = hessian(y, mu, worst)
             probe = solve_qp(nlp, y, H_here, g, c, J, 1.0, penalty=max(10.0, 10.0 * rho))
             if probe.step is not None:
                 predicted = -(g @ probe.step + 0.5 * probe.step @ (H_here @ probe.step))
-                inside = predicted <= options.tol_objective * abs(f)
-                if not inside:
+                stationary = predicted <= options.tol_stationary * abs(f)
+                if not stationary:
                     radius = options.initial_radius
-        if violation <= options.tol_violation and inside and (np.abs(alpha * d).max() <= options.tol_step or settled):
+                    stalls += 1
+        if violation <= options.tol_violation and stationary:
             return _finish(nlp, y, Status.OPTIMAL, it, history, switches, start_f, start_violation,
-                           f"converged in {it} iterations (step {np.abs(alpha * d).max():.1e}, objective "
-                           f"change {max(recent) - min(recent):.1e} over the last 3)")
+                           f"converged in {it} iterations (QP step {np.abs(d).max():.1e}, objective "
+                           f"change {max(recent) - min(recent):.1e} over the last 3; {corrections} "
+                           f"second-order corrections, {stalls} stalls restarted)")
     return _finish(nlp, y, Status.MAX_ITER, options.maxiter, history, switches, start_f, start_violation,
-                   f"stopped at the iteration limit {options.maxiter}")
+                   f"stopped at the iteration limit {options.maxiter} ({corrections} second-order corrections, "
+                   f"{stalls} stalls restarted)")
 
 
 def _finish(nlp, y, status, it, history, switches, start_f, start_violation, message) -> RawResult:

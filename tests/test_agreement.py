@@ -20,15 +20,19 @@ SETTINGS = {
     ("slsqp", "planar2-swing"): (20, 0.005, {}),
     ("sqp-sparse", "m16ib-xz"): (50, 0.01, {}),
     ("slsqp", "m16ib-xz"): (20, 0.01, {}),
+    # the dense-BFGS SQP: measured 0.2 % (planar2, K = 20)
+    ("sqp-dense", "planar2-swing"): (20, 0.005, {}),
+    ("sqp-dense", "m16ib-xz"): (20, 0.01, {}),
     # IPOPT: measured 0.2 % (planar2, K = 20) and 0.65 % (m16ib, K = 50)
     ("ipopt", "planar2-swing"): (20, 0.005, {}),
     ("ipopt", "m16ib-xz"): (50, 0.01, {}),
 }
 KNOWN_SHORTFALLS = {
-    ("sqp-sparse", "m16ib-xz"): "stops 3-4 % below the optimum on m16ib-xz (39.5 kh at K = 50, 40.1 at K = 30, "
-                                "39.8 at K = 200: the line search collapses the trust region at a point that "
-                                "is not stationary), and Clarabel's QP ends InsufficientProgress at K = 100, 500 "
-                                "(issue 3)",
+    ("sqp-sparse", "m16ib-xz"): "does not converge on m16ib-xz: 40.1 kh at K = 20 (3 % short), MAX_ITER at K = 50 "
+                                "(the line search stalls; 18 restarts from the probe QP), a DualInfeasible "
+                                "QP from Clarabel at K = 100 (issue 3)",
+    ("sqp-dense", "m16ib-xz"): "Clarabel fails on the dense QP on m16ib-xz (NumericalError at K = 10, "
+                               "DualInfeasible at K = 20; issue 3)",
     ("slsqp", "m16ib-xz"): "39.54 kh at K = 20, 4.3 % below the optimum: the coarse time grid (K > 30 is too slow)",
 }
 

@@ -1,9 +1,11 @@
-"""The time-grid back-ends: the paper's sparse SQP and scipy's SLSQP."""
+"""The time-grid back-ends: the paper's sparse SQP, the dense-BFGS SQP and scipy's SLSQP."""
 
+import numpy as np
 import pytest
 
 from pathlife.problems import evaluate, load_problem
 from pathlife.solvers import Status, solve
+from pathlife.solvers.sqp_dense import DampedBFGS
 
 
 @pytest.fixture(scope="module")
@@ -53,3 +55,26 @@ def test_a_non_converged_sqp_says_so_and_returns_the_original(planar):
     solution = solve(planar, "sqp-sparse", K=20, maxiter=3)
     assert solution.status is Status.MAX_ITER
     assert solution.retiming.duration_s == pytest.approx(planar.original_cycle_time_s)
+
+
+@pytest.mark.parametrize("K", [20, pytest.param(50, marks=pytest.mark.xfail(
+    strict=True, reason="sqp-dense: Clarabel ends the dense QP InsufficientProgress at iteration 4 on planar2 "
+                        "K = 50 (NumericalError at K = 100); open in issue 3"))])
+def test_the_three_time_grid_back_ends_agree(planar, K):
+    """Sparse SQP, dense-BFGS SQP and SLSQP on the same NLP: evaluated worst lives within 0.5 %."""
+    lives = {}
+    for solver in ("sqp-sparse", "sqp-dense", "slsqp"):
+        solution = solve(planar, solver, K=K)
+        assert solution.success, (solver, solution.message)
+        lives[solver] = evaluate(planar, solution.retiming).worst_life_kh
+    assert max(lives.values()) <= min(lives.values()) * 1.005, lives
+
+
+def test_damped_bfgs_stays_positive_definite_under_negative_curvature(planar):
+    """Powell's damping: a step along which the gradient falls (s.r < 0) still leaves B > 0."""
+    bfgs = DampedBFGS(type("NLP", (), {"n": 6, "form": "paper"})())
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        s = rng.standard_normal(6)
+        bfgs._update(s, -s + 0.1 * rng.standard_normal(6))
+        assert np.linalg.eigvalsh(0.5 * (bfgs.B + bfgs.B.T)).min() > 0

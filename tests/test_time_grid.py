@@ -124,3 +124,17 @@ def test_hessian_blocks_match_finite_differences(planar, rng, which):
     scale = np.abs(analytic).max()
     assert scale > 0
     assert np.allclose(numeric, analytic, rtol=1e-4, atol=1e-5 * scale)
+
+
+def test_path_rows_forbid_sd_below_zero_inside_a_step(planar):
+    """sd(tau) = V + A tau + U tau^2 / (2 dt) with V = 0 and V(dt) > 0 can dip below zero between the
+    points; the step's Bernstein row catches it, and holds wherever sd >= 0 on the whole step."""
+    grid = TimeGrid(planar, 4, interior=0)
+    G, h = grid.path_rows()
+    x = grid.initial_guess()
+    x[1], x[2], x[3] = 0.0, -0.5, 4.0                      # V_0 = 0, A_0 < 0, V_1 > 0
+    tau = np.linspace(0.0, grid.dt, 101)
+    assert (x[2] * tau + x[3] * tau ** 2 / (2 * grid.dt)).min() < 0
+    assert (G @ x - h).max() > 0
+    x[2] = 0.0                                             # sd >= 0 on the whole step now
+    assert (G[-grid.K:] @ x - h[-grid.K:]).max() <= 0
