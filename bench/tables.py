@@ -84,6 +84,7 @@ def table3(frame: pd.DataFrame, problem_name: str) -> str:
     if PEER in solvers and len(solvers) > 1:
         lines += ["", speedup_vs_peer(sub)]
     if problem_name.startswith("m16ib"):
+        lines.append("")
         lines.append("The paper's times (its Table III) are MATLAB on a 2015 machine, for its SQP variants; "
                      "they are quoted for the shape of the growth, not as a like-for-like comparison.")
     return "\n".join(lines)

@@ -94,20 +94,21 @@ class TimeGrid:
         x[1::4] = 1.0 / T_ratio
         return x
 
-    def dynamics(self) -> tuple[np.ndarray, np.ndarray]:
-        """Equalities E x = e: s_0 = 0, s_K = 1 and z_{k+1} = A z_k + B v_k (dense E)."""
-        dt = self.dt
+    def dynamics(self) -> tuple[sp.csr_matrix, np.ndarray]:
+        """Equalities E x = e: s_0 = 0, s_K = 1 and z_{k+1} = A z_k + B v_k (sparse E: 3K + 2 rows
+        of at most 5 entries; dense it was 9.6 GB at K = 10 000)."""
+        dt, K = self.dt, self.K
         A = np.array([[1.0, dt, dt ** 2 / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
         B = np.array([dt ** 2 / 6, dt / 2, 1.0])  # times U = v dt
-        E = np.zeros((3 * self.K + 2, self.n_x))
-        for k in range(self.K):
-            rows = slice(3 * k, 3 * k + 3)
-            E[rows, 4 * k:4 * k + 3] = A
-            E[rows, 4 * k + 3] = B
-            E[rows, 4 * (k + 1):4 * (k + 1) + 3] = -np.eye(3)
-        E[3 * self.K, 0] = 1.0
-        E[3 * self.K + 1, 4 * self.K] = 1.0
-        e = np.zeros(3 * self.K + 2)
+        block = np.hstack([A, B[:, None], -np.eye(3)])                  # (3, 7) on (z_k, U_k, z_{k+1})
+        rows = np.repeat(np.arange(3 * K).reshape(K, 3), 7, axis=1)      # (K, 21)
+        cols = (4 * np.arange(K)[:, None, None] + np.arange(7)[None, None, :]).repeat(3, axis=1).reshape(K, 21)
+        values = np.tile(block.ravel(), K)
+        keep = values != 0.0
+        E = sp.csr_matrix((np.concatenate([values[keep], [1.0, 1.0]]),
+                           (np.concatenate([rows.ravel()[keep], [3 * K, 3 * K + 1]]),
+                            np.concatenate([cols.ravel()[keep], [0, 4 * K]]))), shape=(3 * K + 2, self.n_x))
+        e = np.zeros(3 * K + 2)
         e[-1] = 1.0
         return E, e
 

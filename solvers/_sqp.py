@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import clarabel
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from ..problems.problem import Problem
 from ..problems.time_grid import TimeGrid
@@ -46,7 +47,7 @@ class TimeGridNLP:
         self.E_x, self.e = self.grid.dynamics()
         self.n_x = self.grid.n_x
         self.n = self.n_x + (1 if form == "epigraph" else 0)
-        self.E = sp.csr_matrix(np.hstack([self.E_x, np.zeros((self.E_x.shape[0], self.n - self.n_x))]))
+        self.E = sp.hstack([self.E_x, sp.csr_matrix((self.E_x.shape[0], self.n - self.n_x))], format="csr")
         x0 = self.grid.initial_guess()
         self.d_ref = float(self.grid.damage(x0)[0].max())
         robot = problem.robot
@@ -71,7 +72,7 @@ class TimeGridNLP:
             x = self.grid.initial_guess()
         else:
             E = self.E_x
-            x = x - E.T @ np.linalg.lstsq(E @ E.T, E @ x - self.e, rcond=None)[0]
+            x = x - E.T @ spla.spsolve((E @ E.T).tocsc(), E @ x - self.e)
             x = np.clip(x, self.lb[:self.n_x], self.ub[:self.n_x])
         if self.form == "paper":
             return x
