@@ -11,7 +11,10 @@ import pandas as pd
 
 from ..models.errors import PathlifeError
 from ..problems import CATALOG, OBJECTIVES, evaluate, load_problem
-from ..solvers import DEFAULT_SOLVER, SOLVERS, minimum_cycle_time, solve
+from ..models.robot import RobotModel
+from ..problems.motion import load_motion_csv
+from ..problems.problem import Problem
+from ..solvers import DEFAULT_SOLVER, SOLVERS, below_minimum_cycle_time, minimum_cycle_time, solve
 from . import figures
 from .outputs import trace_frame, write_frame, write_json
 from .pareto import pareto_rows
@@ -24,13 +27,39 @@ def _progress(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
-def _problem(args):
+def _problem(args) -> Problem:
+    """The problem the arguments name: a catalog case (--problem), or the user's motion CSV on
+    the user's robot TOML (--motion, --robot; the robot defaults to the embedded M-16iB)."""
     changes = {}
     if getattr(args, "cycle_time", None) is not None:
         changes["cycle_time_s"] = args.cycle_time
     if getattr(args, "objective", None) is not None:
         changes["objective"] = args.objective
+    if args.motion:
+        if args.problem:
+            raise PathlifeError("give either --problem NAME or --motion CSV, not both")
+        robot = RobotModel.from_toml(args.robot) if args.robot else RobotModel.m16ib()
+        path = load_motion_csv(args.motion, robot.n_joints)
+        return Problem(robot, path, name=Path(args.motion).stem, **changes)
+    if args.robot:
+        raise PathlifeError("--robot goes with --motion CSV (a catalog problem brings its own robot)")
+    if not args.problem:
+        raise PathlifeError("give --problem NAME (see `pathlife problems`) or --motion CSV [--robot TOML]")
     return load_problem(args.problem, **changes)
+
+
+def _solver_options(pairs: list[str] | None) -> dict:
+    """--option KEY=VALUE pairs; VALUE is read as JSON when it parses (numbers, true, lists), else text."""
+    options = {}
+    for pair in pairs or ():
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise PathlifeError(f"--option {pair!r}: write KEY=VALUE, e.g. --option interior=5")
+        try:
+            options[key] = json.loads(value)
+        except json.JSONDecodeError:
+            options[key] = value
+    return options
 
 
 def _cmd_problems(args) -> int:
@@ -48,7 +77,7 @@ def _cmd_solvers(args) -> int:
 
 
 def _cmd_evaluate(args) -> int:
-    problem = load_problem(args.problem)
+    problem = _problem(args)
     evaluation = evaluate(problem, problem.original_retiming(), rate_hz=args.rate_hz)
     if args.json:
         print(json.dumps(evaluation.to_dict(), indent=2))
@@ -58,7 +87,7 @@ def _cmd_evaluate(args) -> int:
 
 
 def _cmd_tmin(args) -> int:
-    problem = load_problem(args.problem)
+    problem = _problem(args)
     fastest = minimum_cycle_time(problem)
     if fastest is None:
         raise PathlifeError(f"{problem.name}: no timing of this path meets the limits")
@@ -77,7 +106,12 @@ def _cmd_tmin(args) -> int:
 
 def _cmd_solve(args) -> int:
     problem = _problem(args)
-    options = {} if args.interior is None else {"interior": args.interior}
+    options = _solver_options(args.option)
+    if args.interior is not None:
+        options["interior"] = args.interior
+    too_fast = below_minimum_cycle_time(problem)
+    if too_fast:
+        raise PathlifeError(too_fast)
     _progress(f"solving {problem.name} with {args.solver} at K = {args.K} ...")
     solution = solve(problem, args.solver, K=args.K, **options)
     original = evaluate(problem, problem.original_retiming())
@@ -108,7 +142,7 @@ def _cmd_solve(args) -> int:
 
 
 def _cmd_pareto(args) -> int:
-    problem = load_problem(args.problem)
+    problem = _problem(args)
     rows = pareto_rows(problem, args.solver, args.K, args.points, args.max_factor, _progress)
     original = evaluate(problem, problem.original_retiming())
     frame = pd.DataFrame(rows)
@@ -154,6 +188,13 @@ def _cmd_bench(args) -> int:
     return 0
 
 
+def _source_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--problem", metavar="NAME", help="a case from `pathlife problems`")
+    p.add_argument("--motion", metavar="CSV", help="your own motion: columns t, q1..qn (s, rad), >= 50 Hz")
+    p.add_argument("--robot", metavar="TOML", help="your own robot for --motion (default: the embedded "
+                                                    "M-16iB); schema in models/README.md")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="pathlife",
@@ -171,7 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("evaluate", help="judge the original trajectory of a case",
                        description="Evaluate the original trajectory (s = t/T) with the common "
                                    "evaluator: lives per joint, limit ratios, feasibility.")
-    p.add_argument("--problem", required=True, metavar="NAME", help="a case from `pathlife problems`")
+    _source_arguments(p)
     p.add_argument("--rate-hz", type=float, default=1000.0, help="resampling rate (default 1000)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(func=_cmd_evaluate)
@@ -179,19 +220,21 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("tmin", help="minimum feasible cycle time (toppra)",
                        description="The least cycle time any timing of the path can have under the "
                                    "drive-torque and speed limits (toppra).")
-    p.add_argument("--problem", required=True, metavar="NAME")
+    _source_arguments(p)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_tmin)
 
     p = sub.add_parser("solve", help="re-time a case for the longest worst-case life",
                        description="Solve one case with one back-end; judge the result with the 1 kHz "
                                    "evaluator. Exit code 0 on success, 1 if the solver did not succeed.")
-    p.add_argument("--problem", required=True, metavar="NAME")
+    _source_arguments(p)
     p.add_argument("--solver", default=DEFAULT_SOLVER, choices=sorted(SOLVERS))
     p.add_argument("--K", type=int, default=100, help="grid size (default 100)")
     p.add_argument("--cycle-time", type=float, metavar="SECONDS", help="default: the original cycle time")
     p.add_argument("--objective", choices=OBJECTIVES, help="worst (default) or sum of lives")
     p.add_argument("--interior", type=int, metavar="M", help="check points inside every interval")
+    p.add_argument("--option", action="append", metavar="KEY=VALUE",
+                   help="a back-end option (repeatable), e.g. --option refine_rounds=8")
     p.add_argument("--json", action="store_true")
     p.add_argument("--out", metavar="DIR", help="write the 1 kHz CSV, the JSON and figures here")
     p.set_defaults(func=_cmd_solve)
@@ -199,7 +242,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("pareto", help="worst-case life against cycle time",
                        description="Sweep the cycle time from T_min to max-factor x the original and "
                                    "solve each; CSV and PNG.")
-    p.add_argument("--problem", required=True, metavar="NAME")
+    _source_arguments(p)
     p.add_argument("--solver", default="convex", choices=sorted(SOLVERS))
     p.add_argument("--K", type=int, default=100)
     p.add_argument("--points", type=int, default=16, help="cycle times, T_min included (default 16)")

@@ -94,6 +94,32 @@ def _drive_from_table(table: dict, where: str) -> JointDrive:
         reducer=reducer)
 
 
+def _vector(table: dict, key: str, where: str, unit: str, size: int, default: list[float]) -> np.ndarray:
+    value = table.get(key, default)
+    if (not isinstance(value, list) or len(value) != size
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)):
+        raise ModelError(f"{where}: field '{key}' must be a list of {size} finite numbers in {unit}, got {value!r}")
+    return np.array(value, dtype=float)
+
+
+def _attach_payload(model: pin.Model, table: dict, where: str, default_frame: str) -> None:
+    """Add a [payload] (rigid body) to the link that carries its frame, in place:
+    mass_kg, com_m (in the frame, default its origin), inertia_kgm2 = [ixx, iyy, izz, ixy, ixz, iyz]
+    about the COM in frame axes (default 0: a point mass), frame (default the tool frame)."""
+    frame = table.get("frame", default_frame)
+    if not isinstance(frame, str) or not model.existFrame(frame):
+        raise ModelError(f"{where}: field 'frame' must name a frame of the URDF, got {frame!r}")
+    mass = _number(table, "mass_kg", where, "kg")
+    com = _vector(table, "com_m", where, "m (x, y, z in the payload frame)", 3, [0.0, 0.0, 0.0])
+    ixx, iyy, izz, ixy, ixz, iyz = _vector(table, "inertia_kgm2", where,
+                                           "kg m^2 (ixx, iyy, izz, ixy, ixz, iyz about the COM)", 6, [0.0] * 6)
+    inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    if np.linalg.eigvalsh(inertia).min() < -1e-12:
+        raise ModelError(f"{where}: field 'inertia_kgm2' is not positive semi-definite")
+    placed = model.frames[model.getFrameId(frame)]
+    model.appendBodyToJoint(placed.parentJoint, pin.Inertia(mass, com, inertia), placed.placement)
+
+
 class RobotModel:
     """A serial robot: pinocchio model (no armature, no friction) plus per-joint drive data.
 
@@ -132,7 +158,8 @@ class RobotModel:
     # --- loading -------------------------------------------------------------------------
     @classmethod
     def from_toml(cls, toml_path: str | Path) -> RobotModel:
-        """Load a robot from a TOML file that names its URDF (path relative to the TOML)."""
+        """Load a robot from a TOML file that names its URDF (path relative to the TOML); the
+        schema is in models/README.md."""
         toml_path = Path(toml_path)
         try:
             spec = tomllib.loads(toml_path.read_text())
@@ -155,6 +182,10 @@ class RobotModel:
         if not isinstance(joints, list) or not joints:
             raise ModelError(f"{toml_path}: no [[joint]] tables (one per URDF joint, in URDF order)")
         drives = [_drive_from_table(t, f"{toml_path} [[joint]] #{i + 1}") for i, t in enumerate(joints)]
+        if "payload" in spec:
+            if not model.existFrame(robot["tool_frame"]):
+                raise ModelError(f"{toml_path}: [robot] tool_frame '{robot['tool_frame']}' is not a frame of the URDF")
+            _attach_payload(model, spec["payload"], f"{toml_path} [payload]", robot["tool_frame"])
         return cls(model, drives, robot["tool_frame"], str(robot.get("name", toml_path.stem)))
 
     @classmethod

@@ -9,6 +9,9 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
+
+from ..models.errors import ProblemError
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from .base import (Backend, IterationRecord, RawResult, Solution, SolverNotFound, SolverOptionError,
@@ -44,7 +47,7 @@ def _backend(solver: str) -> type[Backend]:
     return cls
 
 
-def _below_minimum_cycle_time(problem: Problem) -> str:
+def below_minimum_cycle_time(problem: Problem) -> str:
     """Why no back-end can meet the problem's cycle time ('' if it may): checked with toppra's
     T_min before any solve, whenever the cycle time is shorter than the original's."""
     if problem.cycle_time_s >= problem.original_cycle_time_s:
@@ -73,7 +76,9 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
         raise SolverOptionError(f"solver {solver!r} has no option(s) {unknown}; "
                                 f"its options: {sorted(cls.default_options) or 'none'}")
     merged = {**cls.default_options, **options}
-    too_fast = _below_minimum_cycle_time(problem)
+    if isinstance(K, bool) or not isinstance(K, (int, np.integer)) or K < 2:
+        raise ProblemError(f"the grid size must be an integer K >= 2, got {K!r}")
+    too_fast = below_minimum_cycle_time(problem)
     if too_fast:
         return Solution(solver=solver, status=Status.INFEASIBLE, retiming=problem.original_retiming(),
                         objective=None, nit=0, setup_s=0.0, solve_s=0.0, solve_cpu_s=0.0, message=too_fast,
@@ -90,6 +95,6 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
                     message=raw.message, history=raw.history, extras=raw.extras, problem=problem)
 
 
-__all__ = ["DEFAULT_SOLVER", "SOLVERS", "Backend", "IterationRecord", "RawResult", "Solution",
+__all__ = ["DEFAULT_SOLVER", "SOLVERS", "Backend", "below_minimum_cycle_time", "IterationRecord", "RawResult", "Solution",
            "SolverNotFound", "SolverOptionError", "Status", "TimeOptimal", "available_solvers",
            "minimum_cycle_time", "solve"]

@@ -10,8 +10,7 @@ quadrature, bounds and linear rows, taken from one TimeGridNLP:
 The speed limit |f'| sd <= max is written as its two smooth halves. The path-dependent
 coefficients m(s), c(s), g(s), f'(s), f''(s) enter through one CasADi B-spline interpolant
 (cubic, on the projected dynamics' 16001 nodes), so CasADi's AD gives exact first and second
-derivatives; the per-point functions are mapped over the points (Function.map) and expanded
-to SX. The Coulomb term is piecewise constant in x (TimeGrid.coulomb_nm): it is a parameter,
+derivatives; the per-point functions are mapped over the points (Function.map). The Coulomb term is piecewise constant in x (TimeGrid.coulomb_nm): it is a parameter,
 fixed at the start of a solve and re-solved (warm) until the signs at the solution agree.
 
 Refinement differs from the SQP's in one respect, and why: a breach the dense check finds
@@ -22,9 +21,15 @@ worst ratio 1.027, 1.022, 1.025, 1.051, 1.018, ... over 8 rounds). A pinned poin
 own variable theta_j in [0, dt] inside its step k_j with S_k(theta_j) = s_j, and the limits
 at (s_j, V_k(theta_j), A_k(theta_j)); k_j follows the solution (re-solved when it moves).
 
-Settings (chosen by measurement on m16ib-xz and planar2, K = 20 ... 1000; see the README):
+Settings, chosen by measurement (m16ib-xz and planar2, K = 20 ... 200, one solve each):
 MUMPS (the linear solver that ships with CasADi's IPOPT), exact Hessian, tol 1e-8 with
-acceptable_tol 1e-6, mu_strategy "adaptive", no output. The start is the original timing.
+acceptable_tol 1e-6, IPOPT's default mu_strategy "monotone" ("adaptive" was faster on planar2
+but 1.5x slower on m16ib at K = 100), the MX graph not expanded to SX (expand = True took 3-4x
+longer to build, which every refinement round pays, for a similar solve). A re-solve after a
+refinement round or a Coulomb update is warm: the last primal and dual values, mu_init =
+WARM_MU_INIT and small bound pushes (at K = 100 on m16ib: 8.7-16 s in total instead of 34 s
+cold; with mu_init 1e-6 it was fastest but ended 0.5-1 % lower). The start is the original
+timing.
 """
 
 from __future__ import annotations
