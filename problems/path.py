@@ -67,7 +67,9 @@ class JointPath:
         duration = t[-1] - t[0]
         s = (t - t[0]) / duration
         speed = np.abs(np.diff(q, axis=0)) / steps[:, None]
-        peak = max(float(speed.max()), np.finfo(float).tiny)
+        if not speed.max() > 0.0:
+            raise ProblemError("motion samples: no joint moves, so there is nothing to re-time")
+        peak = float(speed.max())
         at_rest = [ends == "rest" or (ends == "auto" and float(speed[i].max()) < REST_SPEED_SHARE * peak)
                    for i in (0, -1)]
         bc = tuple(_end_condition(s, q, end, rest) for end, rest in zip((0, -1), at_rest))

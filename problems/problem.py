@@ -116,6 +116,10 @@ class Problem:
         if not (math.isfinite(path_speed_cap) and path_speed_cap >= 1.0):
             raise ProblemError(f"path_speed_cap (kappa) must be >= 1 (1 = original speed), got {path_speed_cap!r}")
         self._check_joint_limits(robot, path)
+        travel = np.abs(path.dq_ds(np.linspace(0.0, 1.0, 2001))).max(axis=0)
+        if not np.any(travel[list(life_joints)] > 0.0):
+            raise ProblemError(f"none of the life joints {[robot.joint_names[i] for i in life_joints]} moves on this "
+                               f"path: their lives are infinite whatever the timing; nothing to optimise")
         self.robot, self.path = robot, path
         self.cycle_time_s = float(cycle_time_s)
         self.objective = objective

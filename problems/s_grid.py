@@ -107,7 +107,7 @@ class SGrid:
         sign = np.sign(self.dq_ds[interval])  # the interval's regular points ...
         sign = np.concatenate([sign, np.sign(coeff.dq_ds)[:, None, :]], axis=1)  # ... and this one
         fc = robot.coulomb_friction_nm
-        with np.errstate(divide="ignore"):
+        with np.errstate(divide="ignore", over="ignore"):  # f' = 0: no speed limit (inf)
             b_speed = np.min((robot.speed_max_rad_s / np.abs(coeff.dq_ds)) ** 2, axis=1)
         return CheckPoints(interval, theta, coeff.m_drv, coeff.c_drv, coeff.g, coeff.viscous_nm_s,
                            fc * sign.max(axis=1), fc * sign.min(axis=1),

@@ -78,7 +78,7 @@ class _DriveLimits(LinearConstraint):
                        coeff.g + fc * neighbours.min(axis=0) + viscous_c])
         F = np.block([[np.eye(n), np.zeros((n, n))], [np.zeros((n, n)), -np.eye(n)]])
         g = np.concatenate([robot.torque_max_nm, robot.torque_max_nm])
-        with np.errstate(divide="ignore"):
+        with np.errstate(divide="ignore", over="ignore"):  # f' = 0: no speed limit (inf)
             x_speed = np.min((robot.speed_max_rad_s / np.abs(coeff.dq_ds)) ** 2, axis=1)
         x_max = np.minimum(x_speed, problem.path_speed_max ** 2)
         xbound = np.stack([np.zeros_like(x_max), x_max], axis=1)

@@ -56,9 +56,9 @@ def test_solve_json_and_outputs(tmp_path, capsys):
     assert header[:4] == ["t_s", "s", "sd_per_s", "sdd_per_s2"] and "tau_drv2_nm" in header
 
 
-def test_solve_below_t_min_exits_1_and_says_why(capsys):
-    assert main(["solve", "--problem", "planar2-swing", "--cycle-time", "0.5", "--K", "20"]) == 1
-    assert "T_min" in capsys.readouterr().out
+def test_solve_below_t_min_exits_2_and_says_why(capsys):
+    assert main(["solve", "--problem", "planar2-swing", "--cycle-time", "0.5", "--K", "20"]) == 2
+    assert "T_min" in capsys.readouterr().err
 
 
 def test_pareto_writes_csv_and_png(tmp_path, capsys):

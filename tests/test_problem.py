@@ -64,8 +64,16 @@ def test_bad_problem_input_is_refused(xz, kwargs, message):
 def test_joint_count_and_joint_limits_are_checked(m16ib):
     t = np.linspace(0, 1, 20)
     with pytest.raises(ProblemError, match="2 joints .* 6"):
-        Problem(m16ib, JointPath.from_samples(t, np.zeros((20, 2))))
+        Problem(m16ib, JointPath.from_samples(t, 0.1 * np.outer(t, [1.0, 1.0])))
     q = np.zeros((20, 6))
     q[:, 1] = np.linspace(0, 3.0, 20)  # joint_2 upper limit is 2.7925 rad
     with pytest.raises(ProblemError, match="joint limits of joint_2"):
+        Problem(m16ib, JointPath.from_samples(t, q))
+
+
+def test_a_path_on_which_no_life_joint_moves_is_refused(m16ib):
+    t = np.linspace(0, 1, 20)
+    q = np.zeros((20, 6))
+    q[:, 4] = np.linspace(-1.5, -1.0, 20)  # only the wrist (no reducer data) moves
+    with pytest.raises(ProblemError, match="none of the life joints"):
         Problem(m16ib, JointPath.from_samples(t, q))

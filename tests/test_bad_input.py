@@ -1,0 +1,122 @@
+"""Bad input: every case is a one-line error naming what to change, exit code 2, and no output
+files. The robot is the 2-link test arm's TOML, the motions are written as a user would."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pathlife.bench.cli import main
+
+PLANAR_TOML = Path(__file__).parents[1] / "models" / "planar2" / "planar2.toml"
+
+
+def motion_rows(n: int = 141, duration_s: float = 1.4, q_start=(-1.2, 1.6), q_end=(0.5, -0.3)) -> np.ndarray:
+    t = np.linspace(0.0, duration_s, n)
+    u = t / duration_s
+    blend = 10 * u ** 3 - 15 * u ** 4 + 6 * u ** 5
+    return np.column_stack([t, np.asarray(q_start) + np.outer(blend, np.subtract(q_end, q_start))])
+
+
+def write_csv(path: Path, rows: np.ndarray, header: str | None = None) -> Path:
+    header = header or "t," + ",".join(f"q{i + 1}" for i in range(rows.shape[1] - 1))
+    np.savetxt(path, rows, delimiter=",", header=header, comments="", fmt="%.9g")
+    return path
+
+
+def run_bad(capsys, tmp_path, argv, *expected):
+    """The command exits 2 with one error line (the last on stderr, after any progress line)
+    containing every expected fragment, and writes nothing to its --out folder."""
+    out = tmp_path / "out"
+    code = main(argv + ["--out", str(out)] if argv[0] in ("solve", "pareto") else argv)
+    lines = capsys.readouterr().err.strip().splitlines()
+    err = lines[-1] if lines else ""
+    assert code == 2, lines
+    assert err.startswith("pathlife: error:") and sum(x.startswith("pathlife: error:") for x in lines) == 1, lines
+    for fragment in expected:
+        assert fragment in err, (fragment, err)
+    assert not out.exists()
+
+
+def _motion_case(tmp_path, rows, header=None):
+    return ["solve", "--robot", str(PLANAR_TOML), "--motion", str(write_csv(tmp_path / "m.csv", rows, header)),
+            "--K", "20"]
+
+
+def test_nan_in_a_motion(tmp_path, capsys):
+    rows = motion_rows()
+    rows[40, 2] = np.nan
+    run_bad(capsys, tmp_path, _motion_case(tmp_path, rows), "NaN or inf at sample 40", "m.csv")
+
+
+def test_inf_in_a_motion(tmp_path, capsys):
+    rows = motion_rows()
+    rows[7, 1] = np.inf
+    run_bad(capsys, tmp_path, _motion_case(tmp_path, rows), "NaN or inf at sample 7")
+
+
+def test_time_that_goes_backwards(tmp_path, capsys):
+    rows = motion_rows()
+    rows[[10, 11]] = rows[[11, 10]]
+    run_bad(capsys, tmp_path, _motion_case(tmp_path, rows), "not strictly increasing at sample 11")
+
+
+def test_too_few_samples(tmp_path, capsys):
+    run_bad(capsys, tmp_path, _motion_case(tmp_path, motion_rows(n=4, duration_s=0.06)), "give at least")
+
+
+def test_a_sample_rate_below_50_hz(tmp_path, capsys):
+    run_bad(capsys, tmp_path, _motion_case(tmp_path, motion_rows(n=29)), "ms apart", "50 Hz or faster")
+
+
+def test_a_joint_count_that_does_not_match_the_urdf(tmp_path, capsys):
+    rows = np.column_stack([motion_rows(), np.zeros(141)])
+    run_bad(capsys, tmp_path, _motion_case(tmp_path, rows), "3 joint columns", "the robot has 2 joints")
+
+
+def test_a_header_that_is_not_t_q1_qn(tmp_path, capsys):
+    run_bad(capsys, tmp_path, _motion_case(tmp_path, motion_rows(), header="time,a,b"), "header must be t, q1")
+
+
+def test_a_path_outside_the_joint_limits(tmp_path, capsys):
+    rows = motion_rows(q_end=(3.5, -0.3))
+    run_bad(capsys, tmp_path, _motion_case(tmp_path, rows), "leaves the joint limits of joint_1")
+
+
+def test_a_cycle_time_below_t_min(tmp_path, capsys):
+    run_bad(capsys, tmp_path, ["solve", "--problem", "planar2-swing", "--cycle-time", "0.3", "--K", "20"],
+            "below the minimum T_min", "ask for T >= T_min")
+
+
+def test_an_unknown_solver(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["solve", "--problem", "planar2-swing", "--solver", "nope"])
+    assert exc.value.code == 2 and "invalid choice: 'nope'" in capsys.readouterr().err
+
+
+def test_an_unknown_option(tmp_path, capsys):
+    run_bad(capsys, tmp_path, ["solve", "--problem", "planar2-swing", "--K", "20", "--option", "speed=3"],
+            "has no option(s) ['speed']", "its options:")
+
+
+def test_k_below_two(tmp_path, capsys):
+    run_bad(capsys, tmp_path, ["solve", "--problem", "planar2-swing", "--K", "1"], "must be an integer K >= 2")
+
+
+def test_a_robot_field_with_a_bad_unit(tmp_path, capsys):
+    text = PLANAR_TOML.read_text().replace('urdf = "planar2.urdf"',
+                                           f'urdf = "{PLANAR_TOML.with_name("planar2.urdf")}"')
+    bad = tmp_path / "robot.toml"
+    bad.write_text(text.replace("torque_max_nm = 600.0", 'torque_max_nm = "600 Nm"', 1))
+    argv = ["solve", "--robot", str(bad), "--motion", str(write_csv(tmp_path / "m.csv", motion_rows())), "--K", "20"]
+    run_bad(capsys, tmp_path, argv, "robot.toml", "torque_max_nm", "finite number in N m")
+
+
+def test_robot_without_motion(tmp_path, capsys):
+    run_bad(capsys, tmp_path, ["solve", "--problem", "planar2-swing", "--robot", str(PLANAR_TOML)],
+            "--robot goes with --motion")
+
+
+def test_a_motion_that_never_moves(tmp_path, capsys):
+    rows = motion_rows(q_end=(-1.2, 1.6))
+    run_bad(capsys, tmp_path, _motion_case(tmp_path, rows), "no joint moves")
