@@ -62,3 +62,10 @@ def test_dp_sweep_kernel_100x100(benchmark, xz):
     weights = np.full(damage.shape[3], 1.0 / damage.shape[3])
     path, total_time, total_damage = benchmark(_sweep, time, damage, lo, weights, 1.0)
     assert path[0] >= 0 and np.isfinite(total_time)
+
+
+@pytest.mark.parametrize("solver", ["sqp-sparse", "sqp-dense", "slsqp", "ipopt"])
+def test_time_grid_solve_planar_k10(benchmark, planar, solver):
+    benchmark.group = solver
+    solution = benchmark.pedantic(solve, args=(planar, solver), kwargs={"K": 10}, rounds=3, iterations=1)
+    assert solution.success
