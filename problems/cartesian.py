@@ -149,6 +149,12 @@ def linear_move_path(robot: RobotModel, move: LinearMove, q_start, *, rate_hz: f
     The IK starts from q_start at the first waypoint and is warm-started along the path.
     Raises ProblemError naming the first waypoint (or path stretch) that cannot be reached.
     """
+    return JointPath.from_samples(*linear_move_samples(robot, move, q_start, rate_hz=rate_hz), ends="rest")
+
+
+def linear_move_samples(robot: RobotModel, move: LinearMove, q_start, *,
+                        rate_hz: float = 1000.0) -> tuple[np.ndarray, np.ndarray]:
+    """(t [s], q [rad]) of a LinearMove at rate_hz: its S-curve timing mapped through IK."""
     rotation = np.asarray(move.tool_rotation, dtype=float)
     if rotation.shape != (3, 3) or not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-9):
         raise ProblemError("tool_rotation must be a 3x3 rotation matrix")
@@ -162,7 +168,29 @@ def linear_move_path(robot: RobotModel, move: LinearMove, q_start, *, rate_hz: f
     t = np.linspace(0.0, duration, int(np.ceil(duration * rate_hz)) + 1)
     qs = _track(robot, rotation, geometry.position(sigma_of_t(t)), q_start,
                 lambda k, point: f"the path at {np.round(point, 4).tolist()} m (t = {t[k]:.3f} s) is unreachable")
-    return JointPath.from_samples(t, qs, ends="rest")
+    return t, qs
+
+
+def motion_cycle_path(robot: RobotModel, moves: list[LinearMove], q_start, *, rate_hz: float = 1000.0) -> JointPath:
+    """One JointPath through several rest-to-rest moves, each starting where the last ended (the
+    paper's "set of continuous motions"): s runs over the whole cycle in the original timing,
+    so a retiming under one cycle time may move time from one move to another. Between moves
+    the robot stops (each S-curve ends and starts at rest)."""
+    if not moves:
+        raise ProblemError("a motion cycle needs at least one move")
+    for i in range(1, len(moves)):
+        start, end = np.asarray(moves[i].waypoints_m[0]), np.asarray(moves[i - 1].waypoints_m[-1])
+        if np.linalg.norm(start - end) > 1e-9:
+            raise ProblemError(f"move {i} starts at {np.round(start, 4).tolist()} m, not where move {i - 1} ends "
+                               f"({np.round(end, 4).tolist()} m)")
+    times, samples, t0, q = [], [], 0.0, np.asarray(q_start, dtype=float)
+    for i, move in enumerate(moves):
+        t, qs = linear_move_samples(robot, move, q, rate_hz=rate_hz)
+        keep = slice(1, None) if i else slice(None)     # the shared rest sample once
+        times.append(t[keep] + t0)
+        samples.append(qs[keep])
+        t0, q = t0 + t[-1], qs[-1]
+    return JointPath.from_samples(np.concatenate(times), np.vstack(samples), ends="rest")
 
 
 def _track(robot: RobotModel, rotation: np.ndarray, points: np.ndarray, q_start, where) -> np.ndarray:

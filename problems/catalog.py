@@ -27,7 +27,7 @@ import numpy as np
 
 from ..models.errors import ProblemError
 from ..models.robot import RobotModel
-from .cartesian import LinearMove, linear_move_path
+from .cartesian import LinearMove, linear_move_path, motion_cycle_path
 from .path import JointPath
 from .problem import Problem
 
@@ -51,6 +51,20 @@ def _m16ib_xz() -> Problem:
     return Problem(robot, path, name="m16ib-xz")
 
 
+def _m16ib_pick_place() -> Problem:
+    """Four rest-to-rest moves with the tool down: approach (down to the pick), lift, traverse
+    (0.8 m across at height), lower (down to the place), under one cycle time."""
+    robot = RobotModel.m16ib()
+    above_pick, pick = np.array([1.1, -0.4, 0.75]), np.array([1.1, -0.4, 0.35])
+    above_place, place = np.array([1.1, 0.4, 0.75]), np.array([1.1, 0.4, 0.35])
+    legs = [(above_pick, pick, 0.4), (pick, above_pick, 0.4), (above_pick, above_place, 1.0),
+            (above_place, place, 0.4)]
+    moves = [LinearMove(waypoints_m=np.array([a, b]), tool_rotation=TOOL_DOWN, speed_m_s=v, accel_m_s2=2.5,
+                        jerk_m_s3=25.0) for a, b, v in legs]
+    q_start = np.array([-0.35, 0.3, 0.0, 0.0, -1.5, 0.0])
+    return Problem(robot, motion_cycle_path(robot, moves, q_start), name="m16ib-pick-place")
+
+
 def _planar2_swing() -> Problem:
     """A quintic rest-to-rest joint move of the 2-link test arm, (-1.2, 1.6) -> (0.5, -0.3) rad
     in 1.4 s, sampled at 1 kHz: peak torque ratio 0.76 (J1), peak speed ratio 0.81 (J2)."""
@@ -66,6 +80,8 @@ def _planar2_swing() -> Problem:
 CATALOG: dict[str, Case] = {case.name: case for case in (
     Case("m16ib-xz", "FANUC M-16iB, 18.37 kg payload: up-and-down TCP move in the plane y = 0.4 m, "
                      "tool down (the paper's case study, Fig. 1)", _m16ib_xz),
+    Case("m16ib-pick-place", "FANUC M-16iB, tool down: approach, lift, traverse, lower; four rest-to-rest "
+                             "moves under one cycle time", _m16ib_pick_place),
     Case("planar2-swing", "2-link planar test arm (made-up data): a quintic rest-to-rest joint move "
                           "in 1.4 s; small and fast, for tests", _planar2_swing),
 )}
