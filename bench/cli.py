@@ -12,7 +12,7 @@ import pandas as pd
 from ..models.errors import PathlifeError
 from ..problems import CATALOG, OBJECTIVES, evaluate, load_problem
 from ..models.robot import RobotModel
-from ..problems.motion import load_motion_csv
+from ..problems.motion import WAYPOINT_BLEND_M, load_motion_csv, load_waypoints_csv
 from ..problems.problem import Problem
 from ..solvers import DEFAULT_SOLVER, SOLVERS, below_minimum_cycle_time, minimum_cycle_time, solve
 from . import figures
@@ -35,17 +35,26 @@ def _problem(args) -> Problem:
         changes["cycle_time_s"] = args.cycle_time
     if getattr(args, "objective", None) is not None:
         changes["objective"] = args.objective
+    given = [flag for flag, value in (("--problem", args.problem), ("--motion", args.motion),
+                                      ("--waypoints", args.waypoints)) if value]
+    if len(given) != 1:
+        raise PathlifeError("give one of --problem NAME (see `pathlife problems`), --motion CSV or --waypoints CSV"
+                            + (f"; got {' and '.join(given)}" if given else ""))
+    if args.problem:
+        if args.robot:
+            raise PathlifeError("--robot goes with --motion or --waypoints (a catalog problem brings its own robot)")
+        return load_problem(args.problem, **changes)
+    robot = RobotModel.from_toml(args.robot) if args.robot else RobotModel.m16ib()
     if args.motion:
-        if args.problem:
-            raise PathlifeError("give either --problem NAME or --motion CSV, not both")
-        robot = RobotModel.from_toml(args.robot) if args.robot else RobotModel.m16ib()
-        path = load_motion_csv(args.motion, robot.n_joints)
-        return Problem(robot, path, name=Path(args.motion).stem, **changes)
-    if args.robot:
-        raise PathlifeError("--robot goes with --motion CSV (a catalog problem brings its own robot)")
-    if not args.problem:
-        raise PathlifeError("give --problem NAME (see `pathlife problems`) or --motion CSV [--robot TOML]")
-    return load_problem(args.problem, **changes)
+        return Problem(robot, load_motion_csv(args.motion, robot.n_joints), name=Path(args.motion).stem, **changes)
+    q_start = None
+    if args.q_start:
+        try:
+            q_start = [float(v) for v in args.q_start.split(",")]
+        except ValueError:
+            raise PathlifeError(f"--q-start {args.q_start!r}: give the joint angles in rad, comma-separated") from None
+    path = load_waypoints_csv(args.waypoints, robot, q_start, blend_m=args.blend_m)
+    return Problem(robot, path, name=Path(args.waypoints).stem, **changes)
 
 
 def _solver_options(pairs: list[str] | None) -> dict:
@@ -191,8 +200,14 @@ def _cmd_bench(args) -> int:
 def _source_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--problem", metavar="NAME", help="a case from `pathlife problems`")
     p.add_argument("--motion", metavar="CSV", help="your own motion: columns t, q1..qn (s, rad), >= 50 Hz")
-    p.add_argument("--robot", metavar="TOML", help="your own robot for --motion (default: the embedded "
-                                                    "M-16iB); schema in models/README.md")
+    p.add_argument("--waypoints", metavar="CSV", help="your own TCP move: columns x_m, y_m, z_m, roll_rad, "
+                                                       "pitch_rad, yaw_rad [, speed_m_s]")
+    p.add_argument("--robot", metavar="TOML", help="your own robot for --motion or --waypoints (default: the "
+                                                    "embedded M-16iB); schema in models/README.md")
+    p.add_argument("--q-start", metavar="Q1,Q2,...", help="--waypoints: IK seed at the first waypoint, rad "
+                                                          "(default: the middle of the joint ranges)")
+    p.add_argument("--blend-m", type=float, default=WAYPOINT_BLEND_M,
+                   help=f"--waypoints: corner blend distance, m (default {WAYPOINT_BLEND_M})")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,8 +1,10 @@
-"""A user's own motion: joint samples exported from a controller or a simulator.
+"""A user's own motion: joint samples exported from a controller or a simulator, or TCP waypoints.
 
-CSV with a header row and the columns t, q1, ..., qn (t in s, q in rad), one row per sample,
-time strictly increasing, at 50 Hz or faster (every step <= 20 ms). The path is the quintic
-spline through the samples (problems/path.py), the original timing is theirs.
+Joint samples: CSV with a header row and the columns t, q1, ..., qn (t in s, q in rad), one
+row per sample, time strictly increasing, at 50 Hz or faster (every step <= 20 ms). The path
+is the quintic spline through the samples (problems/path.py), the original timing is theirs.
+Waypoints: CSV x_m, y_m, z_m, roll_rad, pitch_rad, yaw_rad [, speed_m_s], turned into a blended
+linear move with an S-curve timing, as the catalog's cases are (problems/cartesian.py).
 """
 
 from __future__ import annotations
@@ -11,8 +13,11 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pinocchio as pin
 
 from ..models.errors import ProblemError
+from ..models.robot import RobotModel
+from .cartesian import LinearMove, linear_move_path
 from .path import JointPath
 
 #: The slowest sample rate accepted [Hz]: coarser samples do not pin down accelerations.
@@ -54,3 +59,52 @@ def load_motion_csv(csv_path: str | Path, n_joints: int | None = None) -> JointP
         raise ProblemError(f"{csv_path}: samples {1e3 * largest_step:.1f} ms apart at line {line}; "
                            f"export at {MIN_RATE_HZ:.0f} Hz or faster")
     return path
+
+
+#: Defaults of a waypoint move where the CSV does not say (the embedded cases' ramps).
+WAYPOINT_SPEED_M_S, WAYPOINT_ACCEL_M_S2, WAYPOINT_JERK_M_S3, WAYPOINT_BLEND_M = 0.5, 2.5, 25.0, 0.1
+_WAYPOINT_COLUMNS = ["x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"]
+
+
+def load_waypoints_csv(csv_path: str | Path, robot: RobotModel, q_start=None, *,
+                       blend_m: float = WAYPOINT_BLEND_M, rate_hz: float = 1000.0) -> JointPath:
+    """The JointPath of a TCP waypoint CSV: header x_m, y_m, z_m, roll_rad, pitch_rad, yaw_rad
+    [, speed_m_s]; straight lines blended at the corners, constant tool orientation (every row
+    the same), a jerk-limited S-curve at the cruise speed (the lowest speed_m_s given, else
+    WAYPOINT_SPEED_M_S), the original timing derived as for the catalog (problems/cartesian.py).
+    q_start seeds the IK at the first waypoint (default: the middle of the joint ranges)."""
+    csv_path = Path(csv_path)
+    try:
+        frame = pd.read_csv(csv_path)
+    except FileNotFoundError:
+        raise ProblemError(f"{csv_path}: waypoint file not found") from None
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise ProblemError(f"{csv_path}: not a readable CSV ({exc})") from None
+    columns = [str(c).strip() for c in frame.columns]
+    if columns[:6] != _WAYPOINT_COLUMNS or columns[6:] not in ([], ["speed_m_s"]):
+        raise ProblemError(f"{csv_path}: the header must be {', '.join(_WAYPOINT_COLUMNS)}[, speed_m_s]; got "
+                           f"{', '.join(columns)}")
+    values = frame.apply(pd.to_numeric, errors="coerce").to_numpy(float)
+    if not np.all(np.isfinite(values)):
+        row, col = (int(i) for i in np.argwhere(~np.isfinite(values))[0])
+        raise ProblemError(f"{csv_path}: line {row + 2}, column {columns[col]}: {frame.iat[row, col]!r} is not a "
+                           f"finite number")
+    if len(values) < 2:
+        raise ProblemError(f"{csv_path}: {len(values)} waypoint(s); a move needs at least 2")
+    rpy = values[:, 3:6]
+    if np.abs(rpy - rpy[0]).max() > 1e-9:
+        row = int(np.flatnonzero(np.abs(rpy - rpy[0]).max(axis=1) > 1e-9)[0])
+        raise ProblemError(f"{csv_path}: line {row + 2} changes the tool orientation; a linear move keeps it "
+                           f"constant: give every row the orientation of line 2")
+    speed = float(values[:, 6].min()) if values.shape[1] > 6 else WAYPOINT_SPEED_M_S
+    if speed <= 0:
+        raise ProblemError(f"{csv_path}: speed_m_s must be > 0 (m/s), got {speed}")
+    move = LinearMove(waypoints_m=values[:, :3], tool_rotation=pin.rpy.rpyToMatrix(*rpy[0]), speed_m_s=speed,
+                      accel_m_s2=WAYPOINT_ACCEL_M_S2, jerk_m_s3=WAYPOINT_JERK_M_S3, blend_m=blend_m)
+    seed = 0.5 * (robot.q_lower + robot.q_upper) if q_start is None else np.asarray(q_start, dtype=float)
+    if seed.shape != (robot.n_joints,):
+        raise ProblemError(f"the IK seed has {seed.size} values; the robot has {robot.n_joints} joints")
+    try:
+        return linear_move_path(robot, move, seed, rate_hz=rate_hz)
+    except ProblemError as exc:
+        raise ProblemError(f"{csv_path}: {exc}") from None

@@ -72,3 +72,35 @@ def test_a_motion_csv_reproduces_its_samples(tmp_path, ur5):
     assert np.allclose(path.q(np.array([0.0, 1.0])), [Q_START, Q_END], atol=1e-9)
     problem = Problem(ur5, path)
     assert evaluate(problem, problem.original_retiming()).feasible
+
+
+XZ_WAYPOINTS = "x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad,speed_m_s\n" + "\n".join(
+    f"{x},{0.4},{z},{np.pi},0,0,0.75" for x, z in [(0.9, 0.3), (1.2, 1.1), (1.5, 0.3)])
+XZ_SEED = "0.4,0.3,0,0,-1.5,0"
+
+
+def test_waypoints_give_the_catalog_move(tmp_path, capsys):
+    """m16ib-xz's waypoints as a user's CSV (tool down = roll pi) reproduce its original timing."""
+    csv = tmp_path / "xz.csv"
+    csv.write_text(XZ_WAYPOINTS)
+    code = main(["evaluate", "--waypoints", str(csv), "--q-start", XZ_SEED, "--blend-m", "0.35", "--json"])
+    result = json.loads(capsys.readouterr().out)
+    assert code == 0 and result["feasible"]
+    assert result["cycle_time_s"] == pytest.approx(2.4043, abs=1e-4)
+    assert result["worst_life_kh"] == pytest.approx(29.84, rel=1e-3)
+
+
+def test_an_unreachable_waypoint_is_named(tmp_path, capsys):
+    csv = tmp_path / "far.csv"
+    csv.write_text(XZ_WAYPOINTS.replace("1.5,0.4,0.3", "3.5,0.4,0.3"))
+    out = tmp_path / "out"
+    code = main(["solve", "--waypoints", str(csv), "--q-start", XZ_SEED, "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert code == 2 and "waypoint 2 at [3.5, 0.4, 0.3] m is unreachable" in err and not out.exists()
+
+
+def test_a_changing_tool_orientation_is_refused(tmp_path, capsys):
+    csv = tmp_path / "turn.csv"
+    csv.write_text(XZ_WAYPOINTS.replace("1.2,0.4,1.1,3.14159", "1.2,0.4,1.1,3.0"))
+    code = main(["evaluate", "--waypoints", str(csv), "--q-start", XZ_SEED])
+    assert code == 2 and "changes the tool orientation" in capsys.readouterr().err
