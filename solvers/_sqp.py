@@ -251,11 +251,15 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
     start_f, start_violation = (float(damages[0].max()), nlp.violation(y, c)) if reference is None else reference
     history = [IterationRecord(f, nlp.violation(y, c))]
     switches, last_worst = 0, worst
-    corrections, stalls = 0, 0
+    corrections, stalls, qp_retries = 0, 0, 0
     radius = options.initial_radius
     for it in range(1, options.maxiter + 1):
         H = hessian(y, mu, worst)
         qp = solve_qp(nlp, y, H, g, c, J, radius, penalty=max(10.0, 10.0 * rho))
+        if qp.step is None and "Infeasible" not in qp.status.replace("DualInfeasible", "") and radius > 1e-6:
+            radius *= 0.1      # Clarabel broke down on this QP: a smaller region is better conditioned
+            qp_retries += 1
+            continue
         if qp.step is None:
             status = Status.INFEASIBLE if "Infeasible" in qp.status else Status.ERROR
             return RawResult(status, None, nit=it, history=tuple(history),
@@ -333,7 +337,7 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
             return _finish(nlp, y, Status.OPTIMAL, it, history, switches, start_f, start_violation,
                            f"converged in {it} iterations (QP step {np.abs(d).max():.1e}, objective "
                            f"change {max(recent) - min(recent):.1e} over the last 3; {corrections} "
-                           f"second-order corrections, {stalls} stalls restarted)")
+                           f"second-order corrections, {stalls} stalls restarted, {qp_retries} QPs retried)")
     return _finish(nlp, y, Status.MAX_ITER, options.maxiter, history, switches, start_f, start_violation,
                    f"stopped at the iteration limit {options.maxiter} ({corrections} second-order corrections, "
                    f"{stalls} stalls restarted)")

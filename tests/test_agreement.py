@@ -31,8 +31,9 @@ KNOWN_SHORTFALLS = {
     ("sqp-sparse", "m16ib-xz"): "does not converge on m16ib-xz: 40.1 kh at K = 20 (3 % short), MAX_ITER at K = 50 "
                                 "(the line search stalls; 18 restarts from the probe QP), a DualInfeasible "
                                 "QP from Clarabel at K = 100 (issue 3)",
-    ("sqp-dense", "m16ib-xz"): "Clarabel fails on the dense QP on m16ib-xz (NumericalError at K = 10, "
-                               "DualInfeasible at K = 20; issue 3)",
+    ("sqp-dense", "m16ib-xz"): "Clarabel fails on the dense QP on m16ib-xz at K = 20 (DualInfeasible, also "
+                               "after shrinking the trust region); K = 10 converges to the sparse SQP's "
+                               "37.8 kh, 8 % short on that coarse grid (issue 3)",
     ("slsqp", "m16ib-xz"): "39.54 kh at K = 20, 4.3 % below the optimum: the coarse time grid (K > 30 is too slow)",
 }
 

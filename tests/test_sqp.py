@@ -58,8 +58,8 @@ def test_a_non_converged_sqp_says_so_and_returns_the_original(planar):
 
 
 @pytest.mark.parametrize("K", [20, pytest.param(50, marks=pytest.mark.xfail(
-    strict=True, reason="sqp-dense: Clarabel ends the dense QP InsufficientProgress at iteration 4 on planar2 "
-                        "K = 50 (NumericalError at K = 100); open in issue 3"))])
+    strict=True, reason="sqp-dense: Clarabel ends the dense QP InsufficientProgress on planar2 K = 50 (K = 100 "
+                        "and 200 converge, 7.354 and 7.232 kh); open in issue 3"))])
 def test_the_three_time_grid_back_ends_agree(planar, K):
     """Sparse SQP, dense-BFGS SQP and SLSQP on the same NLP: evaluated worst lives within 0.5 %."""
     lives = {}
