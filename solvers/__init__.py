@@ -27,8 +27,8 @@ from .time_optimal import TimeOptimal, minimum_cycle_time
 SOLVERS: dict[str, type[Backend]] = {cls.name: cls for cls in (GriddedDP, SparseSQP, DenseSQP, ScipySLSQP,
                                                                 IpoptCasadi, ConvexClarabel)}
 
-#: DESIGN.md names sqp-sparse as the default; until that back-end lands the default is the
-#: convex reference, the only registered one.
+#: DESIGN.md names sqp-sparse as the default; until it converges on the M-16iB case (issue 3)
+#: the default is the convex reference, the global optimum of the s-grid problem.
 DEFAULT_SOLVER = "convex"
 
 
