@@ -24,16 +24,22 @@ from .path import JointPath
 MIN_RATE_HZ = 50.0
 
 
-def load_motion_csv(csv_path: str | Path, n_joints: int | None = None) -> JointPath:
-    """The JointPath of a motion CSV; `n_joints` (the robot's) is checked against the columns."""
-    csv_path = Path(csv_path)
+def _read_csv(csv_path: Path, what: str) -> tuple[pd.DataFrame, list[str]]:
+    """The frame of a user's CSV and its stripped column names; a missing or unreadable file is
+    a ProblemError naming it."""
     try:
         frame = pd.read_csv(csv_path)
     except FileNotFoundError:
-        raise ProblemError(f"{csv_path}: motion file not found") from None
+        raise ProblemError(f"{csv_path}: {what} file not found") from None
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
         raise ProblemError(f"{csv_path}: not a readable CSV ({exc})") from None
-    columns = [str(c).strip() for c in frame.columns]
+    return frame, [str(c).strip() for c in frame.columns]
+
+
+def load_motion_csv(csv_path: str | Path, n_joints: int | None = None) -> JointPath:
+    """The JointPath of a motion CSV; `n_joints` (the robot's) is checked against the columns."""
+    csv_path = Path(csv_path)
+    frame, columns = _read_csv(csv_path, "motion")
     joints = [c for c in columns if c != "t"]
     expected = [f"q{i + 1}" for i in range(len(joints))]
     if columns[:1] != ["t"] or joints != expected:
@@ -74,13 +80,7 @@ def load_waypoints_csv(csv_path: str | Path, robot: RobotModel, q_start=None, *,
     WAYPOINT_SPEED_M_S), the original timing derived as for the catalog (problems/cartesian.py).
     q_start seeds the IK at the first waypoint (default: the middle of the joint ranges)."""
     csv_path = Path(csv_path)
-    try:
-        frame = pd.read_csv(csv_path)
-    except FileNotFoundError:
-        raise ProblemError(f"{csv_path}: waypoint file not found") from None
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise ProblemError(f"{csv_path}: not a readable CSV ({exc})") from None
-    columns = [str(c).strip() for c in frame.columns]
+    frame, columns = _read_csv(csv_path, "waypoint")
     if columns[:6] != _WAYPOINT_COLUMNS or columns[6:] not in ([], ["speed_m_s"]):
         raise ProblemError(f"{csv_path}: the header must be {', '.join(_WAYPOINT_COLUMNS)}[, speed_m_s]; got "
                            f"{', '.join(columns)}")

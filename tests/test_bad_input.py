@@ -120,3 +120,8 @@ def test_robot_without_motion(tmp_path, capsys):
 def test_a_motion_that_never_moves(tmp_path, capsys):
     rows = motion_rows(q_end=(-1.2, 1.6))
     run_bad(capsys, tmp_path, _motion_case(tmp_path, rows), "no joint moves")
+
+
+def test_a_motion_file_that_is_not_there(tmp_path, capsys):
+    run_bad(capsys, tmp_path, ["solve", "--motion", str(tmp_path / "missing.csv"), "--K", "20"],
+            "missing.csv: motion file not found")
