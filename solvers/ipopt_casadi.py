@@ -261,18 +261,16 @@ class IpoptCasadi(Backend):
                 self._build(step)
             bounds = {"p": coulomb, "lbx": self._lbz, "ubx": self._ubz, "lbg": self._lbg, "ubg": self._ubg}
             z0, multipliers, status = self._lifted(y, theta), self._warm_multipliers(), Status.ERROR
-            if multipliers is not None:   # warm, and cold from the same start if that fails
-                solver = self._solver(warm=True)
-                result = solver(x0=z0, lam_x0=multipliers[0], lam_g0=multipliers[1], **bounds)
+            attempts = ([(True, {"lam_x0": multipliers[0], "lam_g0": multipliers[1]})] if multipliers else []) \
+                + [(False, {})]         # warm, and cold from the same start if that fails
+            for warm, duals in attempts:
+                solver = self._solver(warm)
+                result = solver(x0=z0, **duals, **bounds)
                 stats = solver.stats()
                 nit += int(stats["iter_count"])
                 status = _IPOPT_STATUS.get(stats["return_status"], Status.ERROR)
-            if not status.success:
-                solver = self._solver(warm=False)
-                result = solver(x0=z0, **bounds)
-                stats = solver.stats()
-                nit += int(stats["iter_count"])
-                status = _IPOPT_STATUS.get(stats["return_status"], Status.ERROR)
+                if status.success:
+                    break
             y = np.asarray(result["x"]).ravel()[:nlp.n]
             if not status.success:
                 break
