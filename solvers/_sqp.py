@@ -255,9 +255,12 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
     radius = options.initial_radius
     for it in range(1, options.maxiter + 1):
         H = hessian(y, mu, worst)
-        qp = solve_qp(nlp, y, H, g, c, J, radius, penalty=max(10.0, 10.0 * rho))
-        if qp.step is None and "Infeasible" not in qp.status.replace("DualInfeasible", "") and radius > 1e-6:
-            radius *= 0.1      # Clarabel broke down on this QP: a smaller region is better conditioned
+        penalty = max(10.0, 10.0 * rho)
+        qp = solve_qp(nlp, y, H, g, c, J, radius, penalty)
+        # the elastic QP in a box is never truly infeasible or unbounded: any other failure is
+        # Clarabel breaking down, and a smaller region is better conditioned
+        if qp.step is None and "PrimalInfeasible" not in qp.status and radius > 1e-6:
+            radius *= 0.1
             qp_retries += 1
             continue
         if qp.step is None:
@@ -268,6 +271,7 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
                                      "last_retiming": nlp.grid.retiming(y[:nlp.n_x])})
         d, mu_qp = qp.step, np.maximum(qp.multipliers, 0.0)
         rho = max(rho, 2.0 * float(np.abs(mu_qp).max(initial=0.0)))
+        penalty = max(10.0, 10.0 * rho)     # for the correction and the probe QPs
 
         def merit(yy, ff, cc):
             return ff + rho * (np.abs(nlp.E @ yy - nlp.e).sum() + np.maximum(cc, 0.0).sum())
@@ -278,6 +282,7 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
         violation_now = np.abs(nlp.E @ y - nlp.e).sum() + np.maximum(c, 0.0).sum()
         violation_model = np.abs(nlp.E @ (y + d) - nlp.e).sum() + np.maximum(c + J @ d, 0.0).sum()
         slope = g @ d - rho * (violation_now - violation_model)
+
         def trial(step):
             yy = np.clip(y + step, nlp.lb, nlp.ub)
             dd = nlp.damages(yy)
@@ -291,7 +296,7 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
             # second-order correction (Nocedal & Wright 18.3): the full step was rejected, perhaps
             # only for the curvature of the active limits (the Maratos effect); re-solve the QP
             # with the constraints' values at y + d, c(y + d) + J (d' - d) <= 0, and try y + d'
-            corrected = solve_qp(nlp, y, H, g, c_new - J @ d, J, radius, penalty=max(10.0, 10.0 * rho))
+            corrected = solve_qp(nlp, y, H, g, c_new - J @ d, J, radius, penalty)
             if corrected.step is not None:
                 candidate = trial(corrected.step)
                 if merit(candidate[0], candidate[2], candidate[3]) <= phi0 + 1e-4 * min(slope, 0.0):
@@ -316,17 +321,15 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
         history.append(IterationRecord(f, violation))
         recent = [h.objective for h in history[-4:]]
         settled = len(recent) == 4 and max(recent) - min(recent) <= options.tol_objective * abs(recent[-1])
-        # a real stop: the QP step was not cut by the trust region, or the region has not
-        # collapsed; under a collapsed region (failed line searches shrink it to ~1e-8 at an
-        # optimum and at a stall alike) probe with a fresh QP at radius 1: a stationary point
-        # predicts no decrease there, a stall does, and then the region is reset
+        # stationary: a small QP step not cut by a collapsed trust region (failed line searches
+        # shrink it to ~1e-8 at an optimum and at a stall alike)
         inside = np.abs(d).max() < 0.5 * radius_used or radius_used >= options.min_stop_radius
         stationary = options.stop_on_step_alone and inside and np.abs(d).max() <= options.tol_step
         if violation <= options.tol_violation and settled and not stationary:
             # the objective stopped moving: an optimum, or a stall of the line search; a fresh
             # QP at radius 1 tells them apart (an optimum predicts no decrease there)
             H_here = hessian(y, mu, worst)
-            probe = solve_qp(nlp, y, H_here, g, c, J, 1.0, penalty=max(10.0, 10.0 * rho))
+            probe = solve_qp(nlp, y, H_here, g, c, J, 1.0, penalty)
             if probe.step is not None:
                 predicted = -(g @ probe.step + 0.5 * probe.step @ (H_here @ probe.step))
                 stationary = predicted <= options.tol_stationary * abs(f)
@@ -340,7 +343,7 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
                            f"second-order corrections, {stalls} stalls restarted, {qp_retries} QPs retried)")
     return _finish(nlp, y, Status.MAX_ITER, options.maxiter, history, switches, start_f, start_violation,
                    f"stopped at the iteration limit {options.maxiter} ({corrections} second-order corrections, "
-                   f"{stalls} stalls restarted)")
+                   f"{stalls} stalls restarted, {qp_retries} QPs retried)")
 
 
 def _finish(nlp, y, status, it, history, switches, start_f, start_violation, message) -> RawResult:

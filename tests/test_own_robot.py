@@ -101,6 +101,6 @@ def test_an_unreachable_waypoint_is_named(tmp_path, capsys):
 
 def test_a_changing_tool_orientation_is_refused(tmp_path, capsys):
     csv = tmp_path / "turn.csv"
-    csv.write_text(XZ_WAYPOINTS.replace("1.2,0.4,1.1,3.14159", "1.2,0.4,1.1,3.0"))
+    csv.write_text(XZ_WAYPOINTS.replace(f"1.2,0.4,1.1,{np.pi},", "1.2,0.4,1.1,3.0,"))
     code = main(["evaluate", "--waypoints", str(csv), "--q-start", XZ_SEED])
     assert code == 2 and "changes the tool orientation" in capsys.readouterr().err
