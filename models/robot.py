@@ -6,6 +6,7 @@ Two torques per joint, kept apart on purpose (DESIGN.md section 1):
 Reducer life uses tau_out; the torque limit |tau_drv| <= torque_max_nm applies to tau_drv.
 With zero rotor inertia and zero friction the two coincide (the paper's single u).
 Speed limit: |qd| <= min(motor_max_rpm / gear_ratio, reducer_max_rpm), converted to rad/s.
+Optional per joint: |qdd| <= accel_max_rad_s2 and |dqdd/dt| <= jerk_max_rad_s3 (inf: none).
 """
 
 from __future__ import annotations
@@ -41,6 +42,8 @@ class JointDrive:
     viscous_friction_nm_s_per_rad: float
     reducer_max_rpm: float | None = None
     reducer: Reducer | None = None
+    accel_max_rad_s2: float | None = None
+    jerk_max_rad_s3: float | None = None
 
     @property
     def speed_max_rad_s(self) -> float:
@@ -91,7 +94,9 @@ def _drive_from_table(table: dict, where: str) -> JointDrive:
         viscous_friction_nm_s_per_rad=_number(table, "viscous_friction_nm_s_per_rad", where,
                                               "N m s/rad", positive=False),
         reducer_max_rpm=_number(table, "reducer_max_rpm", where, "rpm at the joint", required=False),
-        reducer=reducer)
+        reducer=reducer,
+        accel_max_rad_s2=_number(table, "accel_max_rad_s2", where, "rad/s^2", required=False),
+        jerk_max_rad_s3=_number(table, "jerk_max_rad_s3", where, "rad/s^3", required=False))
 
 
 def _vector(table: dict, key: str, where: str, unit: str, size: int, default: list[float]) -> np.ndarray:
@@ -149,6 +154,9 @@ class RobotModel:
         self.q_upper = np.array(model.upperPositionLimit, dtype=float)
         self.torque_max_nm = np.array([d.torque_max_nm for d in drives])
         self.speed_max_rad_s = np.array([d.speed_max_rad_s for d in drives])
+        # optional limits: inf where a joint has none
+        self.accel_max_rad_s2 = np.array([d.accel_max_rad_s2 or np.inf for d in drives])
+        self.jerk_max_rad_s3 = np.array([d.jerk_max_rad_s3 or np.inf for d in drives])
         self.reflected_inertia_kgm2 = np.array([d.reflected_inertia_kgm2 for d in drives])
         self.coulomb_friction_nm = np.array([d.coulomb_friction_nm for d in drives])
         self.viscous_friction_nm_s_per_rad = np.array([d.viscous_friction_nm_s_per_rad for d in drives])
@@ -210,6 +218,27 @@ class RobotModel:
     @property
     def n_joints(self) -> int:
         return self.model.nq
+
+    @property
+    def has_accel_limits(self) -> bool:
+        return bool(np.isfinite(self.accel_max_rad_s2).any())
+
+    @property
+    def has_jerk_limits(self) -> bool:
+        return bool(np.isfinite(self.jerk_max_rad_s3).any())
+
+    def with_limits(self, accel_max_rad_s2=None, jerk_max_rad_s3=None) -> RobotModel:
+        """The same robot with these per-joint acceleration and jerk limits (sequences of n
+        numbers, None entries for no limit; None leaves that kind as it is)."""
+        drives = list(self.drives)
+        for field, values in (("accel_max_rad_s2", accel_max_rad_s2), ("jerk_max_rad_s3", jerk_max_rad_s3)):
+            if values is not None:
+                if len(values) != self.n_joints:
+                    raise ModelError(f"{field}: give {self.n_joints} values (one per joint), got {len(values)}")
+                if any(v is not None and not v > 0 for v in values):
+                    raise ModelError(f"{field}: every limit must be > 0 (None for no limit), got {list(values)}")
+                drives = [dataclasses.replace(d, **{field: v}) for d, v in zip(drives, values)]
+        return RobotModel(self.model.copy(), drives, self.tool_frame, self.name)
 
     # --- dynamics ------------------------------------------------------------------------
     def rnea(self, q, v, a) -> np.ndarray:

@@ -6,7 +6,10 @@ the projected-dynamics splines):
     q = f(s), qd = f'(s) sd, qdd = f''(s) sd^2 + f'(s) sdd,
     tau_out = rnea(q, qd, qdd), tau_drv = tau_out + Ir qdd + fc sign(qd) + fv qd.
 Lives come from models/reducer.py on tau_out; limit ratios are |tau_drv| / torque_max and
-|qd| / speed_max. A solver's own objective value is never used here.
+|qd| / speed_max, and for joints that have them |qdd| / accel_max and |jerk| / jerk_max, the
+jerk as the controller sees it: the difference of qdd between neighbouring samples times the
+rate (an s-grid timing, whose sdd jumps at its nodes, shows those jumps here).
+A solver's own objective value is never used here.
 """
 
 from __future__ import annotations
@@ -59,6 +62,8 @@ class Evaluation:
     sum_life_kh: float
     max_torque_ratio: list[float]
     max_speed_ratio: list[float]
+    max_accel_ratio: list[float | None]   # None: the joint has no acceleration limit
+    max_jerk_ratio: list[float | None]    # None: the joint has no jerk limit
     s_start: float
     s_end: float
     min_sd: float
@@ -88,6 +93,10 @@ def _finite_or_none(value):
     return value
 
 
+def _where_limited(ratio: np.ndarray, limit: np.ndarray) -> list[float | None]:
+    return [float(r) if np.isfinite(lim) else None for r, lim in zip(ratio, limit)]
+
+
 def evaluate(problem: Problem, retiming: Retiming, rate_hz: float = DEFAULT_RATE_HZ) -> Evaluation:
     """Judge `retiming` on `problem` by dense resampling at rate_hz and direct RNEA."""
     if not (math.isfinite(rate_hz) and rate_hz > 0):
@@ -110,11 +119,15 @@ def evaluate(problem: Problem, retiming: Retiming, rate_hz: float = DEFAULT_RATE
     worst_joint = min(life_kh, key=life_kh.get)
     torque_ratio = np.abs(tau_drv).max(axis=0) / robot.torque_max_nm
     speed_ratio = np.abs(qd).max(axis=0) / robot.speed_max_rad_s
+    accel_ratio = np.abs(qdd).max(axis=0) / robot.accel_max_rad_s2
+    jerk = np.diff(qdd, axis=0) / np.diff(t)[:, None]
+    jerk_ratio = np.abs(jerk).max(axis=0, initial=0.0) / robot.jerk_max_rad_s3
     end_speed_ratio = float(np.max(np.abs(qd[[0, -1]]) / robot.speed_max_rad_s))
     min_sd = float(sd.min())
 
     violations = []
-    for kind, ratio in (("torque", torque_ratio), ("speed", speed_ratio)):
+    for kind, ratio in (("torque", torque_ratio), ("speed", speed_ratio), ("acceleration", accel_ratio),
+                        ("jerk", jerk_ratio)):
         for j in np.flatnonzero(ratio > 1.0 + LIMIT_TOLERANCE):
             violations.append(f"{joint_label(j)} {kind} at {ratio[j]:.4f} of its limit")
     if retiming.duration_s > problem.cycle_time_s * (1 + 1e-9):
@@ -132,6 +145,8 @@ def evaluate(problem: Problem, retiming: Retiming, rate_hz: float = DEFAULT_RATE
         cycle_time_s=problem.cycle_time_s, motion_time_s=retiming.duration_s, life_kh=life_kh,
         worst_life_kh=life_kh[worst_joint], worst_joint=worst_joint, sum_life_kh=float(sum(life_kh.values())),
         max_torque_ratio=torque_ratio.tolist(), max_speed_ratio=speed_ratio.tolist(),
+        max_accel_ratio=_where_limited(accel_ratio, robot.accel_max_rad_s2),
+        max_jerk_ratio=_where_limited(jerk_ratio, robot.jerk_max_rad_s3),
         s_start=float(s[0]), s_end=float(s[-1]), min_sd=min_sd, end_speed_ratio=end_speed_ratio,
         rate_hz=float(rate_hz), violations=violations,
         trace=Trace(t, s, sd, sdd, q, qd, qdd, tau_out, tau_drv))

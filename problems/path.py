@@ -30,7 +30,7 @@ class JointPath:
     def __init__(self, spline: BSpline, original_duration_s: float, s_knots: np.ndarray,
                  q_knots: np.ndarray, starts_at_rest: bool, ends_at_rest: bool):
         self._f = spline
-        self._derivatives = [spline.derivative(k) for k in (1, 2, 3, 4)]
+        self._derivatives = [spline.derivative(k) for k in (1, 2, 3, 4, 5)]
         self.original_duration_s = float(original_duration_s)
         self.s_knots = s_knots
         self.q_knots = q_knots
@@ -99,6 +99,10 @@ class JointPath:
     def d4q_ds4(self, s) -> np.ndarray:
         """Fourth derivative of f [rad per unit s^4] (piecewise linear: f is quintic)."""
         return self._derivatives[3](np.clip(s, 0.0, 1.0))
+
+    def d5q_ds5(self, s) -> np.ndarray:
+        """Fifth derivative of f [rad per unit s^5] (piecewise constant)."""
+        return self._derivatives[4](np.clip(s, 0.0, 1.0))
 
 
 def _end_condition(s: np.ndarray, q: np.ndarray, end: int, at_rest: bool) -> list:

@@ -46,15 +46,20 @@ VERIFY_RATE_HZ = 4000.0
 
 @dataclass(frozen=True)
 class CheckPoints:
-    """Points s = s_i + theta ds at which limits are imposed; arrays (rows,) or (rows, n).
-    Drive torque there: m_drv a_i + c_drv b_p + g + coulomb + viscous sqrt(b_p), with
-    b_p = (1 - theta) b_i + theta b_{i+1}; coulomb_hi/lo bound the Coulomb term over the
-    interval's signs of f'; b_max is the largest b the speed limits and the cap allow."""
+    """Points s = s_i + theta ds at which limits are imposed; arrays (rows,) or (rows, channels).
+    Every limit channel k is affine in (a_i, b_p) plus a root term, with b_p = (1 - theta) b_i
+    + theta b_{i+1}:
+        value_k = m_k a_i + c_k b_p + g_k + viscous_k sqrt(b_p) + coulomb,  |value_k| <= SGrid.limits[k]
+    with coulomb_hi (coulomb_lo) for the upper (lower) side. The channels are the n drive
+    torques [N m] (m = m_drv, c = c_drv, g = gravity, friction: Coulomb bounded over the
+    interval's signs of f', viscous fv f'), then the joint accelerations qdd = f' a + f'' b
+    [rad/s^2] of the joints that have an acceleration limit (no g, no friction).
+    b_max is the largest b the speed limits and the cap allow."""
 
     interval: np.ndarray
     theta: np.ndarray
-    m_drv: np.ndarray
-    c_drv: np.ndarray
+    m: np.ndarray
+    c: np.ndarray
     g: np.ndarray
     viscous: np.ndarray
     coulomb_hi: np.ndarray
@@ -96,6 +101,12 @@ class SGrid:
         self.G = coeff.g.reshape(shape)
         self.dq_ds = coeff.dq_ds.reshape(shape)
         self.viscous = problem.robot.viscous_friction_nm_s_per_rad * self.dq_ds  # times sqrt(b_p)
+        robot = problem.robot
+        self.accel_joints = np.flatnonzero(np.isfinite(robot.accel_max_rad_s2))
+        #: the limit of every channel of CheckPoints: torques [N m], then accelerations [rad/s^2]
+        self.limits = np.concatenate([robot.torque_max_nm, robot.accel_max_rad_s2[self.accel_joints]])
+        self.channel_names = tuple([f"{name} torque" for name in robot.joint_names]
+                                   + [f"{robot.joint_names[j]} acceleration" for j in self.accel_joints])
 
     # --- check points -------------------------------------------------------------------
     def check_points(self, interval: np.ndarray, theta: np.ndarray) -> CheckPoints:
@@ -109,8 +120,13 @@ class SGrid:
         fc = robot.coulomb_friction_nm
         with np.errstate(divide="ignore", over="ignore"):  # f' = 0: no speed limit (inf)
             b_speed = np.min((robot.speed_max_rad_s / np.abs(coeff.dq_ds)) ** 2, axis=1)
-        return CheckPoints(interval, theta, coeff.m_drv, coeff.c_drv, coeff.g, coeff.viscous_nm_s,
-                           fc * sign.max(axis=1), fc * sign.min(axis=1),
+        acc = self.accel_joints
+        zero = np.zeros((s.size, acc.size))
+        d2 = self.problem.path.d2q_ds2(s)[:, acc]
+        return CheckPoints(interval, theta, np.hstack([coeff.m_drv, coeff.dq_ds[:, acc]]),
+                           np.hstack([coeff.c_drv, d2]), np.hstack([coeff.g, zero]),
+                           np.hstack([coeff.viscous_nm_s, zero]),
+                           np.hstack([fc * sign.max(axis=1), zero]), np.hstack([fc * sign.min(axis=1), zero]),
                            np.minimum(b_speed, self.problem.path_speed_max ** 2))
 
     def regular_points(self) -> CheckPoints:
@@ -120,7 +136,7 @@ class SGrid:
 
     def worst_violations(self, b: np.ndarray, tolerance: float = VERIFY_TOLERANCE
                          ) -> tuple[np.ndarray, np.ndarray, float]:
-        """Dense check of the drive-torque and speed limits inside every interval, at points
+        """Dense check of every limit channel and the speed limits inside every interval, at points
         VERIFY_RATE_HZ apart in the original timing (at least 16 per interval).
 
         Returns (intervals, theta, max_ratio): for each interval whose worst limit ratio
@@ -134,11 +150,10 @@ class SGrid:
         b = np.maximum(np.asarray(b, dtype=float), 0.0)
         b_p = (1.0 - pts.theta) * b[pts.interval] + pts.theta * b[pts.interval + 1]
         a = ((b[1:] - b[:-1]) / (2.0 * self.ds))[pts.interval]
-        robot = self.problem.robot
-        base = pts.m_drv * a[:, None] + pts.c_drv * b_p[:, None] + pts.g + pts.viscous * np.sqrt(b_p)[:, None]
-        torque = np.maximum(base + pts.coulomb_hi, -(base + pts.coulomb_lo)) / robot.torque_max_nm
+        base = pts.m * a[:, None] + pts.c * b_p[:, None] + pts.g + pts.viscous * np.sqrt(b_p)[:, None]
+        channels = np.maximum(base + pts.coulomb_hi, -(base + pts.coulomb_lo)) / self.limits
         speed = np.sqrt(b_p / pts.b_max)
-        ratio = np.maximum(torque.max(axis=1), speed).reshape(n_int, per_interval)
+        ratio = np.maximum(channels.max(axis=1), speed).reshape(n_int, per_interval)
         worst = ratio.argmax(axis=1)
         bad = np.flatnonzero(ratio[np.arange(n_int), worst] > 1.0 + tolerance)
         return bad, theta[worst[bad]], float(ratio.max())

@@ -8,7 +8,9 @@ reconstruction) s(tau) = s_k + sd_k tau + sdd_k tau^2/2 + v_k tau^3/6, so every 
 point tau of the step is a function of (s, sd, sdd)(tau), each LINEAR in (z_k, v_k).
 
 Limits hold at the knots and, with interior = m, at m points inside every step
-(tau = p dt / (m + 1)); m = 0 is the paper's knot-only formulation. The cost of joint i,
+(tau = p dt / (m + 1)); m = 0 is the paper's knot-only formulation. Optional joint
+acceleration and jerk limits (qdd = f'' sd^2 + f' sdd, qddd = f^(3) sd^3 + 3 f'' sd sdd + f' v)
+hold at the same points, the jerk also at the end of every step (v jumps at the knots). The cost of joint i,
 integral |f_i'(s)| sd |tau_out,i|^c dt / lambda_i, is the paper's rectangle rule on the knots
 (dt sum_k J_k, eq. 9) for m = 0 and composite Simpson over the m + 2 points of every step
 for odd m. Variables are scaled to the original duration T0: S = s, V = sd T0, A = sdd T0^2,
@@ -146,7 +148,7 @@ class TimeGrid:
         self.maps = self._linear_maps(self.tau)
 
     def worst_violations(self, x: np.ndarray, tolerance: float = VERIFY_TOLERANCE):
-        """Dense check of the drive-torque and speed limits inside every step, at points
+        """Dense check of the drive-torque, speed, acceleration and jerk limits inside every step, at points
         VERIFY_RATE_HZ apart in the original timing (at least 16 a step), and of sd >= 0.
         Returns (steps, taus, max_ratio): for every gap between two neighbouring transcription
         points in which a limit ratio exceeds 1 + tolerance, the (step, tau) of its worst dense
@@ -160,8 +162,14 @@ class TimeGrid:
         maps = self._linear_maps(tau)
         pv = self._values(x, step, maps)
         robot = self.problem.robot
-        ratio = np.maximum.reduce([pv.tau_up / robot.torque_max_nm, -pv.tau_lo / robot.torque_max_nm,
-                                   pv.speed / robot.speed_max_rad_s]).max(axis=1)
+        accel, _, jerk, _ = self.kinematic_values(x, self.points_at(step, tau))
+        ratio = np.maximum.reduce([(pv.tau_up / robot.torque_max_nm).max(axis=1),
+                                   (-pv.tau_lo / robot.torque_max_nm).max(axis=1),
+                                   (pv.speed / robot.speed_max_rad_s).max(axis=1),
+                                   (np.abs(accel) / robot.accel_max_rad_s2[np.isfinite(robot.accel_max_rad_s2)]
+                                    ).max(axis=1, initial=0.0),
+                                   (np.abs(jerk) / robot.jerk_max_rad_s3[np.isfinite(robot.jerk_max_rad_s3)]
+                                    ).max(axis=1, initial=0.0)])
         # the gap of every dense point: keys step + tau / dt, searched among the points' keys
         shrink = 1.0 - 1e-9
         keys = np.sort(self.step + self.tau / self.dt * shrink)
@@ -225,6 +233,78 @@ class TimeGrid:
         fc = self.problem.robot.coulomb_friction_nm
         return fc * per_step_hi[step], fc * per_step_lo[step]
 
+    # --- joint acceleration and jerk (optional limits) ------------------------------------
+    def kinematic_points(self, kind: str) -> tuple[np.ndarray, np.ndarray]:
+        """(step, maps) of the acceleration ("accel") or jerk ("jerk") rows (see points_at).
+        Acceleration: the grid's points. Jerk: those and the end of every step but the last,
+        because the jerk v_k is constant in a step and jumps at the knots, so each knot is
+        checked with both steps' jerks."""
+        step, tau = self.step, self.tau
+        if kind == "jerk":
+            inner = np.arange(self.K - 1)
+            step, tau = np.concatenate([step, inner]), np.concatenate([tau, np.full(inner.size, self.dt)])
+        return self.points_at(step, tau)
+
+    def points_at(self, step: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(step, maps) with maps (n_points, 4, 4) giving each point's (S, V, A, U) from its step's
+        (S_k, V_k, A_k, U_k)."""
+        jerk_row = np.zeros((tau.size, 1, 4))
+        jerk_row[:, 0, 3] = 1.0
+        return step, np.concatenate([self._linear_maps(tau), jerk_row], axis=1)
+
+    def _kinematic_scale(self) -> np.ndarray:
+        """d(s, sd, sdd, v) / d(S, V, A, U): v = U / (dt T0^3) with the scaled step dt."""
+        T0 = self.T0
+        return np.array([1.0, 1.0 / T0, 1.0 / T0 ** 2, 1.0 / (self.dt * T0 ** 3)])
+
+    def _kinematic_states(self, x: np.ndarray, points):
+        step, maps = points
+        S, V, Acc, U = np.einsum("prc,pc->pr", maps, self.step_vars(x)[step]).T
+        T0 = self.T0
+        return S, (V / T0)[:, None], (Acc / T0 ** 2)[:, None], (U / (self.dt * T0 ** 3))[:, None]
+
+    def kinematic_values(self, x: np.ndarray, points) -> tuple[np.ndarray, ...]:
+        """At points = (step, maps) from kinematic_points: the joint acceleration of the joints with
+        an acceleration limit, qdd = f'' sd^2 + f' sdd [rad/s^2], and the jerk of the joints with a
+        jerk limit, qddd = f^(3) sd^3 + 3 f'' sd sdd + f' v [rad/s^3], each (n_points, joints), with
+        their gradients w.r.t. the points' scaled (S, V, A, U), (n_points, joints, 4)."""
+        S, sd, sdd, v = self._kinematic_states(x, points)
+        robot, path = self.problem.robot, self.problem.path
+        f1, f2, f3, f4 = path.dq_ds(S), path.d2q_ds2(S), path.d3q_ds3(S), path.d4q_ds4(S)
+        scale = self._kinematic_scale()
+        a_j, j_j = np.isfinite(robot.accel_max_rad_s2), np.isfinite(robot.jerk_max_rad_s3)
+        zero = np.zeros_like(f1)
+        accel = (f2 * sd ** 2 + f1 * sdd)[:, a_j]
+        daccel = (np.stack([f3 * sd ** 2 + f2 * sdd, 2.0 * f2 * sd, f1, zero], -1) * scale)[:, a_j]
+        jerk = (f3 * sd ** 3 + 3.0 * f2 * sd * sdd + f1 * v)[:, j_j]
+        djerk = (np.stack([f4 * sd ** 3 + 3.0 * f3 * sd * sdd + f2 * v, 3.0 * f3 * sd ** 2 + 3.0 * f2 * sdd,
+                           3.0 * f2 * sd, f1], -1) * scale)[:, j_j]
+        return accel, daccel, jerk, djerk
+
+    def kinematic_hessians(self, x: np.ndarray, points) -> tuple[np.ndarray, np.ndarray]:
+        """Second derivatives of kinematic_values' acceleration and jerk w.r.t. each point's scaled
+        (S, V, A, U), (n_points, joints, 4, 4). In physical (s, sd, sdd, v), with f^(k) = d^k f/ds^k:
+        qdd: ss f^(4) sd^2 + f^(3) sdd, s-sd 2 f^(3) sd, s-sdd f'', sd-sd 2 f'';
+        qddd: ss f^(5) sd^3 + 3 f^(4) sd sdd + f^(3) v, s-sd 3 f^(4) sd^2 + 3 f^(3) sdd,
+        s-sdd 3 f^(3) sd, s-v f'', sd-sd 6 f^(3) sd, sd-sdd 3 f''."""
+        S, sd, sdd, v = self._kinematic_states(x, points)
+        robot, path = self.problem.robot, self.problem.path
+        f2, f3, f4, f5 = path.d2q_ds2(S), path.d3q_ds3(S), path.d4q_ds4(S), path.d5q_ds5(S)
+        scale = self._kinematic_scale()
+        D = scale[:, None] * scale[None, :]
+
+        def symmetric(entries):
+            h = np.zeros(f2.shape + (4, 4))
+            for (a, b), value in entries.items():
+                h[..., a, b] = h[..., b, a] = value
+            return h * D
+        a_j, j_j = np.isfinite(robot.accel_max_rad_s2), np.isfinite(robot.jerk_max_rad_s3)
+        h_accel = symmetric({(0, 0): f4 * sd ** 2 + f3 * sdd, (0, 1): 2.0 * f3 * sd, (0, 2): f2, (1, 1): 2.0 * f2})
+        h_jerk = symmetric({(0, 0): f5 * sd ** 3 + 3.0 * f4 * sd * sdd + f3 * v,
+                            (0, 1): 3.0 * f4 * sd ** 2 + 3.0 * f3 * sdd, (0, 2): 3.0 * f3 * sd, (0, 3): f2,
+                            (1, 1): 6.0 * f3 * sd, (1, 2): 3.0 * f2})
+        return h_accel[:, a_j], h_jerk[:, j_j]
+
     def point_states(self, x: np.ndarray) -> np.ndarray:
         """(S, V, A) at every point, (n_points, 3)."""
         return self._states(x, self.step, self.maps)
@@ -284,9 +364,11 @@ class TimeGrid:
                      + (w * u2)[..., None, None] * outer(g_tau, g_tau) + (w * u1)[..., None, None] * h_out) * D
         return h_tau, h_speed, h_density
 
-    def step_blocks(self, point_hessian: np.ndarray, quadrature: bool = False) -> np.ndarray:
-        """Per-step 4x4 blocks sum_p L_p^T H_p L_p of per-point 3x3 Hessians (n_points, 3, 3)."""
-        step, maps = (self.q_step, self.q_maps) if quadrature else (self.step, self.maps)
+    def step_blocks(self, point_hessian: np.ndarray, quadrature: bool = False, points=None) -> np.ndarray:
+        """Per-step 4x4 blocks sum_p L_p^T H_p L_p of per-point Hessians (n_points, r, r) w.r.t.
+        the points' r = 3 states (S, V, A) or, with points = (step, maps) from kinematic_points,
+        r = 4 (S, V, A, U)."""
+        step, maps = points or ((self.q_step, self.q_maps) if quadrature else (self.step, self.maps))
         local = np.einsum("pri,prs,psj->pij", maps, point_hessian, maps)
         blocks = np.zeros((self.K, 4, 4))
         np.add.at(blocks, step, local)
@@ -305,13 +387,15 @@ class TimeGrid:
             out[rows, :, 4 * step + c4] += flat[:, :, c4]
         return out.reshape(grad_point.shape[:-1] + (self.n_x,))
 
-    def chain_sparse(self, grad_point: np.ndarray) -> sp.csr_matrix:
-        """Like chain for (n_points, n, 3) gradients, as a sparse (n_points * n, n_x) matrix:
-        each row has the 4 entries of its step (rows ordered point-major)."""
-        local = np.einsum("pjr,prc->pjc", grad_point, self.maps)     # (n_points, n, 4)
+    def chain_sparse(self, grad_point: np.ndarray, points=None) -> sp.csr_matrix:
+        """Like chain for (n_points, n, r) gradients, as a sparse (n_points * n, n_x) matrix:
+        each row has the 4 entries of its step (rows ordered point-major). points = (step, maps)
+        as in step_blocks (default: the grid's points, r = 3)."""
+        step, maps = points or (self.step, self.maps)
+        local = np.einsum("pjr,prc->pjc", grad_point, maps)     # (n_points, n, 4)
         n_p, n = local.shape[:2]
         rows = np.repeat(np.arange(n_p * n), 4)
-        cols = (4 * np.repeat(self.step, n)[:, None] + np.arange(4)).ravel()
+        cols = (4 * np.repeat(step, n)[:, None] + np.arange(4)).ravel()
         return sp.csr_matrix((local.ravel(), (rows, cols)), shape=(n_p * n, self.n_x))
 
     def damage(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -12,6 +12,7 @@ import time
 import numpy as np
 
 from ..models.errors import ProblemError
+from ..problems.evaluate import evaluate
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from .base import (Backend, IterationRecord, RawResult, Solution, SolverNotFound, SolverOptionError,
@@ -66,9 +67,11 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
     """Solve `problem` with back-end `solver` on a grid of size K.
 
     A cycle time below toppra's T_min returns INFEASIBLE before any back-end is set up.
-    Unknown options raise SolverOptionError; a bad K raises ProblemError. Setup (transcription,
-    canonicalisation, JIT) is timed apart from the solve. On any non-success status the
-    Solution's retiming is the original timing.
+    Unknown options, and jerk limits for a back-end that cannot impose them, raise
+    SolverOptionError; a bad K raises ProblemError. Setup (transcription,
+    canonicalisation, JIT) is timed apart from the solve. A success the common evaluator
+    objects to (a limit broken at 1 kHz, or a worse life than the original timing's at a cycle
+    time it fits) becomes ERROR. On any non-success status the retiming is the original timing.
     """
     cls = _backend(solver)
     unknown = sorted(set(options) - set(cls.default_options))
@@ -76,11 +79,15 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
         raise SolverOptionError(f"solver {solver!r} has no option(s) {unknown}; "
                                 f"its options: {sorted(cls.default_options) or 'none'}")
     merged = {**cls.default_options, **options}
+    if problem.robot.has_jerk_limits and not cls.imposes_jerk_limits:
+        raise SolverOptionError(f"solver {solver!r} works on the s grid, which cannot impose the robot's jerk "
+                                f"limits (its sdd jumps at every node); use a time-grid back-end: "
+                                f"{', '.join(n for n, c in SOLVERS.items() if c.imposes_jerk_limits)}")
     if isinstance(K, bool) or not isinstance(K, (int, np.integer)) or K < 2:
         raise ProblemError(f"the grid size must be an integer K >= 2, got {K!r}")
     too_fast = below_minimum_cycle_time(problem)
     if too_fast:
-        return Solution(solver=solver, status=Status.INFEASIBLE, retiming=problem.original_retiming(),
+        return Solution(solver=solver, K=int(K), status=Status.INFEASIBLE, retiming=problem.original_retiming(),
                         objective=None, nit=0, setup_s=0.0, solve_s=0.0, solve_cpu_s=0.0, message=too_fast,
                         history=(), extras={}, problem=problem)
     start = time.perf_counter()
@@ -89,10 +96,35 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
     start, start_cpu = time.perf_counter(), time.process_time()
     raw = backend.solve(x0)
     solve_s, solve_cpu_s = time.perf_counter() - start, time.process_time() - start_cpu
-    retiming = raw.retiming if raw.status.success and raw.retiming is not None else problem.original_retiming()
-    return Solution(solver=solver, status=raw.status, retiming=retiming, objective=raw.objective,
+    status, message = raw.status, raw.message
+    if status.success:
+        objection = _objection(problem, raw.retiming)
+        if objection:
+            status, message = Status.ERROR, f"{message}; but {objection}"
+    retiming = raw.retiming if status.success else problem.original_retiming()
+    return Solution(solver=solver, K=int(K), status=status, retiming=retiming, objective=raw.objective,
                     nit=raw.nit, setup_s=setup_s, solve_s=solve_s, solve_cpu_s=solve_cpu_s,
-                    message=raw.message, history=raw.history, extras=raw.extras, problem=problem)
+                    message=message, history=raw.history, extras=raw.extras, problem=problem)
+
+
+def _objection(problem: Problem, retiming: Retiming) -> str:
+    """Why a back-end's success cannot stand ('' if it can), judged by the common evaluator:
+    the re-timing breaks a limit at the controller rate, or, at a cycle time the original
+    timing fits, it is worse than the original (a back-end judges its own grid model, whose
+    quadrature can be too coarse: DP on m16ib-xz with 3 speed levels at K = 20 claimed a gain
+    and was 1.3 % worse at 1 kHz)."""
+    judged = evaluate(problem, retiming)
+    if not judged.feasible:
+        return f"judged at 1 kHz it breaks a limit ({'; '.join(judged.violations)})"
+    if problem.cycle_time_s < problem.original_cycle_time_s:
+        return ""
+    original = evaluate(problem, problem.original_retiming())
+    measure = "sum_life_kh" if problem.objective == "sum" else "worst_life_kh"
+    new, old = getattr(judged, measure), getattr(original, measure)
+    if new < old * (1.0 - 1e-9):
+        return (f"judged at 1 kHz its {measure[:-3].replace('_', ' ')} {new:.4g} kh is below the original "
+                f"timing's {old:.4g} kh: the grid is too coarse for this case (raise K, or the back-end's levels)")
+    return ""
 
 
 __all__ = ["DEFAULT_SOLVER", "SOLVERS", "Backend", "below_minimum_cycle_time", "IterationRecord", "RawResult", "Solution",

@@ -4,7 +4,8 @@ NLP (problems/time_grid.py, scaled variables x; bounds 0 <= S <= 1, 0 <= V <= ka
     form "paper":    minimise D_i(x) / d_ref, i = argmax_i D_i at the current iterate (eq. 12)
     form "epigraph": minimise t  s.t.  D_i(x) / d_ref <= t  for every life joint
     subject to E x = e (exact dynamics, s_0 = 0, s_K = 1) and c(x) <= 0: drive torque / limit
-    - 1 (both signs) and speed / limit - 1 at every point.
+    - 1 (both signs) and speed / limit - 1 at every point; where the robot has them, joint
+    acceleration / limit - 1 and jerk / limit - 1 (both signs; TimeGrid.kinematic_points).
 Each iteration solves the QP
     min g.d + 1/2 d^T H d  s.t.  E d = e - E x,  c + J d <= 0,  bounds
 (elastic: with slacks on what is violated at the current iterate, so it is always solvable)
@@ -52,6 +53,8 @@ class TimeGridNLP:
         self.d_ref = float(self.grid.damage(x0)[0].max())
         robot = problem.robot
         self.tau_max, self.speed_max = robot.torque_max_nm, robot.speed_max_rad_s
+        self.accel_max = robot.accel_max_rad_s2[np.isfinite(robot.accel_max_rad_s2)]
+        self.jerk_max = robot.jerk_max_rad_s3[np.isfinite(robot.jerk_max_rad_s3)]
         lb = np.full(self.n, -np.inf)
         ub = np.full(self.n, np.inf)
         lb[0:self.n_x:4], ub[0:self.n_x:4] = 0.0, 1.0
@@ -93,16 +96,30 @@ class TimeGridNLP:
         g[-1] = 1.0
         return float(y[-1]), g, worst
 
+    def kinematic_blocks(self) -> tuple[tuple, tuple]:
+        """The (step, maps) of the acceleration rows and of the jerk rows (TimeGrid.kinematic_points)."""
+        return self.grid.kinematic_points("accel"), self.grid.kinematic_points("jerk")
+
     def inequalities(self, y, damages=None):
         """(c, sparse Jacobian J): c <= 0. Rows: torque up, torque down, speed (point-major), then
-        the epigraph rows D_i - t (epigraph form only), then the linear path rows G y - h."""
-        grid = self.grid
-        pv = grid.point_values(y[:self.n_x])
+        the acceleration rows up and down and the jerk rows up and down (joints with such limits),
+        then the epigraph rows D_i - t (epigraph form only), then the linear path rows G y - h."""
+        grid, x = self.grid, y[:self.n_x]
+        pv = grid.point_values(x)
         d_tau = grid.chain_sparse(pv.dtau / self.tau_max[None, :, None])
         d_speed = grid.chain_sparse(pv.dspeed / self.speed_max[None, :, None])
         c = [(pv.tau_up / self.tau_max - 1.0).ravel(), (-pv.tau_lo / self.tau_max - 1.0).ravel(),
              (pv.speed / self.speed_max - 1.0).ravel()]
         J = [d_tau, -d_tau, d_speed]
+        accel_points, jerk_points = self.kinematic_blocks()
+        for points, limit, pick in ((accel_points, self.accel_max, 0), (jerk_points, self.jerk_max, 2)):
+            if limit.size:
+                values = grid.kinematic_values(x, points)
+                value, grad = values[pick] / limit, values[pick + 1] / limit[None, :, None]
+                d_value = grid.chain_sparse(grad, points)
+                c += [(value - 1.0).ravel(), (-value - 1.0).ravel()]
+                J += [d_value, -d_value]
+        n_limit_rows = sum(part.size for part in c)
         if self.form == "epigraph":
             value, grad = damages if damages is not None else self.damages(y)
             c.append(value - y[-1])
@@ -112,7 +129,7 @@ class TimeGridNLP:
         J = sp.vstack(J, format="csr")
         if self.n > self.n_x:  # the epigraph's t: -1 in the damage rows
             t_col = np.zeros(J.shape[0])
-            t_col[3 * pv.speed.size:3 * pv.speed.size + len(self.problem.life_joints)] = -1.0
+            t_col[n_limit_rows:n_limit_rows + len(self.problem.life_joints)] = -1.0
             J = sp.hstack([J, sp.csr_matrix(t_col[:, None])], format="csr")
         return np.concatenate(c), J
 
@@ -127,12 +144,23 @@ class TimeGridNLP:
         per_point = (np.einsum("pj,pjab->pab", (m_up - m_lo) / self.tau_max, h_tau)
                      + np.einsum("pj,pjab->pab", m_sp / self.speed_max, h_speed))
         blocks = grid.step_blocks(per_point)
+        offset = 3 * n_pts * n
+        accel_points, jerk_points = self.kinematic_blocks()
+        for points, limit, pick in ((accel_points, self.accel_max, 0), (jerk_points, self.jerk_max, 1)):
+            if limit.size:
+                rows = points[0].size * limit.size
+                m_kin_up, m_kin_lo = (mu[offset + k * rows:offset + (k + 1) * rows].reshape(-1, limit.size)
+                                      for k in range(2))
+                hess = grid.kinematic_hessians(x, points)[pick]
+                blocks += grid.step_blocks(np.einsum("pj,pjab->pab", (m_kin_up - m_kin_lo) / limit, hess),
+                                           points=points)
+                offset += 2 * rows
         _, _, h_density = grid.point_hessians(x, quadrature=True)
         if self.form == "paper":
             joint_weight = np.zeros(len(self.problem.life_joints))
             joint_weight[worst] = 1.0
         else:
-            joint_weight = mu[3 * n_pts * n:3 * n_pts * n + len(self.problem.life_joints)]
+            joint_weight = mu[offset:offset + len(self.problem.life_joints)]
         w = grid.q_weight * grid.T0 / self.d_ref
         blocks += grid.step_blocks(np.einsum("p,j,pjab->pab", w, joint_weight, h_density), quadrature=True)
         return blocks

@@ -72,6 +72,7 @@ class Solution:
     number, a diagnostic only: judge the retiming with `evaluate()`."""
 
     solver: str
+    K: int                 # the grid size it was solved on
     status: Status
     retiming: Retiming
     objective: float | None
@@ -103,6 +104,9 @@ class Backend(ABC):
     name: ClassVar[str]
     description: ClassVar[str]
     transcription: ClassVar[str]          # "s grid" or "time grid"
+    #: Whether the back-end can impose joint jerk limits: on the s grid sdd is piecewise
+    #: constant, so its jerk is unbounded at the nodes, and it cannot.
+    imposes_jerk_limits: ClassVar[bool] = True
     default_options: ClassVar[dict[str, Any]] = {}
 
     @classmethod

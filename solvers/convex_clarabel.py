@@ -7,6 +7,7 @@ convex and its optimum is global.
     minimise   t
     subject to damage_j(a, b) / d_ref <= t                 (each life joint)
                -tau_max <= tau_drv(a, b) <= tau_max        (every check point of every interval)
+               -acc_max <= f' a + f'' b <= acc_max         (joints with an acceleration limit)
                b_p <= b_max_p                              (speed limits, path-speed cap)
                b_{i+1} - b_i = 2 ds a_i,  sum_i 2 ds / (r_i + r_{i+1}) <= T,  r <= sqrt(b),  b >= 0
 Scaling: b and a by 1 / T_original^2, each torque row by its limit, each joint's damage
@@ -84,6 +85,7 @@ class ConvexClarabel(Backend):
     name = "convex"
     description = "convex s-grid reference (cvxpy + Clarabel; SCP for viscous friction)"
     transcription = "s grid"
+    imposes_jerk_limits = False
     default_options = {"interior": 3, "cone": "soc", "scp_max_iter": 30, "scp_tol": 1e-6,
                        "refine_rounds": 6, "time_margin": 1e-7, "clarabel": None, "verbose": False}
 
@@ -101,16 +103,16 @@ class ConvexClarabel(Backend):
 
     def _static_violation(self) -> str:
         """A torque limit broken at some point whatever the timing (rows that do not move)."""
-        robot, ch = self.problem.robot, self.checks
-        frozen = np.maximum.reduce([np.abs(ch.m_drv), np.abs(ch.c_drv), np.abs(ch.viscous)]) * self.b_ref \
-            <= NEGLIGIBLE * robot.torque_max_nm
-        over = frozen & ((ch.g + ch.coulomb_hi > robot.torque_max_nm) | (ch.g + ch.coulomb_lo < -robot.torque_max_nm))
+        grid, ch = self.grid, self.checks
+        frozen = np.maximum.reduce([np.abs(ch.m), np.abs(ch.c), np.abs(ch.viscous)]) * self.b_ref \
+            <= NEGLIGIBLE * grid.limits
+        over = frozen & ((ch.g + ch.coulomb_hi > grid.limits) | (ch.g + ch.coulomb_lo < -grid.limits))
         if not over.any():
             return ""
         r, j = np.argwhere(over)[0]
-        s = self.grid.s[ch.interval[r]] + ch.theta[r] * self.grid.ds
-        return (f"{robot.joint_names[j]} exceeds its torque limit at s = {s:.4f} whatever the timing "
-                f"(static load {ch.g[r, j]:.1f} N m, limit {robot.torque_max_nm[j]:.1f} N m)")
+        s = grid.s[ch.interval[r]] + ch.theta[r] * grid.ds
+        return (f"{grid.channel_names[j]} exceeds its limit at s = {s:.4f} whatever the timing "
+                f"(static load {ch.g[r, j]:.1f} N m, limit {grid.limits[j]:.1f} N m)")
 
     def _build(self) -> None:
         """The cvxpy problem over the grid's nodes, the current check points and the current
@@ -139,12 +141,11 @@ class ConvexClarabel(Backend):
         bound = ch.b_max / b_ref
         finite = np.isfinite(bound)
         cons.append(at_checks.b_map()[finite] @ beta <= bound[finite])
-        # drive-torque limits, scaled by each joint's limit; rows that do not move are left out
+        # drive-torque (and acceleration) limits, each scaled by its limit; rows that do not move are left out
         beta_max = (self.problem.path_speed_max ** 2) / b_ref   # the cap bounds every b ...
         alpha_max = beta_max / (2.0 * grid.ds)                  # ... and so every a
-        for j in range(robot.n_joints):
-            lim = robot.torque_max_nm[j]
-            m, c = ch.m_drv[:, j] * b_ref / lim, ch.c_drv[:, j] * b_ref / lim
+        for j, lim in enumerate(grid.limits):
+            m, c = ch.m[:, j] * b_ref / lim, ch.c[:, j] * b_ref / lim
             v = ch.viscous[:, j] * np.sqrt(b_ref) / lim
             # presolve: a row that no (a, b) in the box can push to its limit is left out
             swing = np.abs(m) * alpha_max + np.abs(c) * beta_max + np.abs(v) * np.sqrt(beta_max)

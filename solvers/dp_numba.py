@@ -4,8 +4,8 @@ The phase-plane DP of Shin and McKay on the shared s grid (problems/s_grid.py): 
 s_j the path speed takes one of M levels between 0 and the maximum-velocity curve (the highest
 sd the speed limits, the torque limits at zero acceleration and the path-speed cap allow).
 A transition from level m at node j to level m' at node j + 1 has constant sdd over the
-interval, a = (b' - b) / (2 ds) with b = sd^2; it is admissible only if the drive-torque and
-speed limits hold at the interval's check points (start, mid, end, plus any added by the dense
+interval, a = (b' - b) / (2 ds) with b = sd^2; it is admissible only if the drive-torque,
+speed and acceleration limits hold at the interval's check points (start, mid, end, plus any added by the dense
 check), with Coulomb friction for the extreme signs of f' and the exact viscous fv f' sqrt(b).
 Its cost is its time 2 ds / (sd + sd') and, per life joint, its Simpson damage.
 
@@ -36,12 +36,12 @@ from .base import Backend, IterationRecord, RawResult, SolverOptionError, Status
 
 # --- numba kernels --------------------------------------------------------------------------
 @numba.njit(cache=True, parallel=True)
-def _band(levels, ds, starts, theta, m_drv, c_drv, g, visc, c_hi, c_lo, b_max, tau_max):
+def _band(levels, ds, starts, theta, coef_a, coef_b, g, visc, c_hi, c_lo, b_max, limit):
     """For every interval j and level m: the first and last admissible level m' at j + 1
     (lo > hi when none). Admissibility at the interval's check points rows starts[j]:starts[j+1]."""
     n_int = levels.shape[0] - 1
     M = levels.shape[1]
-    n = tau_max.size
+    n = limit.size
     lo = np.full((n_int, M), M, dtype=np.int64)
     hi = np.full((n_int, M), -1, dtype=np.int64)
     for j in numba.prange(n_int):
@@ -51,8 +51,8 @@ def _band(levels, ds, starts, theta, m_drv, c_drv, g, visc, c_hi, c_lo, b_max, t
                 b1 = levels[j + 1, mp] ** 2
                 if levels[j, m] + levels[j + 1, mp] <= 0.0:
                     continue
-                if _admissible(b0, b1, ds, starts[j], starts[j + 1], theta, m_drv, c_drv, g, visc,
-                               c_hi, c_lo, b_max, tau_max, n):
+                if _admissible(b0, b1, ds, starts[j], starts[j + 1], theta, coef_a, coef_b, g, visc,
+                               c_hi, c_lo, b_max, limit, n):
                     if mp < lo[j, m]:
                         lo[j, m] = mp
                     hi[j, m] = mp
@@ -60,7 +60,7 @@ def _band(levels, ds, starts, theta, m_drv, c_drv, g, visc, c_hi, c_lo, b_max, t
 
 
 @numba.njit(cache=True)
-def _admissible(b0, b1, ds, r0, r1, theta, m_drv, c_drv, g, visc, c_hi, c_lo, b_max, tau_max, n):
+def _admissible(b0, b1, ds, r0, r1, theta, coef_a, coef_b, g, visc, c_hi, c_lo, b_max, limit, n):
     a = (b1 - b0) / (2.0 * ds)
     for r in range(r0, r1):
         bp = (1.0 - theta[r]) * b0 + theta[r] * b1
@@ -68,19 +68,19 @@ def _admissible(b0, b1, ds, r0, r1, theta, m_drv, c_drv, g, visc, c_hi, c_lo, b_
             return False
         root = np.sqrt(bp)
         for k in range(n):
-            base = m_drv[r, k] * a + c_drv[r, k] * bp + g[r, k] + visc[r, k] * root
-            if base + c_hi[r, k] > tau_max[k] or base + c_lo[r, k] < -tau_max[k]:
+            base = coef_a[r, k] * a + coef_b[r, k] * bp + g[r, k] + visc[r, k] * root
+            if base + c_hi[r, k] > limit[k] or base + c_lo[r, k] < -limit[k]:
                 return False
     return True
 
 
 @numba.njit(cache=True, parallel=True)
-def _tabulate(levels, ds, lo, width, starts, theta, m_drv, c_drv, g, visc, c_hi, c_lo, b_max, tau_max,
+def _tabulate(levels, ds, lo, width, starts, theta, coef_a, coef_b, g, visc, c_hi, c_lo, b_max, limit,
               theta_reg, out_m, out_c, out_g, weight, exponent):
     """Time and per-life-joint damage of every transition in the band [lo, lo + width);
     inadmissible ones get time = inf."""
     n_int, M = lo.shape
-    n = tau_max.size
+    n = limit.size
     P, L = weight.shape[1], weight.shape[2]
     time = np.full((n_int, M, width), np.inf, dtype=np.float32)   # float32: the sweeps are
     damage = np.zeros((n_int, M, width, L), dtype=np.float32)      # memory-bound; sums stay float64
@@ -95,8 +95,8 @@ def _tabulate(levels, ds, lo, width, starts, theta, m_drv, c_drv, g, visc, c_hi,
                 speed_sum = levels[j, m] + levels[j + 1, mp]
                 if speed_sum <= 0.0:
                     continue
-                if not _admissible(b0, b1, ds, starts[j], starts[j + 1], theta, m_drv, c_drv, g, visc,
-                                   c_hi, c_lo, b_max, tau_max, n):
+                if not _admissible(b0, b1, ds, starts[j], starts[j + 1], theta, coef_a, coef_b, g, visc,
+                                   c_hi, c_lo, b_max, limit, n):
                     continue
                 time[j, m, w] = 2.0 * ds / speed_sum
                 a = (b1 - b0) / (2.0 * ds)
@@ -167,6 +167,7 @@ class GriddedDP(Backend):
     name = "dp"
     description = "phase-plane dynamic programming on the s grid (numba), Lagrangian time and joint weights"
     transcription = "s grid"
+    imposes_jerk_limits = False
     default_options = {"levels": 100, "refine": True, "refine_band": 3.0, "refine_levels": None,
                        "weight_iters": 16, "mu_rtol": 1e-3, "verify_rounds": 4}
 
@@ -194,17 +195,17 @@ class GriddedDP(Backend):
     def _maximum_velocity_curve(self) -> np.ndarray:
         """Highest sd at every node with a = 0: speed limits, cap, and drive torque (bisection in b,
         over the check points at that node from both adjacent intervals)."""
-        grid, ch, robot = self.grid, self.checks, self.problem.robot
+        grid, ch = self.grid, self.checks
         node = ch.interval + (ch.theta >= 1.0)
         at_node = (ch.theta == 0.0) | (ch.theta == 1.0)
         b_hi = np.full(grid.n_nodes, self.problem.path_speed_max ** 2)
         np.minimum.at(b_hi, node[at_node], ch.b_max[at_node])
 
-        def feasible(b):  # per node: all its points within the torque limits at a = 0
+        def feasible(b):  # per node: all its points within the torque (and acceleration) limits at a = 0
             bp = b[node[at_node]][:, None]
-            base = ch.c_drv[at_node] * bp + ch.g[at_node] + ch.viscous[at_node] * np.sqrt(bp)
-            ok_rows = np.all((base + ch.coulomb_hi[at_node] <= robot.torque_max_nm)
-                             & (base + ch.coulomb_lo[at_node] >= -robot.torque_max_nm), axis=1)
+            base = ch.c[at_node] * bp + ch.g[at_node] + ch.viscous[at_node] * np.sqrt(bp)
+            ok_rows = np.all((base + ch.coulomb_hi[at_node] <= grid.limits)
+                             & (base + ch.coulomb_lo[at_node] >= -grid.limits), axis=1)
             ok = np.ones(grid.n_nodes, dtype=bool)
             np.logical_and.at(ok, node[at_node], ok_rows)
             return ok
@@ -218,11 +219,11 @@ class GriddedDP(Backend):
         return np.sqrt(np.where(top_ok, b_hi, lo))
 
     def _tabulate(self, levels: np.ndarray):
-        grid, robot = self.grid, self.problem.robot
+        grid = self.grid
         n_int = grid.n_nodes - 1
         starts, f = _points_by_interval(self.checks, n_int)
-        args = (f["theta"], f["m_drv"], f["c_drv"], f["g"], f["viscous"], f["coulomb_hi"], f["coulomb_lo"],
-                f["b_max"], robot.torque_max_nm)
+        args = (f["theta"], f["m"], f["c"], f["g"], f["viscous"], f["coulomb_hi"], f["coulomb_lo"],
+                f["b_max"], grid.limits)
         lo, hi = _band(levels, grid.ds, starts, *args)
         width = int(max(1, (hi - lo + 1).max()))
         lo = np.minimum(lo, levels.shape[1] - 1)

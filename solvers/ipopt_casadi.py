@@ -6,9 +6,11 @@ points (knots, `interior` points per step, points added by the dense check), the
 quadrature, bounds and linear rows, taken from one TimeGridNLP:
     minimise t
     s.t. E x = e;  D_i(x) / d_ref <= t;  path rows G x <= h;
-         -1 <= tau_drv / tau_max <= 1 and +-f'(S) sd / speed_max <= 1 at every point.
+         -1 <= tau_drv / tau_max <= 1 and +-f'(S) sd / speed_max <= 1 at every point,
+         and where the robot has them -1 <= qdd / accel_max <= 1 at every point and
+         -1 <= qddd / jerk_max <= 1 at the jerk points (TimeGrid.kinematic_points).
 The speed limit |f'| sd <= max is written as its two smooth halves. The path-dependent
-coefficients m(s), c(s), g(s), f'(s), f''(s) enter through one CasADi B-spline interpolant
+coefficients m(s), c(s), g(s), f'(s), f''(s), f^(3)(s) enter through one CasADi B-spline interpolant
 (cubic, on the projected dynamics' 16001 nodes), so CasADi's AD gives exact first and second
 derivatives; the per-point functions are mapped over the points (Function.map). The Coulomb term is piecewise constant in x (TimeGrid.coulomb_nm): it is a parameter,
 fixed at the start of a solve and re-solved (warm) until the signs at the solution agree.
@@ -55,6 +57,9 @@ _IPOPT_STATUS = {
 #: At most this many solves with updated Coulomb signs (each warm-started from the last).
 COULOMB_ROUNDS = 4
 
+#: Nodes beyond each end of [0, 1] in the coefficient interpolant (see IpoptCasadi._interpolant).
+EDGE_NODES = 3
+
 #: The barrier parameter a warm re-solve starts from.
 WARM_MU_INIT = 1e-2
 
@@ -91,42 +96,55 @@ class IpoptCasadi(Backend):
 
     # --- the model -------------------------------------------------------------------------
     def _interpolant(self) -> ca.Function:
-        """s -> (m, c, g, f', f'') stacked, (5 n,), a cubic B-spline through the projected
-        dynamics' nodes."""
+        """s -> (m, c, g, f', f'', f^(3)) stacked, (6 n,), a cubic B-spline through the projected
+        dynamics' nodes and EDGE_NODES more on either side that hold the end values (as the shared
+        NLP clips s to [0, 1]): CasADi's B-spline is 0 outside its grid, and a point at
+        S = -5e-40, which the path rows' tolerance allows, lost its limit rows that way (clipping
+        S with fmin/fmax instead broke IPOPT's step computation at S = 0 on m16ib-xz)."""
         dynamics, path = self.problem.dynamics, self.problem.path
-        s = dynamics.s_nodes
-        c = dynamics.at(s)
-        values = np.hstack([c.m_out, c.c_out, c.g, path.dq_ds(s), path.d2q_ds2(s)])  # (n_nodes, 5 n)
+        inner = dynamics.s_nodes
+        h = inner[1] - inner[0]
+        edge = h * np.arange(1, EDGE_NODES + 1)
+        s = np.concatenate([-edge[::-1], inner, 1.0 + edge])
+        c = dynamics.at(s)      # clipped to [0, 1]: the edge nodes hold the end values
+        values = np.hstack([c.m_out, c.c_out, c.g, path.dq_ds(s), path.d2q_ds2(s), path.d3q_ds3(s)])
         return ca.interpolant("coefficients", "bspline", [s], values.ravel(order="C"))
 
-    def _point_functions(self) -> tuple[ca.Function, ca.Function]:
-        """The limit rows at one point, (S, V, A, Coulomb up, Coulomb down) -> (4 n,), and the
-        damage density per life joint at one point, (S, V, A) -> (L,) [1/h]."""
+    def _point_functions(self) -> tuple[ca.Function, ca.Function, ca.Function]:
+        """The limit rows at one point, (S, V, A, Coulomb up, Coulomb down) -> (4 n + 2 n_accel,),
+        the jerk rows at one jerk point, (S, V, A, U) -> (2 n_jerk,), and the damage density
+        per life joint at one point, (S, V, A) -> (L,) [1/h]."""
         problem, robot = self.problem, self.problem.robot
-        n, T0 = robot.n_joints, self.nlp.grid.T0
-        S, V, A = ca.SX.sym("S"), ca.SX.sym("V"), ca.SX.sym("A")
+        n, T0, dt = robot.n_joints, self.nlp.grid.T0, self.nlp.grid.dt
+        S, V, A, U = ca.SX.sym("S"), ca.SX.sym("V"), ca.SX.sym("A"), ca.SX.sym("U")
         coulomb_up, coulomb_lo = ca.SX.sym("cu", n), ca.SX.sym("cl", n)
         coef = self._coefficients(S)
-        m, c, g, f1, f2 = (coef[k * n:(k + 1) * n] for k in range(5))
-        sd, sdd = V / T0, A / T0 ** 2
+        m, c, g, f1, f2, f3 = (coef[k * n:(k + 1) * n] for k in range(6))
+        sd, sdd, v = V / T0, A / T0 ** 2, U / (dt * T0 ** 3)
         Ir, fv = ca.DM(robot.reflected_inertia_kgm2), ca.DM(robot.viscous_friction_nm_s_per_rad)
         base = (m + Ir * f1) * sdd + (c + Ir * f2) * sd ** 2 + g + fv * f1 * sd
         tau_max, speed_max = ca.DM(robot.torque_max_nm), ca.DM(robot.speed_max_rad_s)
+        accel_joints = np.flatnonzero(np.isfinite(robot.accel_max_rad_s2)).tolist()
+        jerk_joints = np.flatnonzero(np.isfinite(robot.jerk_max_rad_s3)).tolist()
+        accel = (f2 * sd ** 2 + f1 * sdd)[accel_joints] / ca.DM(robot.accel_max_rad_s2[accel_joints])
+        jerk = (f3 * sd ** 3 + 3.0 * f2 * sd * sdd + f1 * v)[jerk_joints] / ca.DM(robot.jerk_max_rad_s3[jerk_joints])
         limits = ca.vertcat((base + coulomb_up) / tau_max - 1.0, -(base + coulomb_lo) / tau_max - 1.0,
-                            f1 * sd / speed_max - 1.0, -f1 * sd / speed_max - 1.0)
+                            f1 * sd / speed_max - 1.0, -f1 * sd / speed_max - 1.0, accel - 1.0, -accel - 1.0)
         joints = list(problem.life_joints)
         density = ca.vertcat(*[
             ca.fabs(f1[j]) * sd * ca.fabs(m[j] * sdd + c[j] * sd ** 2 + g[j]) ** robot.reducers[j].life_exponent
             / robot.reducers[j].life_lambda for j in joints])
         return (ca.Function("limits", [S, V, A, coulomb_up, coulomb_lo], [limits]),
+                ca.Function("jerk", [S, V, A, U], [ca.vertcat(jerk - 1.0, -jerk - 1.0)]),
                 ca.Function("density", [S, V, A], [density]))
 
     def _state_map(self, step: np.ndarray, maps: np.ndarray) -> ca.DM:
-        """(3 n_points, n_x) sparse: the points' (S, V, A), point-major, from x."""
-        n_p = step.size
-        rows = np.repeat(np.arange(3 * n_p), 4)
-        cols = (4 * np.repeat(step, 3)[:, None] + np.arange(4)).ravel()
-        return _dm(sp.csr_matrix((maps.ravel(), (rows, cols)), shape=(3 * n_p, self.nlp.n_x)))
+        """(r n_points, n_x) sparse: the points' r states ((S, V, A) or (S, V, A, U) as maps has
+        3 or 4 rows), point-major, from x."""
+        n_p, r = step.size, maps.shape[1]
+        rows = np.repeat(np.arange(r * n_p), 4)
+        cols = (4 * np.repeat(step, r)[:, None] + np.arange(4)).ravel()
+        return _dm(sp.csr_matrix((maps.ravel(), (rows, cols)), shape=(r * n_p, self.nlp.n_x)))
 
     def _build(self, pin_step: np.ndarray) -> None:
         """The CasADi NLP and its IPOPT solver for the grid's current points, in
@@ -140,7 +158,7 @@ class IpoptCasadi(Backend):
         nlp, grid = self.nlp, self.nlp.grid
         n, n_p, L, K = self.problem.robot.n_joints, grid.step.size, len(self.problem.life_joints), grid.K
         n_pin = self._pinned_s.size
-        limits_fn, density_fn = self._point_functions()
+        limits_fn, jerk_fn, density_fn = self._point_functions()
         z = ca.MX.sym("z", nlp.n + L * (K + 1) + n_pin)
         x, t = z[:nlp.n_x], z[nlp.n_x]
         accumulated = ca.reshape(z[nlp.n:nlp.n + L * (K + 1)], L, K + 1)
@@ -157,6 +175,12 @@ class IpoptCasadi(Backend):
         V_all, A_all = ca.horzcat(states[1, :], pin_V), ca.horzcat(states[2, :], pin_A)
         limits = limits_fn.map(n_all)(S_all, V_all, A_all, ca.reshape(coulomb[:n * n_all], n, n_all),
                                       ca.reshape(coulomb[n * n_all:], n, n_all))
+        jerk_step, jerk_maps = grid.kinematic_points("jerk")
+        n_jerk = jerk_step.size + n_pin
+        jerk_states = ca.reshape(ca.mtimes(self._state_map(jerk_step, jerk_maps), x), 4, jerk_step.size)
+        jerk = jerk_fn.map(n_jerk)(ca.horzcat(jerk_states[0, :], ca.DM(self._pinned_s).T),
+                                   ca.horzcat(jerk_states[1, :], pin_V), ca.horzcat(jerk_states[2, :], pin_A),
+                                   ca.horzcat(jerk_states[3, :], rows[3, :]))
         n_q = grid.q_step.size
         q_states = ca.reshape(ca.mtimes(self._state_map(grid.q_step, grid.q_maps), x), 3, n_q)
         density = density_fn.map(n_q)(q_states[0, :], q_states[1, :], q_states[2, :])  # (L, n_q)
@@ -166,9 +190,10 @@ class IpoptCasadi(Backend):
         g = ca.vertcat(ca.mtimes(_dm(nlp.E_x), x) - ca.DM(nlp.e),
                        ca.vec(accumulated[:, 1:] - accumulated[:, :-1] - step_damage),
                        (pin_S - ca.DM(self._pinned_s).T).T,
-                       accumulated[:, K] - t, ca.mtimes(_dm(nlp.G), x) - ca.DM(nlp.h), ca.vec(limits))
+                       accumulated[:, K] - t, ca.mtimes(_dm(nlp.G), x) - ca.DM(nlp.h), ca.vec(limits), ca.vec(jerk))
         n_eq = nlp.E_x.shape[0] + L * K + n_pin
-        self._lbg = np.concatenate([np.zeros(n_eq), np.full(L + nlp.G.shape[0] + 4 * n * n_all, -np.inf)])
+        n_limits, n_jerk_rows = limits.numel(), jerk.numel()
+        self._lbg = np.concatenate([np.zeros(n_eq), np.full(L + nlp.G.shape[0] + n_limits + n_jerk_rows, -np.inf)])
         self._ubg = np.zeros(self._lbg.size)
         free = np.full(L * K, np.inf)
         self._lbz = np.concatenate([nlp.lb, np.zeros(L), -free, np.zeros(n_pin)])   # C_0 = 0; 0 <= theta <= dt
@@ -176,7 +201,7 @@ class IpoptCasadi(Backend):
         self._model = {"x": z, "f": t, "g": g, "p": coulomb}
         self._solvers = {}
         self._built_for = (n_p, pin_step.copy())
-        self._blocks = [nlp.E_x.shape[0] + L * K, n_pin, L + nlp.G.shape[0], 4 * n * n_all]  # rows of g
+        self._blocks = [nlp.E_x.shape[0] + L * K, n_pin, L + nlp.G.shape[0], n_limits, n_jerk_rows]  # rows of g
 
     def _solver(self, warm: bool) -> ca.Function:
         """IPOPT on the current model, cold (the first solve) or warm (a re-solve from the last

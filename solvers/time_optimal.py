@@ -52,8 +52,8 @@ class _PathForToppra(AbstractGeometricPath):
 
 
 class _DriveLimits(LinearConstraint):
-    """Drive-torque, speed and path-speed-cap limits of `problem`, with the viscous term's
-    tangent at path speeds k (one per grid point)."""
+    """Drive-torque, speed, path-speed-cap and joint-acceleration limits of `problem`, with the
+    viscous term's tangent at path speeds k (one per grid point)."""
 
     def __init__(self, problem: Problem, speed_guess: np.ndarray):
         super().__init__()
@@ -72,12 +72,19 @@ class _DriveLimits(LinearConstraint):
         k = np.maximum(self.speed_guess, 1e-9)[:, None]
         viscous_b = coeff.viscous_nm_s / (2.0 * k)
         viscous_c = coeff.viscous_nm_s * k / 2.0
-        a = np.hstack([coeff.m_drv, coeff.m_drv])
-        b = np.hstack([coeff.c_drv + viscous_b, coeff.c_drv + viscous_b])
+        # joint accelerations qdd = f' u + f'' x, scaled to a unit limit (with the limit itself in
+        # g, toppra's LP called x = 0 infeasible near a rest end for some limit values)
+        acc = np.flatnonzero(np.isfinite(robot.accel_max_rad_s2))
+        n_acc = acc.size
+        acc_a, acc_b = (d[:, acc] / robot.accel_max_rad_s2[acc] for d in (coeff.dq_ds, problem.path.d2q_ds2(gridpoints)))
+        a = np.hstack([coeff.m_drv, coeff.m_drv, acc_a])
+        b = np.hstack([coeff.c_drv + viscous_b, coeff.c_drv + viscous_b, acc_b])
         c = np.hstack([coeff.g + fc * neighbours.max(axis=0) + viscous_c,
-                       coeff.g + fc * neighbours.min(axis=0) + viscous_c])
-        F = np.block([[np.eye(n), np.zeros((n, n))], [np.zeros((n, n)), -np.eye(n)]])
-        g = np.concatenate([robot.torque_max_nm, robot.torque_max_nm])
+                       coeff.g + fc * neighbours.min(axis=0) + viscous_c, np.zeros((len(gridpoints), n_acc))])
+        F = np.zeros((2 * n + 2 * n_acc, 2 * n + n_acc))
+        F[:n, :n], F[n:2 * n, n:2 * n] = np.eye(n), -np.eye(n)
+        F[2 * n:2 * n + n_acc, 2 * n:], F[2 * n + n_acc:, 2 * n:] = np.eye(n_acc), -np.eye(n_acc)
+        g = np.concatenate([robot.torque_max_nm, robot.torque_max_nm, np.ones(2 * n_acc)])
         with np.errstate(divide="ignore", over="ignore"):  # f' = 0: no speed limit (inf)
             x_speed = np.min((robot.speed_max_rad_s / np.abs(coeff.dq_ds)) ** 2, axis=1)
         x_max = np.minimum(x_speed, problem.path_speed_max ** 2)
@@ -103,9 +110,9 @@ _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # projected dyn
 def minimum_cycle_time(problem: Problem, n_grid: int = DEFAULT_GRID, max_iter: int = 20,
                        tol: float = 1e-7) -> TimeOptimal | None:
     """T_min of `problem` (its cycle time plays no part). None if no timing meets the limits.
-    Cached per robot, path and path-speed cap (problems made by Problem.replace share it)."""
+    Cached per robot, path, path-speed cap and acceleration limits (problems made by Problem.replace share it)."""
     per_path = _CACHE.setdefault(problem.dynamics, {})
-    key = (problem.path_speed_cap, n_grid, max_iter, tol)
+    key = (problem.path_speed_cap, tuple(problem.robot.accel_max_rad_s2), n_grid, max_iter, tol)
     if key not in per_path:
         per_path[key] = _solve_time_optimal(problem, n_grid, max_iter, tol)
     return per_path[key]

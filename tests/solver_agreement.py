@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-from pathlife.problems import evaluate, load_problem
+from pathlife.problems import Problem, evaluate, load_problem
 from pathlife.solvers import solve
 
 #: The convex reference is solved on a fine grid: its life is within 0.1 % of the K -> inf value
@@ -15,8 +15,8 @@ REFERENCE_K = 200
 
 
 @lru_cache(maxsize=None)
-def convex_optimum_kh(problem_name: str, **changes) -> float:
-    problem = load_problem(problem_name, **changes)
+def convex_optimum_kh(problem: Problem) -> float:
+    """The evaluated worst life of the convex reference at REFERENCE_K (cached per problem)."""
     solution = solve(problem, "convex", K=REFERENCE_K)
     assert solution.success, solution.message
     evaluation = evaluate(problem, solution.retiming)
@@ -24,15 +24,20 @@ def convex_optimum_kh(problem_name: str, **changes) -> float:
     return evaluation.worst_life_kh
 
 
-def assert_agrees_with_convex(problem_name: str, solver: str, K: int, rtol: float, **options) -> None:
-    """`solver` on `problem_name` at size K is feasible at 1 kHz and within rtol of the optimum
-    (below it by at most rtol: discretisation; above it by at most 0.1 %: the reference's own
-    grid error)."""
-    problem = load_problem(problem_name)
+@lru_cache(maxsize=None)
+def _catalog(problem_name: str) -> Problem:
+    return load_problem(problem_name)
+
+
+def assert_agrees_with_convex(problem: str | Problem, solver: str, K: int, rtol: float, **options) -> None:
+    """`solver` on `problem` (a catalog name or a Problem) at size K is feasible at 1 kHz and
+    within rtol of the optimum (below it by at most rtol: discretisation; above it by at most
+    0.1 %: the reference's own grid error)."""
+    problem = _catalog(problem) if isinstance(problem, str) else problem
     solution = solve(problem, solver, K=K, **options)
     assert solution.success, f"{solver}: {solution.status}: {solution.message}"
     evaluation = evaluate(problem, solution.retiming)
     assert evaluation.feasible, f"{solver}: {evaluation.violations}"
-    optimum = convex_optimum_kh(problem_name)
+    optimum = convex_optimum_kh(problem)
     assert evaluation.worst_life_kh >= optimum * (1.0 - rtol), (solver, evaluation.worst_life_kh, optimum)
     assert evaluation.worst_life_kh <= optimum * (1.0 + 1e-3), (solver, evaluation.worst_life_kh, optimum)

@@ -67,3 +67,13 @@ def test_dp_start_leads_sqp_sparse_to_the_same_optimum(planar):
     assert dp.success and from_dp.success and default.success, (from_dp.message, default.message)
     life_from_dp = evaluate(planar, from_dp.retiming).worst_life_kh
     assert life_from_dp == pytest.approx(evaluate(planar, default.retiming).worst_life_kh, rel=2e-3)
+
+
+def test_a_success_worse_than_the_original_at_1khz_is_not_a_success(xz):
+    """3 speed levels at K = 20: on its own grid the DP finds a gain (0.6 % duality gap), the
+    1 kHz evaluator finds 29.45 kh against the original's 29.84 kh. solve() says ERROR and
+    keeps the original timing."""
+    solution = solve(xz, "dp", K=20, levels=3, refine=False)
+    assert solution.status is Status.ERROR and "below the original timing's" in solution.message
+    original = evaluate(xz, xz.original_retiming())
+    assert evaluate(xz, solution.retiming).worst_life_kh == original.worst_life_kh
