@@ -11,12 +11,15 @@ import pandas as pd
 
 from ..models.errors import PathlifeError
 from ..problems import CATALOG, OBJECTIVES, evaluate, load_problem
-from ..models.robot import RobotModel
-from ..problems.motion import WAYPOINT_BLEND_M, load_motion_csv, load_waypoints_csv
+from ..problems.motion import WAYPOINT_BLEND_M
 from ..problems.problem import Problem
+from ..problems.source import problem_from_source
 from ..solvers import DEFAULT_SOLVER, SOLVERS, below_minimum_cycle_time, minimum_cycle_time, solve
+from .execute import Execution
+from ..batch.jobs import load_jobs
+from ..batch.run import finished_row, run_batch
 from . import figures
-from .outputs import trace_frame, write_frame, write_json
+from .outputs import solution_record, write_frame, write_solution_outputs
 from .pareto import pareto_rows
 from .report import evaluation_table
 from .reports import write_reports
@@ -28,33 +31,10 @@ def _progress(message: str) -> None:
 
 
 def _problem(args) -> Problem:
-    """The problem the arguments name: a catalog case (--problem), or the user's motion CSV on
-    the user's robot TOML (--motion, --robot; the robot defaults to the embedded M-16iB)."""
-    changes = {}
-    if getattr(args, "cycle_time", None) is not None:
-        changes["cycle_time_s"] = args.cycle_time
-    if getattr(args, "objective", None) is not None:
-        changes["objective"] = args.objective
-    given = [flag for flag, value in (("--problem", args.problem), ("--motion", args.motion),
-                                      ("--waypoints", args.waypoints)) if value]
-    if len(given) != 1:
-        raise PathlifeError("give one of --problem NAME (see `pathlife problems`), --motion CSV or --waypoints CSV"
-                            + (f"; got {' and '.join(given)}" if given else ""))
-    if args.problem:
-        if args.robot:
-            raise PathlifeError("--robot goes with --motion or --waypoints (a catalog problem brings its own robot)")
-        return load_problem(args.problem, **changes)
-    robot = RobotModel.from_toml(args.robot) if args.robot else RobotModel.m16ib()
-    if args.motion:
-        return Problem(robot, load_motion_csv(args.motion, robot.n_joints), name=Path(args.motion).stem, **changes)
-    q_start = None
-    if args.q_start:
-        try:
-            q_start = [float(v) for v in args.q_start.split(",")]
-        except ValueError:
-            raise PathlifeError(f"--q-start {args.q_start!r}: give the joint angles in rad, comma-separated") from None
-    path = load_waypoints_csv(args.waypoints, robot, q_start, blend_m=args.blend_m)
-    return Problem(robot, path, name=Path(args.waypoints).stem, **changes)
+    """The problem the arguments name (problems/source.py)."""
+    return problem_from_source(problem=args.problem, motion=args.motion, waypoints=args.waypoints, robot=args.robot,
+                               q_start=args.q_start, blend_m=args.blend_m,
+                               cycle_time_s=getattr(args, "cycle_time", None), objective=getattr(args, "objective", None))
 
 
 def _solver_options(pairs: list[str] | None) -> dict:
@@ -125,18 +105,10 @@ def _cmd_solve(args) -> int:
     solution = solve(problem, args.solver, K=args.K, **options)
     original = evaluate(problem, problem.original_retiming())
     optimised = evaluate(problem, solution.retiming)
-    gain = optimised.worst_life_kh / original.worst_life_kh - 1.0 if solution.success else 0.0
-    result = {"problem": problem.name, "solver": args.solver, "status": solution.status.value,
-              "message": solution.message, "K": args.K, "setup_s": solution.setup_s, "solve_s": solution.solve_s,
-              "nit": solution.nit, "original": original.to_dict(), "optimized": optimised.to_dict(),
-              "worst_life_gain": gain}
+    result = solution_record(problem, solution, original, optimised)
+    gain = result["worst_life_gain"]
     if args.out:
-        out = Path(args.out)
-        write_frame(out / "trajectory_1khz.csv", trace_frame(optimised))
-        write_json(out / "solution.json", result)
-        figures.joint_trajectories(original, optimised, out / "joints.png")
-        figures.torques_against_limits(problem, original, optimised, out / "torques.png")
-        figures.costs(problem, original, optimised, out / "costs.png")
+        write_solution_outputs(Path(args.out), problem, solution, original, optimised, with_figures=True)
     if args.json:
         print(json.dumps(result, indent=2))
     else:
@@ -152,7 +124,7 @@ def _cmd_solve(args) -> int:
 
 def _cmd_pareto(args) -> int:
     problem = _problem(args)
-    rows = pareto_rows(problem, args.solver, args.K, args.points, args.max_factor, _progress)
+    rows = pareto_rows(problem, args.solver, args.K, args.points, args.max_factor, _progress, _execution(args))
     original = evaluate(problem, problem.original_retiming())
     frame = pd.DataFrame(rows)
     out = Path(args.out)
@@ -184,17 +156,58 @@ def _cmd_bench(args) -> int:
 
         def progress(done, total, label):
             bar.set_postfix_str(label)
-            bar.update(1)
+            bar.update(done - bar.n)
     except ImportError:  # tqdm is a dependency; this only guards a stripped install
         def progress(done, total, label):
             _progress(f"[{done}/{total}] {label}")
-    frame = run_sweep(sweep, progress)
+    execution = _execution(args)
+    if execution is not None:
+        _progress(f"bench on {execution.describe()}: one (problem, solver) chain per worker at a time")
+    frame = run_sweep(sweep, progress, execution)
     written = write_reports(frame, sweep, Path(args.out), "quick" if args.quick else "full",
                             pareto_points=8 if args.quick else 16)
     print((Path(args.out) / "table2.md").read_text())
     print((Path(args.out) / "table3.md").read_text())
     print(f"wrote {len(written)} files to {args.out}/")
     return 0
+
+
+def _execution(args) -> Execution | None:
+    """The execution the arguments ask for; None (here, one at a time) when they ask for none."""
+    if args.workers is None and args.scheduler is None:
+        return None
+    return Execution(workers=args.workers, scheduler=args.scheduler)
+
+
+def _execution_arguments(p: argparse.ArgumentParser, default: str = "default: the number of cores") -> None:
+    p.add_argument("--workers", type=int, metavar="N", help=f"local worker processes ({default})")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask cluster instead "
+                                                                  "(needs the 'distributed' package)")
+
+
+def _cmd_batch(args) -> int:
+    jobs = load_jobs(args.jobs, args.out)
+    execution = _execution(args) or Execution()   # a batch defaults to one worker per core
+    _progress(f"batch of {len(jobs)} jobs on {execution.describe()}")
+    from tqdm import tqdm
+    bar = tqdm(total=len(jobs), desc="batch", unit="job", file=sys.stderr)
+
+    def progress(state):
+        bar.set_postfix_str(f"done {state['done']} failed {state['failed']} remaining {state['remaining']} "
+                            f"(last: {state['job']})")
+        bar.update(1)
+    skipped = sum(finished_row(job) is not None for job in jobs)
+    bar.update(skipped)
+    result = run_batch(jobs, execution, progress)
+    bar.close()
+    table_path = Path(args.out) / "batch_results.csv"
+    write_frame(table_path, result.table)
+    print(f"{len(jobs)} jobs: {result.ran} ran, {result.skipped} already finished (skipped), "
+          f"{len(result.failures)} failed; {result.wall_s:.1f} s on {execution.describe()}")
+    print(f"wrote {table_path} ({len(result.table)} rows)")
+    for name, message in result.failures:
+        print(f"FAILED {name}: {message}")
+    return 0 if result.complete else 1
 
 
 def _source_arguments(p: argparse.ArgumentParser) -> None:
@@ -263,7 +276,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--points", type=int, default=16, help="cycle times, T_min included (default 16)")
     p.add_argument("--max-factor", type=float, default=1.5, help="last cycle time / original (default 1.5)")
     p.add_argument("--out", default="reports", metavar="DIR")
+    _execution_arguments(p, "solve the cycle times in parallel; default: one at a time")
     p.set_defaults(func=_cmd_pareto)
+
+    p = sub.add_parser("batch", help="re-plan many motions: a TOML or CSV of jobs, in parallel",
+                       description="Run every job of a jobs file (batch/jobs.py documents the fields) on local "
+                                   "worker processes or a Dask cluster; finished jobs are skipped on a re-run, "
+                                   "failed ones retried. One row per job in OUT/batch_results.csv; each job's "
+                                   "outputs in its folder. Exit code 1 if a job failed.")
+    p.add_argument("jobs", metavar="JOBS", help="a .toml ([[job]] tables) or .csv (one row per job) jobs file")
+    p.add_argument("--out", default="batch", metavar="DIR", help="the table and the job folders (default batch/)")
+    _execution_arguments(p)
+    p.set_defaults(func=_cmd_batch)
 
     p = sub.add_parser("bench", help="benchmark the back-ends; write tables and figures to reports/",
                        description="Problems x solvers x sizes x repeats, one run at a time, judged at 1 kHz; "
@@ -275,6 +299,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--repeats", type=int, metavar="N")
     p.add_argument("--budget", type=float, metavar="SECONDS", help="skip larger sizes once a solve takes longer")
     p.add_argument("--out", default="reports", metavar="DIR")
+    _execution_arguments(p, "run (problem, solver) chains in parallel, one per worker process; default: one "
+                            "run at a time")
     p.set_defaults(func=_cmd_bench)
     return parser
 

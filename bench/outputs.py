@@ -45,3 +45,30 @@ def trace_frame(evaluation: Evaluation) -> pd.DataFrame:
         for j in range(values.shape[1]):
             columns[f"{prefix}{j + 1}_{unit}"] = values[:, j]
     return pd.DataFrame(columns)
+
+
+def solution_record(problem, solution, original: Evaluation, optimised: Evaluation) -> dict:
+    """The JSON of one solve (`pathlife solve --json`, solution.json): the solver's status and
+    times, the evaluator's verdict on the original and on the re-timing, the worst-life gain."""
+    gain = optimised.worst_life_kh / original.worst_life_kh - 1.0 if solution.success else 0.0
+    return {"problem": problem.name, "solver": solution.solver, "status": solution.status.value,
+            "message": solution.message, "K": solution.K, "setup_s": solution.setup_s, "solve_s": solution.solve_s,
+            "nit": solution.nit, "original": original.to_dict(), "optimized": optimised.to_dict(),
+            "worst_life_gain": gain}
+
+
+def write_solution_outputs(out: Path, problem, solution, original: Evaluation, optimised: Evaluation,
+                           with_figures: bool) -> list[str]:
+    """trajectory_1khz.csv and solution.json in out/, and with_figures the paper's Figs. 3, 6, 7
+    (joints.png, torques.png, costs.png); the names written."""
+    from . import figures
+    out = Path(out)
+    write_frame(out / "trajectory_1khz.csv", trace_frame(optimised))
+    write_json(out / "solution.json", solution_record(problem, solution, original, optimised))
+    names = ["trajectory_1khz.csv", "solution.json"]
+    if with_figures:
+        figures.joint_trajectories(original, optimised, out / "joints.png")
+        figures.torques_against_limits(problem, original, optimised, out / "torques.png")
+        figures.costs(problem, original, optimised, out / "costs.png")
+        names += ["joints.png", "torques.png", "costs.png"]
+    return names

@@ -13,7 +13,9 @@ from __future__ import annotations
 import math
 import platform
 from dataclasses import dataclass, field
+from functools import partial
 
+import numba
 import numpy as np
 import pandas as pd
 
@@ -21,6 +23,7 @@ from ..models.errors import PathlifeError
 from ..problems import evaluate, load_problem
 from ..problems.evaluate import joint_label
 from ..solvers import SOLVERS, solve
+from .execute import Execution, worker_identity
 
 def size_options(solver: str, K: int) -> dict:
     """Options that turn one grid size K into a back-end's own sizes: the DP takes
@@ -56,55 +59,108 @@ def machine() -> dict:
             "cores": os.cpu_count(), "system": platform.platform()}
 
 
+def _largest(ratios: list[float | None]) -> float:
+    """The largest ratio among the joints that have that limit (NaN: none has)."""
+    limited = [r for r in ratios if r is not None]
+    return max(limited) if limited else float("nan")
+
+
 def run_one(problem_name: str, solver: str, K: int, repeat: int, options: dict | None = None) -> dict:
     """One solve, judged by the evaluator, as one tidy row."""
     problem = load_problem(problem_name)
     opts = {**size_options(solver, K), **(options or {})}
-    original = evaluate(problem, problem.original_retiming())
     solution = solve(problem, solver, K=K, **opts)
-    ev = evaluate(problem, solution.retiming)
-    row = {"problem": problem_name, "solver": solver, "K": K, "repeat": repeat, "status": solution.status.value,
-           "success": solution.success, "feasible": ev.feasible and solution.success}
+    return result_row(problem, solution, opts, {"repeat": repeat})
+
+
+def result_row(problem, solution, options: dict, identity: dict, original=None, optimised=None) -> dict:
+    """The tidy row of one solve: identity columns (problem, solver, K, then `identity`), status,
+    lives and limit ratios from the 1 kHz evaluator (the given evaluations of the original and
+    of the solution's retiming, or made here), times, the solver's message."""
+    original = original or evaluate(problem, problem.original_retiming())
+    ev = optimised or evaluate(problem, solution.retiming)
+    row = {"problem": problem.name, "solver": solution.solver, "K": solution.K, **identity,
+           "status": solution.status.value, "success": solution.success, "feasible": ev.feasible and solution.success}
     for j in problem.life_joints:
         row[f"life_{joint_label(j)}_kh"] = ev.life_kh[joint_label(j)]
     row.update({
         "worst_life_kh": ev.worst_life_kh, "worst_joint": ev.worst_joint,
         "gain": ev.worst_life_kh / original.worst_life_kh - 1.0 if solution.success else float("nan"),
         "max_torque_ratio": max(ev.max_torque_ratio), "max_speed_ratio": max(ev.max_speed_ratio),
+        "max_accel_ratio": _largest(ev.max_accel_ratio), "max_jerk_ratio": _largest(ev.max_jerk_ratio),
         "cycle_time_s": problem.cycle_time_s, "motion_time_s": ev.motion_time_s,
         "setup_s": solution.setup_s, "solve_s": solution.solve_s, "solve_cpu_s": solution.solve_cpu_s,
-        "nit": solution.nit, "options": repr(opts), "message": solution.message})
+        "nit": solution.nit, "options": repr(options), "message": solution.message})
     return row
 
 
-def run_sweep(sweep: Sweep, progress=None) -> pd.DataFrame:
-    """All runs of `sweep`, in order, one at a time; `progress(done, total, label)` if given."""
-    plan = [(p, s, K) for p in sweep.problems for s in sweep.solvers for K in sweep.sizes.get(s, ())]
+@dataclass(frozen=True)
+class Chain:
+    """The runs of one (problem, solver): its sizes in increasing order, each `repeats` times,
+    after an untimed warm-up; sizes after one whose solve took more than budget_s are skipped."""
+
+    problem: str
+    solver: str
+    sizes: tuple[int, ...]
+    repeats: int
+    budget_s: float
+    options: dict | None = None
+
+
+def run_chain(chain: Chain, progress=None, where: dict | None = None) -> list[dict]:
+    """The rows of `chain`, one run at a time in this process; `where` (host, pid, workers) is
+    added to every row; progress(label) after each run."""
+    where = {**(where if where is not None else {**worker_identity(), "parallel_workers": 1}),
+             "numba_threads": numba.get_num_threads()}
+    run_one(chain.problem, chain.solver, 10, -1, chain.options)  # warm-up (JIT, imports), not recorded
+    rows, skip_reason = [], None
+    for K in sorted(chain.sizes):
+        for repeat in range(chain.repeats):
+            if skip_reason is not None:
+                row = {"problem": chain.problem, "solver": chain.solver, "K": K, "repeat": repeat, "status": "skipped",
+                       "success": False, "feasible": False, "message": skip_reason}
+            else:
+                row = run_one(chain.problem, chain.solver, K, repeat, chain.options)
+                if row["solve_s"] > chain.budget_s:
+                    skip_reason = f"skipped: K = {K} took {row['solve_s']:.1f} s, over the {chain.budget_s:.0f} s budget"
+            rows.append({**row, **where})
+            if progress:
+                progress(f"{chain.problem} {chain.solver} K={K} #{repeat + 1}")
+    return rows
+
+
+def _run_chain_on_worker(chain: Chain, n_workers: int) -> list[dict]:
+    return run_chain(chain, where={**worker_identity(), "parallel_workers": n_workers})
+
+
+def run_sweep(sweep: Sweep, progress=None, execution: Execution | None = None) -> pd.DataFrame:
+    """All runs of `sweep` as one tidy frame. Without `execution` one at a time here, with
+    progress(done, total, label) after each run; with it, one (problem, solver) chain per worker
+    process at a time (never two timed runs in one process), progress after each chain. Every
+    row records its host, pid and the number of parallel workers."""
     for name in sweep.solvers:
         if name not in SOLVERS:
             raise PathlifeError(f"unknown solver {name!r}; the registry has: {', '.join(SOLVERS)}")
-    total = len(plan) * sweep.repeats
-    rows, done, over_budget = [], 0, {}
-    for problem_name, solver, K in plan:
-        key = (problem_name, solver)
-        if key not in over_budget:
-            over_budget[key] = None
-            run_one(problem_name, solver, 10, -1, sweep.options.get(solver))  # warm-up, not recorded
-        for repeat in range(sweep.repeats):
-            label = f"{problem_name} {solver} K={K} #{repeat + 1}"
-            if over_budget[key] is not None:
-                rows.append({"problem": problem_name, "solver": solver, "K": K, "repeat": repeat, "status": "skipped",
-                             "success": False, "feasible": False, "message": over_budget[key]})
-            else:
-                row = run_one(problem_name, solver, K, repeat, sweep.options.get(solver))
-                rows.append(row)
-                if row["solve_s"] > sweep.budget_s:
-                    over_budget[key] = (f"skipped: K = {K} took {row['solve_s']:.1f} s, over the "
-                                        f"{sweep.budget_s:.0f} s budget")
+    chains = [Chain(p, s, tuple(sweep.sizes.get(s, ())), sweep.repeats, sweep.budget_s, sweep.options.get(s))
+              for p in sweep.problems for s in sweep.solvers if sweep.sizes.get(s)]
+    total = sum(len(c.sizes) for c in chains) * sweep.repeats
+    done = 0
+    if execution is None:
+        def step(label):
+            nonlocal done
             done += 1
             if progress:
                 progress(done, total, label)
-    return pd.DataFrame(rows)
+        return pd.DataFrame([row for chain in chains for row in run_chain(chain, step)])
+    by_chain: dict[int, list[dict]] = {}
+    for index, outcome in execution.map_unordered(partial(_run_chain_on_worker, n_workers=execution.n_workers), chains):
+        if isinstance(outcome, BaseException):
+            raise PathlifeError(f"bench chain {chains[index].problem} / {chains[index].solver} failed: {outcome}")
+        by_chain[index] = outcome
+        done += len(outcome)
+        if progress:
+            progress(done, total, f"{chains[index].problem} {chains[index].solver} (all sizes)")
+    return pd.DataFrame([row for index in sorted(by_chain) for row in by_chain[index]])
 
 
 def loglog_slope(frame: pd.DataFrame) -> float:

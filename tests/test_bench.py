@@ -47,3 +47,31 @@ def test_bench_cli_writes_the_reports(tmp_path, capsys):
         assert name in names
     assert "| convex |" in (tmp_path / "table2.md").read_text()
     assert "log-log slope" in (tmp_path / "table3.md").read_text()
+
+
+def test_a_parallel_sweep_gives_the_serial_results_and_records_where_it_ran(tmp_path):
+    """Two local workers, one (problem, solver) chain each: the same lives as one at a time, every
+    row marked parallel with its worker's pid, and the reports' index says the runs were parallel."""
+    from pathlife.bench.execute import Execution
+    from pathlife.bench.reports import _how_run
+    sweep = Sweep(problems=("planar2-swing",), solvers=("convex", "dp"), sizes={"convex": (10, 20), "dp": (10, 20)},
+                  repeats=1)
+    serial = run_sweep(sweep)
+    parallel = run_sweep(sweep, execution=Execution(workers=2))
+    columns = ["problem", "solver", "K", "status", "worst_life_kh"]
+    pd.testing.assert_frame_equal(parallel[columns], serial[columns], check_exact=False, rtol=1e-9)
+    assert (parallel["parallel_workers"] == 2).all() and parallel["pid"].nunique() == 2
+    assert (parallel["numba_threads"] == 1).all() and (serial["parallel_workers"] == 1).all()
+    assert _how_run(parallel).startswith("Runs were PARALLEL: 2 worker processes")
+    assert _how_run(serial).startswith("Runs were one at a time")
+
+
+def test_pareto_in_parallel_gives_the_serial_curve():
+    from pathlife.bench.execute import Execution
+    from pathlife.bench.pareto import pareto_rows
+    from pathlife.problems import load_problem
+    problem = load_problem("planar2-swing")
+    serial = pareto_rows(problem, "convex", 20, 4)
+    parallel = pareto_rows(problem, "convex", 20, 4, execution=Execution(workers=2))
+    assert [r["cycle_time_s"] for r in parallel] == [r["cycle_time_s"] for r in serial]
+    assert [r["worst_life_kh"] for r in parallel] == [r["worst_life_kh"] for r in serial]

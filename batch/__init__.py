@@ -1,0 +1,1 @@
+"""Batch re-planning: many independent jobs, locally in parallel or on a Dask cluster."""
