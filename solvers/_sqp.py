@@ -191,6 +191,19 @@ class QPResult:
     status: str
 
 
+#: Clarabel's Ruiz equilibration: first longer and wider than its defaults (50 passes,
+#: scalings in [1e-8, 1e8]), then, if Clarabel fails on the QP that way, its defaults (10
+#: passes, [1e-4, 1e4]). The limit rows' gradients span many decades (a joint that barely moves
+#: next to one at its torque limit), and with the defaults Clarabel called box-bounded QPs
+#: DualInfeasible (sqp-sparse on m16ib-xz at K = 100, iteration 73; sqp-dense on m16ib-xz at
+#: K = 20). With the strong one sqp-sparse converges there (see the README's back-end table),
+#: but alone it failed on planar2 with acceleration limits at K = 40 (InsufficientProgress),
+#: which the defaults solve. Defaults first, then strong, lost the gains: the QPs the defaults
+#: do solve lead the iteration elsewhere (m16ib-xz K = 100 ended DualInfeasible again).
+QP_EQUILIBRATIONS = ({"equilibrate_max_iter": 50, "equilibrate_min_scaling": 1e-8,
+                      "equilibrate_max_scaling": 1e8}, {})
+
+
 def solve_qp(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: float) -> QPResult:
     """min g.d + 1/2 d^T H d + penalty * sum(slacks)
     s.t. E d + p - n = e - E y,  c + J d <= w  (for rows violated now),  J d <= -c (the others),
@@ -224,13 +237,18 @@ def solve_qp(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: float) -> 
     P = sp.block_diag([sp.csc_matrix(H), sp.csc_matrix((n_slack, n_slack))], format="csc")
     q = np.concatenate([g, np.full(n_slack, penalty)])
     cones = [clarabel.ZeroConeT(n_eq), clarabel.NonnegativeConeT(A.shape[0] - n_eq)]
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    solution = clarabel.DefaultSolver(sp.triu(P).tocsc(), q, A, b, cones, settings).solve()
-    status = str(solution.status)
-    if status == "InsufficientProgress" and _feasible(A, b, n_eq, np.asarray(solution.x)):
-        status = "InsufficientProgress (feasible iterate used)"
-    elif status not in ("Solved", "AlmostSolved"):
+    for equilibration in QP_EQUILIBRATIONS:
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        for name, value in equilibration.items():
+            setattr(settings, name, value)
+        solution = clarabel.DefaultSolver(sp.triu(P).tocsc(), q, A, b, cones, settings).solve()
+        status = str(solution.status)
+        if status == "InsufficientProgress" and _feasible(A, b, n_eq, np.asarray(solution.x)):
+            status = "InsufficientProgress (feasible iterate used)"
+        if status in ("Solved", "AlmostSolved") or status.startswith("InsufficientProgress ("):
+            break
+    else:
         return QPResult(None, None, status)
     z = np.asarray(solution.z)
     multipliers = np.zeros(J.shape[0])

@@ -21,7 +21,7 @@ class SparseSQP(Backend):
     description = "the paper's SQP: K blocks of 4x4 Hessians (eq. 13), QP by Clarabel from scipy.sparse"
     transcription = "time grid"
     default_options = {"interior": 3, "form": "paper", "maxiter": 300, "tol_step": 1e-6,
-                       "tol_violation": 1e-7, "tol_objective": 1e-9, "hessian_floor": 1e-6, "refine_rounds": 4}
+                       "tol_violation": 1e-7, "tol_objective": 1e-9, "hessian_floor": 1e-6, "refine_rounds": 8}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)

@@ -28,12 +28,11 @@ SETTINGS = {
     ("ipopt", "m16ib-xz"): (50, 0.01, {}),
 }
 KNOWN_SHORTFALLS = {
-    ("sqp-sparse", "m16ib-xz"): "does not converge on m16ib-xz: 40.1 kh at K = 20 (3 % short), MAX_ITER at K = 50 "
-                                "(the line search stalls; 18 restarts from the probe QP), a DualInfeasible "
-                                "QP from Clarabel at K = 100 (issue 3)",
-    ("sqp-dense", "m16ib-xz"): "Clarabel fails on the dense QP on m16ib-xz at K = 20 (DualInfeasible, also "
-                               "after shrinking the trust region); K = 10 converges to the sparse SQP's "
-                               "37.8 kh, 8 % short on that coarse grid (issue 3)",
+    ("sqp-sparse", "m16ib-xz"): "MAX_ITER on m16ib-xz at K = 50 (77 line-search stalls restarted by the probe QP); "
+                                "it converges at K = 10, 20, 30 (37.8, 39.6, 40.1 kh) and 100, 200 (39.9 kh), "
+                                "3-9 % below the optimum: other KKT points of the time-grid NLP (issue 3)",
+    ("sqp-dense", "m16ib-xz"): "converges on m16ib-xz at K = 20 since the stronger QP equilibration, to 39.64 kh, "
+                               "4.1 % below the optimum (the sparse SQP's point there: 39.62 kh) (issue 3)",
     ("slsqp", "m16ib-xz"): "39.54 kh at K = 20, 4.3 % below the optimum: the coarse time grid (K > 30 is too slow)",
 }
 

@@ -42,13 +42,14 @@ def test_a_shorter_feasible_cycle_time_still_solves(planar):
 @pytest.mark.parametrize("name, K", [("planar2-swing", 10), ("m16ib-xz", 20)])
 def test_the_evaluator_catches_the_knot_only_violation(name, K):
     """The paper's formulation (interior = 0, no refinement) meets the limits at the knots only;
-    at 1 kHz its solution exceeds the torque limit (measured 2.26x on planar2 at K = 10, 1.72x on
-    m16ib at K = 20), so the back-end does not call it a success."""
+    at 1 kHz its solution exceeds the torque limit (measured 2.26x on planar2 at K = 10; on m16ib
+    at K = 20 1.073x at the converged knot-only point, 1.72x at the iterate where the SQP used to
+    stop before Clarabel's stronger equilibration), so the back-end does not call it a success."""
     problem = load_problem(name)
     solution = solve(problem, "sqp-sparse", K=K, interior=0, refine_rounds=0)
-    assert not solution.success  # planar2: "limits exceeded between points"; m16ib: iteration limit
+    assert not solution.success  # "limits still exceeded between points after 0 refinement rounds"
     knot_only = evaluate(problem, solution.extras["last_retiming"])
-    assert not knot_only.feasible and max(knot_only.max_torque_ratio) > 1.1
+    assert not knot_only.feasible and max(knot_only.max_torque_ratio) > 1.05
 
 
 def test_a_non_converged_sqp_says_so_and_returns_the_original(planar):
@@ -58,8 +59,8 @@ def test_a_non_converged_sqp_says_so_and_returns_the_original(planar):
 
 
 @pytest.mark.parametrize("K", [20, pytest.param(50, marks=pytest.mark.xfail(
-    strict=True, reason="sqp-dense: Clarabel ends the dense QP InsufficientProgress on planar2 K = 50 (K = 100 "
-                        "and 200 converge, 7.354 and 7.232 kh); open in issue 3"))])
+    strict=True, reason="sqp-dense: Clarabel ends the dense QP InsufficientProgress at iteration 184 on planar2 "
+                        "K = 50, with both equilibrations; open in issue 3"))])
 def test_the_three_time_grid_back_ends_agree(planar, K):
     """Sparse SQP, dense-BFGS SQP and SLSQP on the same NLP: evaluated worst lives within 0.5 %."""
     lives = {}
