@@ -259,7 +259,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--solver", default=DEFAULT_SOLVER, choices=sorted(SOLVERS))
     p.add_argument("--K", type=int, default=100, help="grid size (default 100)")
     p.add_argument("--cycle-time", type=float, metavar="SECONDS", help="default: the original cycle time")
-    p.add_argument("--objective", choices=OBJECTIVES, help="worst (default) or sum of lives")
+    p.add_argument("--objective", choices=OBJECTIVES, help="worst (default); sum of lives: no back-end optimises "
+                                                           "it yet, each refuses it")
     p.add_argument("--interior", type=int, metavar="M", help="check points inside every interval")
     p.add_argument("--option", action="append", metavar="KEY=VALUE",
                    help="a back-end option (repeatable), e.g. --option refine_rounds=8")

@@ -79,6 +79,11 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
         raise SolverOptionError(f"solver {solver!r} has no option(s) {unknown}; "
                                 f"its options: {sorted(cls.default_options) or 'none'}")
     merged = {**cls.default_options, **options}
+    if problem.objective not in cls.objectives:
+        able = [name for name, c in SOLVERS.items() if problem.objective in c.objectives]
+        raise SolverOptionError(f"solver {solver!r} optimises objective {' or '.join(repr(o) for o in cls.objectives)} "
+                                f"only, not {problem.objective!r}; "
+                                + (f"use {', '.join(able)}" if able else "no back-end here optimises it yet"))
     if problem.robot.has_jerk_limits and not cls.imposes_jerk_limits:
         raise SolverOptionError(f"solver {solver!r} works on the s grid, which cannot impose the robot's jerk "
                                 f"limits (its sdd jumps at every node); use a time-grid back-end: "

@@ -107,6 +107,8 @@ class Backend(ABC):
     #: Whether the back-end can impose joint jerk limits: on the s grid sdd is piecewise
     #: constant, so its jerk is unbounded at the nodes, and it cannot.
     imposes_jerk_limits: ClassVar[bool] = True
+    #: The problem objectives the back-end optimises (Problem.objective); solve() refuses others.
+    objectives: ClassVar[tuple[str, ...]] = ("worst",)
     default_options: ClassVar[dict[str, Any]] = {}
 
     @classmethod

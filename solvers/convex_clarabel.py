@@ -31,7 +31,7 @@ because re-ordering the parameter tensor for the cones grows with rows x paramet
 After the SCP settles, every interval is checked densely (SGrid.worst_violations); an
 interval that breaks a limit between its check points gets its worst point added as a new
 check point and the SCP resumes (at most refine_rounds times).
-`sum` of lives is not concave: it is refused.
+`sum` of lives is not concave: solve() refuses it (objectives = ("worst",)).
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ import scipy.sparse as sp
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ..problems.s_grid import CheckPoints, SGrid
-from .base import Backend, IterationRecord, RawResult, SolverOptionError, Status
+from .base import Backend, IterationRecord, RawResult, Status
 from .time_optimal import minimum_cycle_time
 
 _CVXPY_STATUS = {
@@ -91,9 +91,6 @@ class ConvexClarabel(Backend):
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
-        if problem.objective != "worst":
-            raise SolverOptionError("the convex back-end solves objective='worst' only: the sum of lives "
-                                    "is not a concave function of the timing; use another back-end for 'sum'")
         self.grid = SGrid(problem, K, self.options["interior"])
         self.b_ref = 1.0 / problem.original_cycle_time_s ** 2
         self.checks = self.grid.regular_points()

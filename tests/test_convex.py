@@ -9,7 +9,7 @@ from pathlife.models import RobotModel
 from pathlife.models.errors import ProblemError
 from pathlife.problems import Problem, evaluate, load_problem
 from pathlife.problems.s_grid import SGrid
-from pathlife.solvers import SolverOptionError, Status, solve
+from pathlife.solvers import Status, solve
 
 
 @pytest.fixture(scope="module")
@@ -82,11 +82,6 @@ def test_a_load_beyond_the_torque_limit_is_infeasible_whatever_the_timing(planar
                                            robot.drives[1]], robot.tool_frame, "weak")
     solution = solve(Problem(weak, planar.path), "convex", K=20)
     assert solution.status is Status.INFEASIBLE
-
-
-def test_sum_objective_is_refused(planar):
-    with pytest.raises(SolverOptionError, match="worst"):
-        solve(planar.replace(objective="sum"), "convex", K=20)
 
 
 def test_native_power_cones_give_the_same_optimum(planar, planar_solution):

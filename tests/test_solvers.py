@@ -30,3 +30,11 @@ def test_bad_grid_size_is_refused(xz, K):
 def test_status_vocabulary():
     assert Status.OPTIMAL.success and Status.OPTIMAL_INACCURATE.success
     assert not any(s.success for s in (Status.INFEASIBLE, Status.MAX_ITER, Status.ERROR))
+
+
+@pytest.mark.parametrize("solver", sorted(SOLVERS))
+def test_an_objective_a_back_end_does_not_optimise_is_refused(xz, solver):
+    """No back-end optimises the sum of lives yet (the convex one cannot: it is not concave);
+    every one says so instead of optimising the worst life under that name."""
+    with pytest.raises(SolverOptionError, match=f"solver '{solver}' optimises objective 'worst' only, not 'sum'"):
+        solve(xz.replace(objective="sum"), solver, K=10)
