@@ -37,7 +37,6 @@ def execute_job(job: Job) -> dict:
     input (the parent records the message)."""
     from ..bench.outputs import write_solution_outputs
     from ..bench.runner import result_row
-    from ..problems import evaluate
     from ..problems.source import problem_from_source
     from ..solvers import below_minimum_cycle_time, solve
     with _ONE_AT_A_TIME:
@@ -53,10 +52,9 @@ def execute_job(job: Job) -> dict:
             if too_fast:                 # bad input, as for `pathlife solve`
                 raise PathlifeError(too_fast)
             solution = solve(problem, job.solver, K=job.K, **job.options)
-            original = evaluate(problem, problem.original_retiming())
-            optimised = evaluate(problem, solution.retiming)
-            write_solution_outputs(out, problem, solution, original, optimised, with_figures=job.figures)
-            row = {**result_row(problem, solution, job.options, {"job": job.name}, original, optimised), **identity,
+            write_solution_outputs(out, problem, solution, solution.evaluate_original(), solution.evaluate(),
+                                   with_figures=job.figures)
+            row = {**result_row(problem, solution, job.options, {"job": job.name}), **identity,
                    "job_wall_s": time.time() - started}
             write_json(out / RESULT_FILE, {"key": job.key, "run_id": uuid.uuid4().hex, "started": started,
                                            "finished": time.time(), "row": _jsonable(row)})

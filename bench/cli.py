@@ -103,8 +103,7 @@ def _cmd_solve(args) -> int:
         raise PathlifeError(too_fast)
     _progress(f"solving {problem.name} with {args.solver} at K = {args.K} ...")
     solution = solve(problem, args.solver, K=args.K, **options)
-    original = evaluate(problem, problem.original_retiming())
-    optimised = evaluate(problem, solution.retiming)
+    original, optimised = solution.evaluate_original(), solution.evaluate()
     result = solution_record(problem, solution, original, optimised)
     gain = result["worst_life_gain"]
     if args.out:
@@ -259,8 +258,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--solver", default=DEFAULT_SOLVER, choices=sorted(SOLVERS))
     p.add_argument("--K", type=int, default=100, help="grid size (default 100)")
     p.add_argument("--cycle-time", type=float, metavar="SECONDS", help="default: the original cycle time")
-    p.add_argument("--objective", choices=OBJECTIVES, help="worst (default); sum of lives: no back-end optimises "
-                                                           "it yet, each refuses it")
+    p.add_argument("--objective", choices=OBJECTIVES, help="worst: the worst joint's life (default); sum: the sum of "
+                                                           "lives (the time-grid back-ends: sqp-sparse, sqp-dense, "
+                                                           "slsqp, ipopt; convex and dp refuse it)")
     p.add_argument("--interior", type=int, metavar="M", help="check points inside every interval")
     p.add_argument("--option", action="append", metavar="KEY=VALUE",
                    help="a back-end option (repeatable), e.g. --option refine_rounds=8")

@@ -49,7 +49,7 @@ def pareto_point(problem: Problem, cycle_time_s: float, solver: str, K: int) -> 
     it succeeded and is feasible)."""
     p = problem.replace(cycle_time_s=cycle_time_s)
     solution = solve(p, solver, K=K, **size_options(solver, K))
-    ev = evaluate(p, solution.retiming)
+    ev = solution.evaluate()
     ok = solution.success and ev.feasible
     return dict(cycle_time_s=cycle_time_s, solver=solver, status=solution.status.value, feasible=ok,
                 worst_life_kh=ev.worst_life_kh if ok else float("nan"), solve_s=solution.solve_s)

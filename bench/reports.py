@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..problems import evaluate, load_problem
+from ..problems import load_problem
 from ..solvers import solve
 from . import figures
 from .outputs import write_atomic, write_frame
@@ -56,7 +56,7 @@ def write_reports(frame: pd.DataFrame, sweep: Sweep, out: Path, label: str, pare
             continue
         problem = load_problem(name)
         sol = solve(problem, best, K=K2, **size_options(best, K2))
-        original, optimised = evaluate(problem, problem.original_retiming()), evaluate(problem, sol.retiming)
+        original, optimised = sol.evaluate_original(), sol.evaluate()
         written += [figures.joint_trajectories(original, optimised, out / f"fig3_joints_{name}.png"),
                     figures.tcp_positions(problem, original, optimised, out / f"fig4_tcp_{name}.png"),
                     figures.point_to_point(problem, original, optimised, out / f"fig5_mapping_{name}.png"),

@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from ..models.errors import PathlifeError
-from ..problems import evaluate, load_problem
+from ..problems import load_problem
 from ..problems.evaluate import joint_label
 from ..solvers import SOLVERS, solve
 from .execute import Execution, worker_identity
@@ -73,12 +73,11 @@ def run_one(problem_name: str, solver: str, K: int, repeat: int, options: dict |
     return result_row(problem, solution, opts, {"repeat": repeat})
 
 
-def result_row(problem, solution, options: dict, identity: dict, original=None, optimised=None) -> dict:
+def result_row(problem, solution, options: dict, identity: dict) -> dict:
     """The tidy row of one solve: identity columns (problem, solver, K, then `identity`), status,
-    lives and limit ratios from the 1 kHz evaluator (the given evaluations of the original and
-    of the solution's retiming, or made here), times, the solver's message."""
-    original = original or evaluate(problem, problem.original_retiming())
-    ev = optimised or evaluate(problem, solution.retiming)
+    lives and limit ratios from the 1 kHz evaluator (the judgements solve() made of the
+    solution's retiming and of the original), times, the solver's message."""
+    original, ev = solution.evaluate_original(), solution.evaluate()
     row = {"problem": problem.name, "solver": solution.solver, "K": solution.K, **identity,
            "status": solution.status.value, "success": solution.success, "feasible": ev.feasible and solution.success}
     for j in problem.life_joints:

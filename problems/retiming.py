@@ -41,3 +41,28 @@ class Retiming:
         sd = np.where(inside, self.s_of_t.derivative(1)(tc), 0.0)
         sdd = np.where(inside, self.s_of_t.derivative(2)(tc), 0.0)
         return s, sd, sdd
+
+    def without_rests(self, cycle_time_s: float, tolerance: float = 1e-6) -> Retiming | None:
+        """The same motion slowed uniformly to fill the cycle: the pieces at the start in which
+        s stays within `tolerance` of s(0), and those at the end in which it stays within it of its
+        final value (an optimiser's rest may creep: 6e-9 over 9 steps), are dropped
+        along with the rest after the duration, and the moving part [t0, t1] is stretched,
+        s'(t) = s(t0 + t (t1 - t0) / cycle_time_s) (a piece's coefficient of (t - x_i)^p times
+        r^p, r = (t1 - t0) / cycle_time_s). A rest costs time and saves no damage, and the slower
+        motion needs less torque for the same path. None if the motion has no rest."""
+        pp = self.s_of_t
+        x, c = pp.x, pp.c
+        probe = np.linspace(0.0, 1.0, 5)
+        values = pp(x[:-1, None] + probe[None, :] * np.diff(x)[:, None])        # (pieces, 5)
+        at_start = np.all(np.abs(values - values[0, 0]) <= tolerance, axis=1)
+        at_end = np.all(np.abs(values - values[-1, -1]) <= tolerance, axis=1)
+        first = int(np.argmin(at_start)) if not at_start.all() else c.shape[1]
+        last = c.shape[1] - int(np.argmin(at_end[::-1])) if not at_end.all() else 0
+        if first >= last:
+            return None
+        t0, t1 = x[first], x[last]
+        if t0 == 0.0 and t1 >= cycle_time_s:
+            return None
+        ratio = (t1 - t0) / cycle_time_s
+        powers = np.arange(c.shape[0] - 1, -1, -1)[:, None]
+        return Retiming(PPoly(c[:, first:last] * ratio ** powers, (x[first:last + 1] - t0) / ratio))

@@ -120,18 +120,28 @@ class TimeGrid:
         s = 1, where the path and its dynamics are not defined), and -(V_k + A_k dt / 2) <= 0 for
         every step: with V_k >= 0 and V_{k+1} >= 0 these are the Bernstein coefficients of the
         step's quadratic sd(tau), so sd >= 0 holds on the whole step, not only at its points
-        (a dip below zero between points was found again after each point added near a rest end)."""
-        n_p, K = self.step.size, self.K
-        cols = (4 * self.step[:, None] + np.arange(4)).ravel()
-        point = np.repeat(np.arange(n_p), 4)
-        S_row, V_row = self.maps[:, 0, :].ravel(), self.maps[:, 1, :].ravel()
+        (a dip below zero between points was found again after each point added near a rest end).
+        Rows that repeat a knot's equality or bound are left out: S <= 1 at the final knot and
+        -S <= 0 at the first (s_K = 1 and s_0 = 0 are equalities: the pair let a QP split one
+        multiplier into +1e8 and -1e8, which then set the merit's penalty) and -V <= 0 at the
+        knots (the bound V_k >= 0)."""
+        K = self.K
+        at_start = (self.step == 0) & (self.tau == 0.0)
+        at_end = (self.step == K - 1) & (self.tau >= self.dt * (1.0 - 1e-12))
+        at_knot = (self.tau == 0.0) | at_end
+        parts = []
+        for keep, row, sign, bound in ((~at_end, 0, 1.0, 1.0), (~at_start, 0, -1.0, 0.0), (~at_knot, 1, -1.0, 0.0)):
+            points = np.flatnonzero(keep)
+            parts.append((np.repeat(np.arange(points.size), 4), (4 * self.step[points, None] + np.arange(4)).ravel(),
+                          sign * self.maps[points, row, :].ravel(), np.full(points.size, bound)))
         steps = np.arange(K)
-        rows = np.concatenate([point, n_p + point, 2 * n_p + point, 3 * n_p + steps, 3 * n_p + steps])
-        columns = np.concatenate([cols, cols, cols, 4 * steps + 1, 4 * steps + 2])
-        values = np.concatenate([S_row, -S_row, -V_row, np.full(K, -1.0), np.full(K, -self.dt / 2)])
-        G = sp.csr_matrix((values, (rows, columns)), shape=(3 * n_p + K, self.n_x))
-        h = np.concatenate([np.ones(n_p), np.zeros(2 * n_p + K)])
-        return G, h
+        parts.append((np.concatenate([steps, steps]), np.concatenate([4 * steps + 1, 4 * steps + 2]),
+                      np.concatenate([np.full(K, -1.0), np.full(K, -self.dt / 2)]), np.zeros(K)))
+        offsets = np.cumsum([0] + [part[3].size for part in parts])
+        rows = np.concatenate([part[0] + offset for part, offset in zip(parts, offsets)])
+        G = sp.csr_matrix((np.concatenate([part[2] for part in parts]),
+                           (rows, np.concatenate([part[1] for part in parts]))), shape=(offsets[-1], self.n_x))
+        return G, np.concatenate([part[3] for part in parts])
 
     # --- values at points ------------------------------------------------------------------
     def _states(self, x: np.ndarray, step: np.ndarray, maps: np.ndarray) -> np.ndarray:

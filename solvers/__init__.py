@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from ..models.errors import ProblemError
-from ..problems.evaluate import evaluate
+from ..problems.evaluate import Evaluation, evaluate
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from .base import (Backend, IterationRecord, RawResult, Solution, SolverNotFound, SolverOptionError,
@@ -102,28 +102,28 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
     raw = backend.solve(x0)
     solve_s, solve_cpu_s = time.perf_counter() - start, time.process_time() - start_cpu
     status, message = raw.status, raw.message
-    if status.success:
-        objection = _objection(problem, raw.retiming)
-        if objection:
-            status, message = Status.ERROR, f"{message}; but {objection}"
+    original = evaluate(problem, problem.original_retiming())
+    judged = evaluate(problem, raw.retiming) if status.success else original
+    objection = _objection(problem, judged, original) if status.success else ""
+    if objection:
+        status, message, judged = Status.ERROR, f"{message}; but {objection}", original
     retiming = raw.retiming if status.success else problem.original_retiming()
     return Solution(solver=solver, K=int(K), status=status, retiming=retiming, objective=raw.objective,
                     nit=raw.nit, setup_s=setup_s, solve_s=solve_s, solve_cpu_s=solve_cpu_s,
-                    message=message, history=raw.history, extras=raw.extras, problem=problem)
+                    message=message, history=raw.history, extras=raw.extras, problem=problem,
+                    evaluation=judged, original_evaluation=original)
 
 
-def _objection(problem: Problem, retiming: Retiming) -> str:
-    """Why a back-end's success cannot stand ('' if it can), judged by the common evaluator:
-    the re-timing breaks a limit at the controller rate, or, at a cycle time the original
-    timing fits, it is worse than the original (a back-end judges its own grid model, whose
-    quadrature can be too coarse: DP on m16ib-xz with 3 speed levels at K = 20 claimed a gain
-    and was 1.3 % worse at 1 kHz)."""
-    judged = evaluate(problem, retiming)
+def _objection(problem: Problem, judged: Evaluation, original: Evaluation) -> str:
+    """Why a back-end's success cannot stand ('' if it can), from the common evaluator's
+    judgement of it and of the original timing: the re-timing breaks a limit at the controller
+    rate, or, at a cycle time the original timing fits, it is worse than the original (a
+    back-end judges its own grid model, whose quadrature can be too coarse: DP on m16ib-xz with
+    3 speed levels at K = 20 claimed a gain and was 1.3 % worse at 1 kHz)."""
     if not judged.feasible:
         return f"judged at 1 kHz it breaks a limit ({'; '.join(judged.violations)})"
     if problem.cycle_time_s < problem.original_cycle_time_s:
         return ""
-    original = evaluate(problem, problem.original_retiming())
     measure = "sum_life_kh" if problem.objective == "sum" else "worst_life_kh"
     new, old = getattr(judged, measure), getattr(original, measure)
     if new < old * (1.0 - 1e-9):

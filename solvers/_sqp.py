@@ -1,8 +1,13 @@
 """One SQP loop on the time-grid NLP, for sqp_sparse (the paper's method) and any later variant.
 
 NLP (problems/time_grid.py, scaled variables x; bounds 0 <= S <= 1, 0 <= V <= kappa):
-    form "paper":    minimise D_i(x) / d_ref, i = argmax_i D_i at the current iterate (eq. 12)
-    form "epigraph": minimise t  s.t.  D_i(x) / d_ref <= t  for every life joint
+    objective "worst", form "paper":    minimise d_i(x) = D_i(x) / d_ref, i = argmax_i D_i at the
+                                         current iterate (eq. 12)
+    objective "worst", form "epigraph": minimise t  s.t.  d_i(x) <= t  for every life joint
+    objective "sum" (paper form only):  minimise -sum_i (1 / d_i(x)) / sum_i (1 / d_i(x0)), i.e.
+        maximise the sum of lives L_i = T / D_i relative to the start's; its Hessian keeps the
+        block-diagonal part sum_i d_i^-2 Hess d_i / ref and drops the dense rank-one terms
+        -2 d_i^-3 grad d_i grad d_i^T / ref (negative definite: the model stays convex)
     subject to E x = e (exact dynamics, s_0 = 0, s_K = 1) and c(x) <= 0: drive torque / limit
     - 1 (both signs) and speed / limit - 1 at every point; where the robot has them, joint
     acceleration / limit - 1 and jerk / limit - 1 (both signs; TimeGrid.kinematic_points).
@@ -12,17 +17,22 @@ Each iteration solves the QP
 with Clarabel straight from scipy.sparse matrices (no cvxpy: it would re-canonicalise every
 iteration) inside a trust region |d|_inf <= radius (grown after a full step, shrunk to the
 accepted step otherwise: the path's rest ends leave directions the objective barely sees, in
-which unbounded QP steps were hundreds of times too long), then a backtracking line search on the l1 merit f + rho (|E x - e|_1 + sum max(c, 0))
-with rho >= 2 max |multiplier|. H comes from the back-end: for sqp_sparse the paper's K
-blocks of 4 x 4 Hessians of the one-step Lagrangians made positive definite.
-Converged when the constraint violation is below tolerance and either the step or the
-objective's change over the last three iterations is (OPTIMAL); at the
-iteration limit MAX_ITER; a QP the solver cannot solve is ERROR or INFEASIBLE.
+which unbounded QP steps were hundreds of times too long), then a backtracking line search on
+the l1 merit f + rho (|E x - e|_1 + sum max(c, 0)) (each row's breach beyond a dead zone,
+`breach`) with rho at least twice the largest multiplier of the rows the QP held without a
+slack (`updated_penalty`). H comes from the back-end: for sqp_sparse the paper's K blocks of
+4 x 4 Hessians of the one-step Lagrangians made positive definite. A solution that rests at
+the start or the end of the cycle is solved again from its motion stretched over the whole
+cycle (`restarted_without_rests`). Converged when the constraint violation is below tolerance
+and either the step or the objective's change over the last three iterations is, and a QP at
+radius 1 predicts no decrease (OPTIMAL); OPTIMAL_INACCURATE if the objective stays settled but
+that QP keeps predicting one; at the iteration limit MAX_ITER; a QP Clarabel cannot solve, even
+in a smaller region, is ERROR.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import clarabel
 import numpy as np
@@ -42,6 +52,9 @@ class TimeGridNLP:
     def __init__(self, problem: Problem, K: int, interior: int, form: str):
         if form not in FORMS:
             raise SolverOptionError(f"form must be one of {FORMS}, got {form!r}")
+        if problem.objective == "sum" and form != "paper":
+            raise SolverOptionError(f"the {form} form is for the worst life; the sum of lives is smooth and "
+                                    f"needs none (form='paper')")
         self.grid = TimeGrid(problem, K, interior)
         self.form = form
         self.problem = problem
@@ -50,7 +63,13 @@ class TimeGridNLP:
         self.n = self.n_x + (1 if form == "epigraph" else 0)
         self.E = sp.hstack([self.E_x, sp.csr_matrix((self.E_x.shape[0], self.n - self.n_x))], format="csr")
         x0 = self.grid.initial_guess()
-        self.d_ref = float(self.grid.damage(x0)[0].max())
+        start_damage = self.grid.damage(x0)[0]
+        self.d_ref = float(start_damage.max())
+        if problem.objective == "sum" and not np.all(start_damage > 0.0):
+            idle = [problem.robot.joint_names[j] for j, d in zip(problem.life_joints, start_damage) if d <= 0.0]
+            raise SolverOptionError(f"the sum of lives is infinite: life joint(s) {', '.join(idle)} do not move "
+                                    f"under load on this path; use objective 'worst' or drop them from life_joints")
+        self.sum_ref = float(np.sum(self.d_ref / start_damage))
         robot = problem.robot
         self.tau_max, self.speed_max = robot.torque_max_nm, robot.speed_max_rad_s
         self.accel_max = robot.accel_max_rad_s2[np.isfinite(robot.accel_max_rad_s2)]
@@ -87,14 +106,37 @@ class TimeGridNLP:
         return value / self.d_ref, grad / self.d_ref
 
     def objective(self, y, damages=None):
-        """(f, gradient, index of the worst joint)."""
+        """(f, gradient, index of the worst joint) of the NLP's objective (see the module doc)."""
         value, grad = damages if damages is not None else self.damages(y)
         worst = int(np.argmax(value))
+        if self.problem.objective == "sum":
+            inverse = 1.0 / value
+            return float(-inverse.sum() / self.sum_ref), inverse ** 2 @ grad / self.sum_ref, worst
         if self.form == "paper":
             return float(value[worst]), grad[worst], worst
         g = np.zeros(self.n)
         g[-1] = 1.0
         return float(y[-1]), g, worst
+
+    def goal(self, y, damages=None) -> float:
+        """What a result must not be worse than (lower is better): the worst scaled damage
+        max_i d_i, or for the sum objective the objective itself."""
+        value = (damages if damages is not None else self.damages(y))[0]
+        if self.problem.objective == "sum":
+            return float(-np.sum(1.0 / value) / self.sum_ref)
+        return float(value.max())
+
+    def trial_objective(self, y, damages, worst: int) -> float:
+        """The objective the line search compares: in the paper form of the worst life that of
+        the iteration's fixed worst joint (eq. 12), else the objective."""
+        if self.problem.objective == "worst" and self.form == "paper":
+            return float(damages[0][worst])
+        return self.objective(y, damages)[0]
+
+    def reported(self, goal: float) -> float:
+        """The back-end's own objective number: the worst damage [s/h], or the scaled negative
+        sum of lives."""
+        return goal * self.d_ref if self.problem.objective == "worst" else goal
 
     def kinematic_blocks(self) -> tuple[tuple, tuple]:
         """The (step, maps) of the acceleration rows and of the jerk rows (TimeGrid.kinematic_points)."""
@@ -156,7 +198,9 @@ class TimeGridNLP:
                                            points=points)
                 offset += 2 * rows
         _, _, h_density = grid.point_hessians(x, quadrature=True)
-        if self.form == "paper":
+        if self.problem.objective == "sum":
+            joint_weight = 1.0 / self.damages(y)[0] ** 2 / self.sum_ref
+        elif self.form == "paper":
             joint_weight = np.zeros(len(self.problem.life_joints))
             joint_weight[worst] = 1.0
         else:
@@ -187,8 +231,9 @@ def block_diagonal(nlp: TimeGridNLP, blocks: np.ndarray, floor: float) -> sp.csc
 @dataclass
 class QPResult:
     step: np.ndarray | None
-    multipliers: np.ndarray | None
+    multipliers: np.ndarray | None   # of the inequality rows (0 for rows left out)
     status: str
+    elastic_rows: np.ndarray | None = None   # the inequality rows that had a slack
 
 
 #: Clarabel's Ruiz equilibration: first longer and wider than its defaults (50 passes,
@@ -253,7 +298,7 @@ def solve_qp(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: float) -> 
     z = np.asarray(solution.z)
     multipliers = np.zeros(J.shape[0])
     multipliers[keep] = z[n_eq:n_eq + keep.size]
-    return QPResult(np.asarray(solution.x)[:n], multipliers, status)
+    return QPResult(np.asarray(solution.x)[:n], np.maximum(multipliers, 0.0), status, keep[violated])
 
 
 #: A QP iterate Clarabel stopped on for lack of progress is still used as a step when it
@@ -270,6 +315,22 @@ def _feasible(A: sp.csc_matrix, b: np.ndarray, n_eq: int, x: np.ndarray) -> bool
                 and residual[n_eq:].max(initial=0.0) <= QP_FEASIBILITY_TOL)
 
 
+#: How often a QP breakdown at the smallest trust region restarts the region at its initial size.
+MAX_QP_BREAKDOWNS = 3
+#: Iterations at a collapsed trust region (1e-8) after which it starts again at its initial size.
+COLLAPSED_ITERATIONS = 3
+#: Restarts of the trust region at a feasible iterate whose objective has settled (to
+#: tol_objective) while a QP at radius 1 still predicts a decrease; after this many the solve
+#: ends OPTIMAL_INACCURATE (planar2-swing K = 50 with tol_objective 1e-6: the loop restarted
+#: at every third iteration until the iteration limit).
+MAX_PROBE_STALLS = 5
+#: The largest multiplier the merit's penalty and the Hessian take from a QP. The rows are limit
+#: ratios minus one and the objective is O(1), so a genuine multiplier is O(1) to O(100); QPs at
+#: degenerate points (rows nearly dependent at a rest end) returned 1e12, whose curvature terms
+#: then swamped the Hessian (eigenvalues to 1.6e12, m16ib-xz K = 50) until Clarabel broke down.
+MAX_MULTIPLIER = 1e6
+
+
 @dataclass
 class LoopOptions:
     maxiter: int = 200
@@ -282,6 +343,29 @@ class LoopOptions:
     min_stop_radius: float = 1e-3
     stop_on_step_alone: bool = True   # False: a small step must come with a settled objective
     tol_stationary: float = 1e-6      # the probe QP may predict at most this relative decrease
+    merit_dead_zone: float = 1e-9     # a row's violation below this is not counted by the merit
+
+
+def breach(nlp: TimeGridNLP, y: np.ndarray, c: np.ndarray, dead_zone: float) -> float:
+    """The l1 violation of the merit function, |E y - e|_1 + sum max(c, 0), counting only what
+    exceeds dead_zone per row: the limit rows are ratios minus one and the dynamics rows O(1),
+    so their rounding is ~1e-15 a row; with thousands of rows times a penalty of 1e8 (which the
+    penalty reached when a path row repeated a knot's equality, see TimeGrid.path_rows) the merit
+    followed the rounding noise instead of the objective (m16ib-xz K = 100: 61 line-search
+    stalls in 190 iterations)."""
+    return float(np.maximum(np.abs(nlp.E @ y - nlp.e) - dead_zone, 0.0).sum()
+                 + np.maximum(c - dead_zone, 0.0).sum())
+
+
+def updated_penalty(rho: float, qp: QPResult) -> float:
+    """The merit's penalty: at least twice the largest QP multiplier of the rows the QP held
+    without a slack. A row violated at the iterate has a slack in the elastic QP, and its
+    multiplier is bounded only by the slack's price, the QP's own penalty 10 rho: counting it
+    multiplied rho by 20 every iteration at a breach the linearisation could not remove (to 1e14
+    on m16ib-xz K = 50, where Clarabel then broke down). At most MAX_MULTIPLIER."""
+    held = np.ones(qp.multipliers.size, dtype=bool)
+    held[qp.elastic_rows] = False
+    return min(max(rho, 2.0 * float(qp.multipliers[held].max(initial=0.0))), MAX_MULTIPLIER)
 
 
 def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
@@ -294,45 +378,49 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
     c, J = nlp.inequalities(y, damages)
     mu = np.zeros(c.size)
     rho = 1.0
-    start_f, start_violation = (float(damages[0].max()), nlp.violation(y, c)) if reference is None else reference
+    start_f, start_violation = (nlp.goal(y, damages), nlp.violation(y, c)) if reference is None else reference
     history = [IterationRecord(f, nlp.violation(y, c))]
     switches, last_worst = 0, worst
-    corrections, stalls, qp_retries = 0, 0, 0
+    corrections, stalls, qp_retries, breakdowns, collapsed, probe_stalls = 0, 0, 0, 0, 0, 0
     radius = options.initial_radius
     for it in range(1, options.maxiter + 1):
         H = hessian(y, mu, worst)
         penalty = max(10.0, 10.0 * rho)
         qp = solve_qp(nlp, y, H, g, c, J, radius, penalty)
-        # the elastic QP in a box is never truly infeasible or unbounded: any other failure is
-        # Clarabel breaking down, and a smaller region is better conditioned
-        if qp.step is None and "PrimalInfeasible" not in qp.status and radius > 1e-6:
-            radius *= 0.1
+        # the elastic QP in a box is never truly infeasible or unbounded: a failure is Clarabel
+        # breaking down. A smaller region is better conditioned; one collapsed by failed line
+        # searches (1e-8: m16ib-xz K = 50 ended DualInfeasible there) starts again at its initial size
+        if qp.step is None and (radius > 1e-6 or breakdowns < MAX_QP_BREAKDOWNS):
+            if radius > 1e-6:
+                radius *= 0.1
+            else:
+                radius, breakdowns = options.initial_radius, breakdowns + 1
             qp_retries += 1
             continue
         if qp.step is None:
-            status = Status.INFEASIBLE if "Infeasible" in qp.status else Status.ERROR
-            return RawResult(status, None, nit=it, history=tuple(history),
-                             message=f"QP subproblem {qp.status} at iteration {it}",
+            return RawResult(Status.ERROR, None, nit=it, history=tuple(history),
+                             message=f"QP subproblem {qp.status} at iteration {it} (Clarabel broke down "
+                                     f"{breakdowns + 1} times at the smallest trust region)",
                              extras={"x": y[:nlp.n_x], "grid_damage": nlp.damages(y)[0] * nlp.d_ref,
                                      "last_retiming": nlp.grid.retiming(y[:nlp.n_x])})
-        d, mu_qp = qp.step, np.maximum(qp.multipliers, 0.0)
-        rho = max(rho, 2.0 * float(np.abs(mu_qp).max(initial=0.0)))
+        d, mu_qp = qp.step, np.minimum(qp.multipliers, MAX_MULTIPLIER)
+        rho = updated_penalty(rho, qp)
         penalty = max(10.0, 10.0 * rho)     # for the correction and the probe QPs
 
         def merit(yy, ff, cc):
-            return ff + rho * (np.abs(nlp.E @ yy - nlp.e).sum() + np.maximum(cc, 0.0).sum())
+            return ff + rho * breach(nlp, yy, cc, options.merit_dead_zone)
 
         phi0 = merit(y, f, c)
         # predicted merit change: the model's objective change and the linearised violation the
         # step leaves (the elastic QP need not remove all of it)
-        violation_now = np.abs(nlp.E @ y - nlp.e).sum() + np.maximum(c, 0.0).sum()
-        violation_model = np.abs(nlp.E @ (y + d) - nlp.e).sum() + np.maximum(c + J @ d, 0.0).sum()
+        violation_now = breach(nlp, y, c, options.merit_dead_zone)
+        violation_model = breach(nlp, y + d, c + J @ d, options.merit_dead_zone)
         slope = g @ d - rho * (violation_now - violation_model)
 
         def trial(step):
             yy = np.clip(y + step, nlp.lb, nlp.ub)
             dd = nlp.damages(yy)
-            ff = nlp.objective(yy, dd)[0] if nlp.form == "epigraph" else float(dd[0][worst])
+            ff = nlp.trial_objective(yy, dd, worst)
             cc, JJ = nlp.inequalities(yy, dd)
             return yy, dd, ff, cc, JJ
 
@@ -365,6 +453,13 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
             last_worst = worst
         violation = nlp.violation(y, c)
         history.append(IterationRecord(f, violation))
+        # a region collapsed by line searches that fail even at 1e-8 steps while a limit is still
+        # broken would stay collapsed (the stationarity probe below needs a feasible iterate):
+        # after COLLAPSED_ITERATIONS such iterations it starts again at its initial size
+        broken_and_stuck = radius_used <= 1e-7 and alpha < 1.0 and violation > options.tol_violation
+        collapsed = collapsed + 1 if broken_and_stuck else 0
+        if collapsed >= COLLAPSED_ITERATIONS:
+            radius, collapsed, stalls = options.initial_radius, 0, stalls + 1
         recent = [h.objective for h in history[-4:]]
         settled = len(recent) == 4 and max(recent) - min(recent) <= options.tol_objective * abs(recent[-1])
         # stationary: a small QP step not cut by a collapsed trust region (failed line searches
@@ -381,7 +476,14 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
                 stationary = predicted <= options.tol_stationary * abs(f)
                 if not stationary:
                     radius = options.initial_radius
-                    stalls += 1
+                    stalls, probe_stalls = stalls + 1, probe_stalls + 1
+                if not stationary and probe_stalls > MAX_PROBE_STALLS:
+                    return _finish(nlp, y, Status.OPTIMAL_INACCURATE, it, history, switches, start_f,
+                                   start_violation,
+                                   f"the objective settled (change {max(recent) - min(recent):.1e} over the last 3 "
+                                   f"iterations) but a QP still predicts a relative decrease of "
+                                   f"{predicted / abs(f):.1e} after {MAX_PROBE_STALLS} restarts of the trust region "
+                                   f"({stalls} stalls restarted, {qp_retries} QPs retried)")
         if violation <= options.tol_violation and stationary:
             return _finish(nlp, y, Status.OPTIMAL, it, history, switches, start_f, start_violation,
                            f"converged in {it} iterations (QP step {np.abs(d).max():.1e}, objective "
@@ -392,20 +494,26 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
                    f"{stalls} stalls restarted, {qp_retries} QPs retried)")
 
 
+def worse(goal: float, reference: float) -> bool:
+    """Whether a result's goal (NLP.goal, lower is better) is worse than the start's."""
+    return goal > reference + 1e-9 * abs(reference)
+
+
 def _finish(nlp, y, status, it, history, switches, start_f, start_violation, message) -> RawResult:
     damage = nlp.damages(y)[0]
-    worst = float(damage.max())
+    goal = nlp.goal(y)
     violation = nlp.violation(y)
     extras = {"x": y[:nlp.n_x], "worst_joint_switches": switches, "max_violation": violation,
               "grid_damage": damage * nlp.d_ref}
-    if status is Status.OPTIMAL and (violation > max(1e-6, start_violation) or worst > start_f * (1 + 1e-9)):
-        return RawResult(Status.ERROR, None, nit=it, history=tuple(history), extras=extras,
+    if status.success and (violation > max(1e-6, start_violation) or worse(goal, start_f)):
+        return RawResult(Status.ERROR, None, nit=it, history=tuple(history),
+                         extras={**extras, "last_retiming": nlp.grid.retiming(y[:nlp.n_x])},
                          message=message + f"; but the result is worse or less feasible than the start "
-                                           f"(violation {violation:.1e}, worst damage {worst:.6f} vs {start_f:.6f})")
-    retiming = nlp.grid.retiming(y[:nlp.n_x]) if status is Status.OPTIMAL else None
-    if status is not Status.OPTIMAL:
+                                           f"(violation {violation:.1e}, objective {goal:.6f} vs {start_f:.6f})")
+    retiming = nlp.grid.retiming(y[:nlp.n_x]) if status.success else None
+    if not status.success:
         extras["last_retiming"] = nlp.grid.retiming(y[:nlp.n_x])
-    return RawResult(status, retiming, objective=worst * nlp.d_ref, nit=it, history=tuple(history),
+    return RawResult(status, retiming, objective=nlp.reported(goal), nit=it, history=tuple(history),
                      message=message + f"; the worst joint changed {switches} time(s)", extras=extras)
 
 
@@ -420,7 +528,7 @@ def verified(nlp: TimeGridNLP, y0: np.ndarray, run, rounds: int, add_points=add_
     every gap that breaks a limit is handed to add_points(nlp, x, steps, taus) and the solve continues
     from the last iterate."""
     y, total_it, added = y0, 0, 0
-    reference = (float(nlp.damages(y0)[0].max()), nlp.violation(y0))
+    reference = (nlp.goal(y0), nlp.violation(y0))
     for round_ in range(rounds + 1):
         raw = run(y, reference)
         total_it += raw.nit
@@ -443,3 +551,30 @@ def verified(nlp: TimeGridNLP, y0: np.ndarray, run, rounds: int, add_points=add_
                      extras={**raw.extras, "last_retiming": nlp.grid.retiming(x)},
                      message=f"limits still exceeded between points after {rounds} refinement rounds "
                              f"(worst ratio {worst_ratio:.5f}); raise K or interior")
+
+
+def restarted_without_rests(nlp: TimeGridNLP, raw: RawResult, solve_from, restarts: int) -> RawResult:
+    """Up to `restarts` times: if the solution (or, after a failure, the last iterate) rests at
+    the start or the end of the cycle (s stays at 0 or 1 over whole steps), solve_from(y) again
+    from the same motion stretched over the whole cycle (Retiming.without_rests), and keep the
+    new solution if it succeeds and the first did not or did worse. A rest costs
+    time and saves no damage, so such a point is not the optimum, yet the SQP cannot leave it:
+    leaving a rest moves every step at once, against the active bounds sd >= 0 of the resting
+    steps (m16ib-xz, K = 100: a 9-step rest at the start, 40.26 kh; restarted twice, 41.19 kh,
+    as IPOPT's 41.18)."""
+    best, total_it, done = raw, raw.nit, 0
+    cycle_time_s = nlp.problem.cycle_time_s
+    for _ in range(restarts):
+        timing = best.retiming if best.status.success else best.extras.get("last_retiming")
+        stretched = timing.without_rests(cycle_time_s) if timing is not None else None
+        if stretched is None:
+            break
+        again = solve_from(nlp.start(nlp.grid.states_of(stretched)))
+        total_it += again.nit
+        done += 1
+        if not again.status.success or (best.status.success and not worse(best.objective, again.objective)):
+            break
+        best = again
+    if done == 0:
+        return raw
+    return replace(best, nit=total_it, message=best.message + f"; {done} restart(s) from the motion without its rests")

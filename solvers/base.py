@@ -69,7 +69,9 @@ class RawResult:
 class Solution:
     """A back-end's answer. The retiming is the optimum on success, else the original timing
     (never a worse or infeasible one passed off as a result). `objective` is the solver's own
-    number, a diagnostic only: judge the retiming with `evaluate()`."""
+    number, a diagnostic only: judge the retiming with `evaluate()`. solve() judged it at 1 kHz
+    before returning it, and keeps that judgement and the original timing's (`evaluate()` and
+    `evaluate_original()` at 1 kHz return them instead of evaluating again)."""
 
     solver: str
     K: int                 # the grid size it was solved on
@@ -84,6 +86,8 @@ class Solution:
     history: tuple[IterationRecord, ...]
     extras: dict[str, Any]
     problem: Problem = field(repr=False)
+    evaluation: Evaluation | None = field(default=None, repr=False, compare=False)
+    original_evaluation: Evaluation | None = field(default=None, repr=False, compare=False)
 
     @property
     def success(self) -> bool:
@@ -91,7 +95,15 @@ class Solution:
 
     def evaluate(self, rate_hz: float = 1000.0) -> Evaluation:
         """The common evaluator on this retiming (the only judge)."""
+        if self.evaluation is not None and rate_hz == self.evaluation.rate_hz:
+            return self.evaluation
         return evaluate(self.problem, self.retiming, rate_hz=rate_hz)
+
+    def evaluate_original(self, rate_hz: float = 1000.0) -> Evaluation:
+        """The common evaluator on the problem's original timing."""
+        if self.original_evaluation is not None and rate_hz == self.original_evaluation.rate_hz:
+            return self.original_evaluation
+        return evaluate(self.problem, self.problem.original_retiming(), rate_hz=rate_hz)
 
     def is_optimal(self, rate_hz: float = 1000.0) -> bool:
         """Success status and the retiming passes the evaluator's limit checks."""

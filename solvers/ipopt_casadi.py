@@ -1,7 +1,9 @@
 """The outside peer: the time-grid NLP written in CasADi, exact Hessians, solved by IPOPT.
 
-The same NLP as the SQP back-ends (solvers/_sqp.py, epigraph form, which an interior-point
-method needs since max_i D_i is not smooth): the same scaled variables y = (x, t), the same
+The same NLP as the SQP back-ends (solvers/_sqp.py, for the worst life its epigraph form, which
+an interior-point method needs since max_i D_i is not smooth; for the sum of lives its paper
+form, objective -sum_i 1 / C_K,i / ref on the accumulated damages below, and no t): the same
+scaled variables y = (x, t), the same
 points (knots, `interior` points per step, points added by the dense check), the same
 quadrature, bounds and linear rows, taken from one TimeGridNLP:
     minimise t
@@ -42,7 +44,7 @@ import scipy.sparse as sp
 
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
-from ._sqp import TimeGridNLP, add_time_points, verified
+from ._sqp import TimeGridNLP, add_time_points, verified, worse
 from .base import Backend, RawResult, SolverOptionError, Status
 
 _IPOPT_STATUS = {
@@ -74,6 +76,7 @@ class IpoptCasadi(Backend):
     name = "ipopt"
     description = "CasADi + IPOPT on the time-grid NLP (epigraph form, exact Hessians, MUMPS)"
     transcription = "time grid"
+    objectives = ("worst", "sum")
     default_options = {"interior": 3, "maxiter": 3000, "tol": 1e-8, "acceptable_tol": 1e-6,
                        "mu_strategy": "monotone", "feasibility_tol": 1e-6, "refine_rounds": 8, "ipopt": {}, "expand": False}
 
@@ -87,7 +90,7 @@ class IpoptCasadi(Backend):
         super().__init__(problem, K, **options)
         if not isinstance(self.options["ipopt"], dict):
             raise SolverOptionError(f"option 'ipopt' must be a dict of IPOPT options, got {self.options['ipopt']!r}")
-        self.nlp = TimeGridNLP(problem, K, self.options["interior"], "epigraph")
+        self.nlp = TimeGridNLP(problem, K, self.options["interior"], "paper" if problem.objective == "sum" else "epigraph")
         self._coefficients = self._interpolant()
         self._pinned_s = np.empty(0)
         self._last = None
@@ -148,7 +151,7 @@ class IpoptCasadi(Backend):
 
     def _build(self, pin_step: np.ndarray) -> None:
         """The CasADi NLP and its IPOPT solver for the grid's current points, in
-        z = (x, t, C, theta): C (L x (K + 1)) is the damage accumulated up to each knot, scaled
+        z = (x, t, C, theta) (no t for the sum of lives): C (L x (K + 1)) is the damage accumulated up to each knot, scaled
         by d_ref, the standard quadrature-state lifting (C_0 = 0, C_{k+1} = C_k + the step's
         quadrature, C_K <= t). Without it every D_i is a dense Jacobian row, and CasADi's
         colouring needed n_x directional derivatives per Jacobian (measured: 95 ms a call, 9 s
@@ -160,7 +163,7 @@ class IpoptCasadi(Backend):
         n_pin = self._pinned_s.size
         limits_fn, jerk_fn, density_fn = self._point_functions()
         z = ca.MX.sym("z", nlp.n + L * (K + 1) + n_pin)
-        x, t = z[:nlp.n_x], z[nlp.n_x]
+        x = z[:nlp.n_x]
         accumulated = ca.reshape(z[nlp.n:nlp.n + L * (K + 1)], L, K + 1)
         theta = z[nlp.n + L * (K + 1):].T
         n_all = n_p + n_pin
@@ -187,21 +190,28 @@ class IpoptCasadi(Backend):
         self._step_weights = sp.csr_matrix((grid.q_weight * grid.T0 / nlp.d_ref, (np.arange(n_q), grid.q_step)),
                                            shape=(n_q, K))
         step_damage = ca.mtimes(density, _dm(self._step_weights))                              # (L, K)
+        if self.problem.objective == "sum":     # no t: minimise -sum_i 1 / d_i relative to the start's
+            objective, epigraph_rows = -ca.sum1(1.0 / accumulated[:, K]) / nlp.sum_ref, ca.MX(0, 1)
+        else:
+            objective = z[nlp.n_x]
+            epigraph_rows = accumulated[:, K] - objective
         g = ca.vertcat(ca.mtimes(_dm(nlp.E_x), x) - ca.DM(nlp.e),
                        ca.vec(accumulated[:, 1:] - accumulated[:, :-1] - step_damage),
                        (pin_S - ca.DM(self._pinned_s).T).T,
-                       accumulated[:, K] - t, ca.mtimes(_dm(nlp.G), x) - ca.DM(nlp.h), ca.vec(limits), ca.vec(jerk))
+                       epigraph_rows, ca.mtimes(_dm(nlp.G), x) - ca.DM(nlp.h), ca.vec(limits), ca.vec(jerk))
         n_eq = nlp.E_x.shape[0] + L * K + n_pin
         n_limits, n_jerk_rows = limits.numel(), jerk.numel()
-        self._lbg = np.concatenate([np.zeros(n_eq), np.full(L + nlp.G.shape[0] + n_limits + n_jerk_rows, -np.inf)])
+        n_epigraph = epigraph_rows.numel()
+        self._lbg = np.concatenate([np.zeros(n_eq), np.full(n_epigraph + nlp.G.shape[0] + n_limits + n_jerk_rows,
+                                                            -np.inf)])
         self._ubg = np.zeros(self._lbg.size)
         free = np.full(L * K, np.inf)
         self._lbz = np.concatenate([nlp.lb, np.zeros(L), -free, np.zeros(n_pin)])   # C_0 = 0; 0 <= theta <= dt
         self._ubz = np.concatenate([nlp.ub, np.zeros(L), free, np.full(n_pin, dt)])
-        self._model = {"x": z, "f": t, "g": g, "p": coulomb}
+        self._model = {"x": z, "f": objective, "g": g, "p": coulomb}
         self._solvers = {}
         self._built_for = (n_p, pin_step.copy())
-        self._blocks = [nlp.E_x.shape[0] + L * K, n_pin, L + nlp.G.shape[0], n_limits, n_jerk_rows]  # rows of g
+        self._blocks = [nlp.E_x.shape[0] + L * K, n_pin, n_epigraph + nlp.G.shape[0], n_limits, n_jerk_rows]  # of g
 
     def _solver(self, warm: bool) -> ca.Function:
         """IPOPT on the current model, cold (the first solve) or warm (a re-solve from the last
@@ -259,7 +269,7 @@ class IpoptCasadi(Backend):
         return step, 0.5 * (lo + hi)
 
     def _lifted(self, y: np.ndarray, theta: np.ndarray) -> np.ndarray:
-        """z = (x, t, C, theta) of y = (x, t): C accumulated from the shared NLP's density."""
+        """z = (x, t, C, theta) of y = (x, t) (or x): C accumulated from the shared NLP's density."""
         grid = self.nlp.grid
         density = grid.point_values(y[:self.nlp.n_x], quadrature=True).density      # (n_q, L)
         step_damage = (self._step_weights.T @ density).T                               # (L, K)
@@ -312,19 +322,19 @@ class IpoptCasadi(Backend):
         """IPOPT's status, checked on the shared NLP's own constraint functions."""
         nlp = self.nlp
         status = _IPOPT_STATUS.get(ipopt_status, Status.ERROR)
-        worst = float(nlp.damages(y)[0].max())
+        goal = nlp.goal(y)
         violation = nlp.violation(y)
         message = f"IPOPT: {ipopt_status} ({nit} iterations; max violation {violation:.1e})"
         extras = {"x": y[:nlp.n_x], "ipopt_status": ipopt_status}
         if status.success and violation > max(self.options["feasibility_tol"], reference[1]):
             return RawResult(Status.ERROR, None, nit=nit, message=message + "; the result breaks the limits",
                              extras=extras)
-        if status.success and worst > reference[0] * (1 + 1e-9):
+        if status.success and worse(goal, reference[0]):
             return RawResult(Status.ERROR, None, nit=nit, message=message + "; worse than the start", extras=extras)
         if not status.success:
             extras["last_retiming"] = nlp.grid.retiming(y[:nlp.n_x])
             return RawResult(status, None, nit=nit, message=message, extras=extras)
-        return RawResult(status, nlp.grid.retiming(y[:nlp.n_x]), objective=worst * nlp.d_ref, nit=nit,
+        return RawResult(status, nlp.grid.retiming(y[:nlp.n_x]), objective=nlp.reported(goal), nit=nit,
                          message=message, extras=extras)
 
     def solve(self, x0: Retiming | None = None) -> RawResult:

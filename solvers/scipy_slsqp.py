@@ -1,8 +1,9 @@
 """scipy.optimize.minimize(method="SLSQP") on the time-grid NLP, with analytic Jacobians.
 
-The same NLP as the SQP back-ends (solvers/_sqp.py) in its epigraph form, which SLSQP needs
-(max over joints is not smooth): minimise t s.t. D_i(x) / d_ref <= t, the limits and path rows
-at every point, E x = e, bounds. The result is judged like the SQP's: a failed or worse-than-
+The same NLP as the SQP back-ends (solvers/_sqp.py), for the worst life in its epigraph form,
+which SLSQP needs (max over joints is not smooth): minimise t s.t. D_i(x) / d_ref <= t, the
+limits and path rows at every point, E x = e, bounds; for the sum of lives (smooth) in the
+paper form. The result is judged like the SQP's: a failed or worse-than-
 start answer is not a success, and steps that break a limit between points are refined.
 """
 
@@ -13,7 +14,7 @@ from scipy.optimize import minimize
 
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
-from ._sqp import TimeGridNLP, verified
+from ._sqp import TimeGridNLP, restarted_without_rests, verified, worse
 from .base import Backend, IterationRecord, RawResult, Status
 
 
@@ -21,42 +22,46 @@ class ScipySLSQP(Backend):
     name = "slsqp"
     description = "scipy SLSQP on the time-grid NLP (epigraph of the worst joint, analytic Jacobians)"
     transcription = "time grid"
-    default_options = {"interior": 3, "maxiter": 500, "ftol": 1e-10, "feasibility_tol": 1e-6, "refine_rounds": 4}
+    objectives = ("worst", "sum")
+    default_options = {"interior": 3, "maxiter": 500, "ftol": 1e-10, "feasibility_tol": 1e-6, "refine_rounds": 4,
+                       "rest_restarts": 3}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
-        self.nlp = TimeGridNLP(problem, K, self.options["interior"], "epigraph")
+        self.nlp = TimeGridNLP(problem, K, self.options["interior"], "paper" if problem.objective == "sum" else "epigraph")
 
     def _run(self, y0: np.ndarray, reference: tuple[float, float]) -> RawResult:
         nlp = self.nlp
         E = nlp.E.toarray()
         history = []
-        objective_grad = np.zeros(nlp.n)
-        objective_grad[-1] = 1.0
         constraints = [{"type": "eq", "fun": lambda y: E @ y - nlp.e, "jac": lambda y: E},
                        {"type": "ineq", "fun": lambda y: -nlp.inequalities(y)[0],
                         "jac": lambda y: -nlp.inequalities(y)[1].toarray()}]
-        result = minimize(lambda y: y[-1], y0, jac=lambda y: objective_grad, method="SLSQP",
+        result = minimize(lambda y: nlp.objective(y)[:2], y0, jac=True, method="SLSQP",
                           bounds=list(zip(nlp.lb, nlp.ub)), constraints=constraints,
-                          callback=lambda y: history.append(IterationRecord(float(y[-1]), nlp.violation(y))),
+                          callback=lambda y: history.append(IterationRecord(nlp.objective(y)[0], nlp.violation(y))),
                           options={"maxiter": self.options["maxiter"], "ftol": self.options["ftol"]})
         y = result.x
-        worst = float(nlp.damages(y)[0].max())
+        goal = nlp.goal(y)
         violation = nlp.violation(y)
         message = f"SLSQP: {result.message} ({result.nit} iterations; max violation {violation:.1e})"
         extras = {"x": y[:nlp.n_x]}
         if violation > max(self.options["feasibility_tol"], reference[1]):
             return RawResult(Status.MAX_ITER if result.status == 9 else Status.ERROR, None, nit=result.nit,
                              message=message + "; the result breaks the limits", history=tuple(history), extras=extras)
-        if worst > reference[0] * (1 + 1e-9):
+        if worse(goal, reference[0]):
             return RawResult(Status.ERROR, None, nit=result.nit, history=tuple(history), extras=extras,
                              message=message + "; worse than the start")
         status = Status.OPTIMAL if result.success else (Status.MAX_ITER if result.status == 9 else
                                                          Status.OPTIMAL_INACCURATE)
         retiming = nlp.grid.retiming(y[:nlp.n_x]) if status.success else None
-        return RawResult(status, retiming, objective=worst * nlp.d_ref, nit=result.nit, message=message,
+        return RawResult(status, retiming, objective=nlp.reported(goal), nit=result.nit, message=message,
                          history=tuple(history), extras=extras)
 
     def solve(self, x0: Retiming | None = None) -> RawResult:
         start = None if x0 is None else self.nlp.grid.states_of(x0)
-        return verified(self.nlp, self.nlp.start(start), self._run, self.options["refine_rounds"])
+
+        def solve_from(y_start):
+            return verified(self.nlp, y_start, self._run, self.options["refine_rounds"])
+        return restarted_without_rests(self.nlp, solve_from(self.nlp.start(start)), solve_from,
+                                       self.options["rest_restarts"])

@@ -23,7 +23,8 @@ import numpy as np
 
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
-from ._sqp import LoopOptions, TimeGridNLP, block_diagonal, positive_definite, sqp_loop, verified
+from ._sqp import (LoopOptions, TimeGridNLP, block_diagonal, positive_definite, restarted_without_rests,
+                   sqp_loop, verified)
 from .base import Backend, RawResult
 
 
@@ -88,8 +89,10 @@ class DenseSQP(Backend):
     name = "sqp-dense"
     description = "standard SQP: one dense damped-BFGS Hessian (4K x 4K), dense QP by Clarabel"
     transcription = "time grid"
+    objectives = ("worst", "sum")
     default_options = {"interior": 3, "form": "paper", "maxiter": 500, "tol_step": 1e-6,
-                       "tol_violation": 1e-7, "tol_objective": 1e-9, "refine_rounds": 4}
+                       "tol_violation": 1e-7, "tol_objective": 1e-9, "refine_rounds": 4,
+                       "rest_restarts": 3}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
@@ -104,8 +107,10 @@ class DenseSQP(Backend):
         blocks = positive_definite(self.nlp.lagrangian_blocks(y0, np.zeros(self.nlp.inequalities(y0)[0].size), worst),
                                    HESSIAN_FLOOR)
         bfgs = DampedBFGS(self.nlp, block_diagonal(self.nlp, blocks, HESSIAN_FLOOR).toarray())
-        raw = verified(self.nlp, y0,
-                       lambda y, ref: sqp_loop(self.nlp, y, bfgs, self.loop, reference=ref),
-                       self.options["refine_rounds"])
+
+        def solve_from(y_start):
+            return verified(self.nlp, y_start, lambda y, ref: sqp_loop(self.nlp, y, bfgs, self.loop, reference=ref),
+                            self.options["refine_rounds"])
+        raw = restarted_without_rests(self.nlp, solve_from(y0), solve_from, self.options["rest_restarts"])
         return RawResult(raw.status, raw.retiming, objective=raw.objective, nit=raw.nit, message=raw.message,
                          history=raw.history, extras={**raw.extras, "bfgs_updates": bfgs.updates, "bfgs_resets": bfgs.resets})

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
-from ._sqp import LoopOptions, TimeGridNLP, block_diagonal, positive_definite, sqp_loop, verified
+from ._sqp import (LoopOptions, TimeGridNLP, block_diagonal, positive_definite, restarted_without_rests,
+                   sqp_loop, verified)
 from .base import Backend, RawResult
 
 
@@ -20,8 +21,10 @@ class SparseSQP(Backend):
     name = "sqp-sparse"
     description = "the paper's SQP: K blocks of 4x4 Hessians (eq. 13), QP by Clarabel from scipy.sparse"
     transcription = "time grid"
+    objectives = ("worst", "sum")
     default_options = {"interior": 3, "form": "paper", "maxiter": 300, "tol_step": 1e-6,
-                       "tol_violation": 1e-7, "tol_objective": 1e-9, "hessian_floor": 1e-6, "refine_rounds": 8}
+                       "tol_violation": 1e-7, "tol_objective": 1e-6, "hessian_floor": 1e-6, "refine_rounds": 8,
+                       "rest_restarts": 3}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
@@ -35,6 +38,9 @@ class SparseSQP(Backend):
 
     def solve(self, x0: Retiming | None = None) -> RawResult:
         start = None if x0 is None else self.nlp.grid.states_of(x0)
-        return verified(self.nlp, self.nlp.start(start),
-                        lambda y, ref: sqp_loop(self.nlp, y, self._hessian, self.loop, reference=ref),
-                        self.options["refine_rounds"])
+
+        def solve_from(y0):
+            return verified(self.nlp, y0, lambda y, ref: sqp_loop(self.nlp, y, self._hessian, self.loop, reference=ref),
+                            self.options["refine_rounds"])
+        return restarted_without_rests(self.nlp, solve_from(self.nlp.start(start)), solve_from,
+                                       self.options["rest_restarts"])

@@ -15,7 +15,8 @@ SETTINGS = {
     # the DP: its level grid (measured 0.14 % and 0.3 %)
     ("dp", "planar2-swing"): (60, 0.01, {"levels": 60}),
     ("dp", "m16ib-xz"): (60, 0.01, {"levels": 60}),
-    # time-grid back-ends: measured 0.07 % (sqp-sparse, K = 40) and 0.2 % (slsqp, K = 20)
+    # time-grid back-ends: measured 0.07 % (sqp-sparse, K = 40) and 0.2 % (slsqp, K = 20); on
+    # m16ib-xz sqp-sparse 0.63 % at K = 50 (41.08 kh, after two restarts from its rests)
     ("sqp-sparse", "planar2-swing"): (40, 0.005, {}),
     ("slsqp", "planar2-swing"): (20, 0.005, {}),
     ("sqp-sparse", "m16ib-xz"): (50, 0.01, {}),
@@ -28,12 +29,9 @@ SETTINGS = {
     ("ipopt", "m16ib-xz"): (50, 0.01, {}),
 }
 KNOWN_SHORTFALLS = {
-    ("sqp-sparse", "m16ib-xz"): "MAX_ITER on m16ib-xz at K = 50 (77 line-search stalls restarted by the probe QP); "
-                                "it converges at K = 10, 20, 30 (37.8, 39.6, 40.1 kh) and 100, 200 (39.9 kh), "
-                                "3-9 % below the optimum: other KKT points of the time-grid NLP (issue 3)",
-    ("sqp-dense", "m16ib-xz"): "converges on m16ib-xz at K = 20 since the stronger QP equilibration, to 39.64 kh, "
-                               "4.1 % below the optimum (the sparse SQP's point there: 39.62 kh) (issue 3)",
-    ("slsqp", "m16ib-xz"): "39.54 kh at K = 20, 4.3 % below the optimum: the coarse time grid (K > 30 is too slow)",
+    ("sqp-dense", "m16ib-xz"): "40.14 kh at K = 20 (after a restart from its rests), 2.9 % below the optimum: "
+                               "the coarse time grid (the sparse SQP at K = 20: 40.14 kh too) (issue 3)",
+    ("slsqp", "m16ib-xz"): "39.97 kh at K = 20, 3.3 % below the optimum: the coarse time grid (K > 30 is too slow)",
 }
 
 

@@ -56,6 +56,19 @@ def test_solve_json_and_outputs(tmp_path, capsys):
     assert header[:4] == ["t_s", "s", "sd_per_s", "sdd_per_s2"] and "tau_drv2_nm" in header
 
 
+def test_solve_the_sum_of_lives(capsys):
+    """--objective sum with a time-grid back-end raises the sum of lives; an s-grid back-end
+    refuses it (exit 2) and names the ones that optimise it."""
+    assert main(["solve", "--problem", "planar2-swing", "--solver", "sqp-sparse", "--K", "20", "--objective", "sum",
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "optimal" and out["optimized"]["feasible"]
+    assert out["optimized"]["sum_life_kh"] > 1.2 * out["original"]["sum_life_kh"]
+    assert main(["solve", "--problem", "planar2-swing", "--solver", "convex", "--objective", "sum"]) == 2
+    err = capsys.readouterr().err
+    assert "optimises objective 'worst' only, not 'sum'" in err and "sqp-sparse" in err
+
+
 def test_solve_below_t_min_exits_2_and_says_why(capsys):
     assert main(["solve", "--problem", "planar2-swing", "--cycle-time", "0.5", "--K", "20"]) == 2
     assert "T_min" in capsys.readouterr().err

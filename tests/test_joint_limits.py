@@ -153,21 +153,21 @@ def test_the_nlp_rows_and_their_lagrangian_blocks_include_the_new_limits(accel_l
 
 # --- the back-ends ------------------------------------------------------------------------------
 #: (K, relative tolerance below the convex optimum, options) with acceleration limits, measured:
-#: convex 0.15 %, ipopt 0.19 % at K = 40, sqp-sparse 0.19 % at K = 50 (at K = 40 Clarabel ends
-#: a QP AlmostDualInfeasible at iteration 82 with both equilibrations, at K = 30 the refinement
-#: does not settle in 8 rounds), the DP 0.99 % (its speed levels make a staircase of the
-#: constant-acceleration arcs that a binding limit asks for).
+#: convex 0.15 %, ipopt 0.19 % at K = 40, sqp-sparse 0.19 % at K = 40 (after three restarts
+#: from its rests; before the merit's penalty stopped counting slack prices Clarabel ended a QP
+#: there AlmostDualInfeasible), sqp-dense 0.38 % at K = 20 (it stopped 0.78 % below before),
+#: the DP 0.99 % (its speed levels make a staircase of the constant-acceleration arcs that a
+#: binding limit asks for).
 ACCEL_SETTINGS = {
     "convex": (60, 0.005, {}),
     "dp": (60, 0.015, {"levels": 150}),
-    "sqp-sparse": (50, 0.005, {}),
+    "sqp-sparse": (40, 0.005, {}),
+    "sqp-dense": (20, 0.005, {}),
     "ipopt": (40, 0.005, {}),
 }
 ACCEL_SHORTFALLS = {
     "slsqp": (20, "the dense check keeps finding the acceleration limit exceeded between points (1.0011 after "
                   "4 refinement rounds at K = 20, 1.0008 at K = 15): MAX_ITER"),
-    "sqp-dense": (20, "converges at K = 20 to 7.199 kh, 0.78 % below the optimum (another KKT point; with "
-                      "the defaults' equilibration alone Clarabel called its QP DualInfeasible), issue 3"),
 }
 
 

@@ -32,9 +32,14 @@ def test_status_vocabulary():
     assert not any(s.success for s in (Status.INFEASIBLE, Status.MAX_ITER, Status.ERROR))
 
 
-@pytest.mark.parametrize("solver", sorted(SOLVERS))
+@pytest.mark.parametrize("solver", sorted(name for name, backend in SOLVERS.items() if "sum" not in backend.objectives))
 def test_an_objective_a_back_end_does_not_optimise_is_refused(xz, solver):
-    """No back-end optimises the sum of lives yet (the convex one cannot: it is not concave);
-    every one says so instead of optimising the worst life under that name."""
-    with pytest.raises(SolverOptionError, match=f"solver '{solver}' optimises objective 'worst' only, not 'sum'"):
+    """The s-grid back-ends do not optimise the sum of lives (the convex one cannot: it is not
+    concave; the DP's stage costs add damages, not lives): each says so instead of optimising the
+    worst life under that name, and names the back-ends that do."""
+    with pytest.raises(SolverOptionError, match=f"solver '{solver}' optimises objective 'worst' only, not 'sum'.*sqp-sparse"):
         solve(xz.replace(objective="sum"), solver, K=10)
+
+
+def test_the_s_grid_back_ends_are_the_ones_without_the_sum():
+    assert sorted(name for name, backend in SOLVERS.items() if "sum" not in backend.objectives) == ["convex", "dp"]

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from pathlife.problems import evaluate, load_problem
-from pathlife.solvers import Status, solve
+from pathlife.solvers import SolverOptionError, Status, solve
+from pathlife.solvers._sqp import TimeGridNLP
 from pathlife.solvers.sqp_dense import DampedBFGS
 
 
@@ -13,10 +14,9 @@ def planar():
     return load_problem("planar2-swing")
 
 
-@pytest.mark.xfail(strict=True, reason="the epigraph form stops at a stationary point of its own NLP, "
-                                        "7.129 kh on planar2 K = 20, below the paper form's 7.352 kh (the "
-                                        "time-grid NLP is not convex); open in issue 3")
 def test_sqp_epigraph_form_agrees(planar):
+    """The epigraph form (no fixed worst joint) reaches the paper form's point (measured: both
+    7.352 kh; it stopped at 7.129 kh before the merit's penalty stopped counting slack prices)."""
     paper = evaluate(planar, solve(planar, "sqp-sparse", K=20).retiming).worst_life_kh
     epigraph = solve(planar, "sqp-sparse", K=20, form="epigraph")
     assert epigraph.success
@@ -59,8 +59,8 @@ def test_a_non_converged_sqp_says_so_and_returns_the_original(planar):
 
 
 @pytest.mark.parametrize("K", [20, pytest.param(50, marks=pytest.mark.xfail(
-    strict=True, reason="sqp-dense: Clarabel ends the dense QP InsufficientProgress at iteration 184 on planar2 "
-                        "K = 50, with both equilibrations; open in issue 3"))])
+    strict=True, reason="slsqp stops at its iteration limit (500) on planar2 K = 50; sqp-sparse and sqp-dense "
+                        "both reach 7.370 kh there; open in issue 3"))])
 def test_the_three_time_grid_back_ends_agree(planar, K):
     """Sparse SQP, dense-BFGS SQP and SLSQP on the same NLP: evaluated worst lives within 0.5 %."""
     lives = {}
@@ -79,3 +79,47 @@ def test_damped_bfgs_stays_positive_definite_under_negative_curvature(planar):
         s = rng.standard_normal(6)
         bfgs._update(s, -s + 0.1 * rng.standard_normal(6))
         assert np.linalg.eigvalsh(0.5 * (bfgs.B + bfgs.B.T)).min() > 0
+
+
+@pytest.fixture(scope="module")
+def planar_sum(planar):
+    return planar.replace(objective="sum")
+
+
+def test_the_sum_objective_gradient_matches_finite_differences(planar_sum, rng):
+    nlp = TimeGridNLP(planar_sum, 10, 3, "paper")
+    y = nlp.start()
+    y[1::4][1:-1] *= 1.0 + rng.normal(0, 0.05, y[1::4][1:-1].size)
+    f, g, _ = nlp.objective(y)
+    h = 1e-6
+    for i in rng.choice(nlp.n_x, 12, replace=False):
+        e = np.zeros(nlp.n)
+        e[i] = h
+        numeric = (nlp.objective(y + e)[0] - nlp.objective(y - e)[0]) / (2 * h)
+        assert numeric == pytest.approx(g[i], rel=1e-4, abs=1e-9)
+    assert f == pytest.approx(-np.sum(1.0 / nlp.damages(y)[0]) / nlp.sum_ref)
+
+
+def test_every_time_grid_back_end_maximises_the_sum_of_lives(planar, planar_sum):
+    """sqp-sparse, sqp-dense, slsqp and IPOPT on the sum objective, planar2 K = 20: the same
+    evaluated sum of lives (measured 26.2900 kh, all four within 1e-6), more than the worst-life
+    optimum's sum (25.46 kh) and the original's (20.31 kh), at a lower worst life than the
+    worst-life optimum's (6.99 vs 7.35 kh): each objective wins on its own measure."""
+    by_worst = evaluate(planar, solve(planar, "sqp-sparse", K=20).retiming)
+    sums = {}
+    for solver in ("sqp-sparse", "sqp-dense", "slsqp", "ipopt"):
+        solution = solve(planar_sum, solver, K=20)
+        assert solution.success, (solver, solution.message)
+        evaluation = evaluate(planar_sum, solution.retiming)
+        assert evaluation.feasible, (solver, evaluation.violations)
+        assert evaluation.worst_life_kh < by_worst.worst_life_kh
+        sums[solver] = evaluation.sum_life_kh
+    assert max(sums.values()) <= min(sums.values()) * 1.001, sums
+    assert min(sums.values()) > 1.02 * by_worst.sum_life_kh
+    original = evaluate(planar, planar.original_retiming())
+    assert min(sums.values()) > 1.2 * original.sum_life_kh
+
+
+def test_the_sum_objective_has_no_epigraph_form(planar_sum):
+    with pytest.raises(SolverOptionError, match="epigraph form is for the worst life"):
+        solve(planar_sum, "sqp-sparse", K=10, form="epigraph")
