@@ -41,6 +41,23 @@ def test_a_motion_that_ends_early_rests_until_the_cycle_time(xz):
     assert np.all(e.trace.sd[e.trace.t_s > 0.9 * T] == 0.0)
 
 
+def test_a_motion_without_its_rests_fills_the_cycle_and_wears_less(xz):
+    """Rest 0.3 s, the original motion 20 % faster, rest to T: without_rests gives back s = t/T
+    (the original), whose lives are longer; a motion with no rest gives None."""
+    T = xz.cycle_time_s
+    moving = 0.8 * T
+    pp = PPoly(np.array([[0.0, 1.0 / moving, 0.0], [0.0, 0.0, 1.0]]), np.array([0.0, 0.3, 0.3 + moving, T]))
+    rested = Retiming(pp)
+    stretched = rested.without_rests(T)
+    assert stretched.duration_s == pytest.approx(T)
+    t = np.linspace(0.0, T, 9)
+    for got, want in zip(stretched.sample(t), xz.original_retiming().sample(t)):
+        assert got == pytest.approx(want, abs=1e-12)
+    assert evaluate(xz, stretched).worst_life_kh > evaluate(xz, rested).worst_life_kh
+    assert xz.original_retiming().without_rests(T) is None
+    assert Retiming.uniform(0.9 * T).without_rests(T).duration_s == pytest.approx(T)
+
+
 def test_too_slow_is_flagged(xz):
     e = evaluate(xz, Retiming.uniform(1.1 * xz.cycle_time_s))
     assert not e.feasible and any("longer than the cycle time" in v for v in e.violations)
