@@ -82,7 +82,7 @@ def write_reports(frame: pd.DataFrame, sweep: Sweep, out: Path, label: str, pare
         f"{datetime.date.today().isoformat()}; {m['cores']} cores, {m['machine']}, Python {m['python']}, "
         f"{m['system']}. {_how_run(frame)} Times are medians of "
         f"{sweep.repeats} repeat(s), setup (JIT, canonicalisation) timed apart.", "",
-        "Regenerate: `pathlife bench` (full, about 30 min) or `pathlife bench --quick` (about 3 min).", "",
+        "Regenerate: `pathlife bench` (full, about 30 min) or `pathlife bench --quick` (about 2 min).", "",
         "| file | what it holds |", "|---|---|",
         "| `runs.csv` | one row per run: problem, solver, K, repeat, status, lives per joint, worst life, gain, "
         "max torque and speed ratios, cycle time, setup_s, solve_s, solve_cpu_s, nit, message |",
