@@ -121,10 +121,10 @@ class TimeGridNLP:
     def goal(self, y, damages=None) -> float:
         """What a result must not be worse than (lower is better): the worst scaled damage
         max_i d_i, or for the sum objective the objective itself."""
-        value = (damages if damages is not None else self.damages(y))[0]
+        damages = damages if damages is not None else self.damages(y)
         if self.problem.objective == "sum":
-            return float(-np.sum(1.0 / value) / self.sum_ref)
-        return float(value.max())
+            return self.objective(y, damages)[0]
+        return float(damages[0].max())
 
     def trial_objective(self, y, damages, worst: int) -> float:
         """The objective the line search compares: in the paper form of the worst life that of
@@ -500,8 +500,8 @@ def worse(goal: float, reference: float) -> bool:
 
 
 def _finish(nlp, y, status, it, history, switches, start_f, start_violation, message) -> RawResult:
-    damage = nlp.damages(y)[0]
-    goal = nlp.goal(y)
+    damages = nlp.damages(y)
+    damage, goal = damages[0], nlp.goal(y, damages)
     violation = nlp.violation(y)
     extras = {"x": y[:nlp.n_x], "worst_joint_switches": switches, "max_violation": violation,
               "grid_damage": damage * nlp.d_ref}
@@ -553,15 +553,17 @@ def verified(nlp: TimeGridNLP, y0: np.ndarray, run, rounds: int, add_points=add_
                              f"(worst ratio {worst_ratio:.5f}); raise K or interior")
 
 
-def restarted_without_rests(nlp: TimeGridNLP, raw: RawResult, solve_from, restarts: int) -> RawResult:
-    """Up to `restarts` times: if the solution (or, after a failure, the last iterate) rests at
-    the start or the end of the cycle (s stays at 0 or 1 over whole steps), solve_from(y) again
-    from the same motion stretched over the whole cycle (Retiming.without_rests), and keep the
-    new solution if it succeeds and the first did not or did worse. A rest costs
+def restarted_without_rests(nlp: TimeGridNLP, y0: np.ndarray, run, rounds: int, restarts: int) -> RawResult:
+    """verified(nlp, y0, run, rounds), then up to `restarts` times: if the solution (or, after a
+    failure, the last iterate) rests at the start or the end of the cycle (s stays at 0 or 1 over
+    whole steps), verified again from the same motion stretched over the whole cycle
+    (Retiming.without_rests), keeping the new solution if it succeeds and the first did not or
+    did worse. A rest costs
     time and saves no damage, so such a point is not the optimum, yet the SQP cannot leave it:
     leaving a rest moves every step at once, against the active bounds sd >= 0 of the resting
     steps (m16ib-xz, K = 100: a 9-step rest at the start, 40.26 kh; restarted twice, 41.19 kh,
     as IPOPT's 41.18)."""
+    raw = verified(nlp, y0, run, rounds)
     best, total_it, done = raw, raw.nit, 0
     cycle_time_s = nlp.problem.cycle_time_s
     for _ in range(restarts):
@@ -569,7 +571,7 @@ def restarted_without_rests(nlp: TimeGridNLP, raw: RawResult, solve_from, restar
         stretched = timing.without_rests(cycle_time_s) if timing is not None else None
         if stretched is None:
             break
-        again = solve_from(nlp.start(nlp.grid.states_of(stretched)))
+        again = verified(nlp, nlp.start(nlp.grid.states_of(stretched)), run, rounds)
         total_it += again.nit
         done += 1
         if not again.status.success or (best.status.success and not worse(best.objective, again.objective)):

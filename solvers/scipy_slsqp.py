@@ -14,7 +14,7 @@ from scipy.optimize import minimize
 
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
-from ._sqp import TimeGridNLP, restarted_without_rests, verified, worse
+from ._sqp import TimeGridNLP, restarted_without_rests, worse
 from .base import Backend, IterationRecord, RawResult, Status
 
 
@@ -29,6 +29,15 @@ class ScipySLSQP(Backend):
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
         self.nlp = TimeGridNLP(problem, K, self.options["interior"], "paper" if problem.objective == "sum" else "epigraph")
+        self._unit_t = np.zeros(self.nlp.n)
+        self._unit_t[-1] = 1.0
+
+    def _objective(self, y: np.ndarray) -> tuple[float, np.ndarray]:
+        """(f, gradient) for SLSQP: in the epigraph form f = t, read off y (nlp.objective would
+        compute the damages for the worst joint's index at every call), else the NLP's objective."""
+        if self.nlp.form == "epigraph":
+            return float(y[-1]), self._unit_t
+        return self.nlp.objective(y)[:2]
 
     def _run(self, y0: np.ndarray, reference: tuple[float, float]) -> RawResult:
         nlp = self.nlp
@@ -37,9 +46,9 @@ class ScipySLSQP(Backend):
         constraints = [{"type": "eq", "fun": lambda y: E @ y - nlp.e, "jac": lambda y: E},
                        {"type": "ineq", "fun": lambda y: -nlp.inequalities(y)[0],
                         "jac": lambda y: -nlp.inequalities(y)[1].toarray()}]
-        result = minimize(lambda y: nlp.objective(y)[:2], y0, jac=True, method="SLSQP",
+        result = minimize(self._objective, y0, jac=True, method="SLSQP",
                           bounds=list(zip(nlp.lb, nlp.ub)), constraints=constraints,
-                          callback=lambda y: history.append(IterationRecord(nlp.objective(y)[0], nlp.violation(y))),
+                          callback=lambda y: history.append(IterationRecord(self._objective(y)[0], nlp.violation(y))),
                           options={"maxiter": self.options["maxiter"], "ftol": self.options["ftol"]})
         y = result.x
         goal = nlp.goal(y)
@@ -60,8 +69,5 @@ class ScipySLSQP(Backend):
 
     def solve(self, x0: Retiming | None = None) -> RawResult:
         start = None if x0 is None else self.nlp.grid.states_of(x0)
-
-        def solve_from(y_start):
-            return verified(self.nlp, y_start, self._run, self.options["refine_rounds"])
-        return restarted_without_rests(self.nlp, solve_from(self.nlp.start(start)), solve_from,
+        return restarted_without_rests(self.nlp, self.nlp.start(start), self._run, self.options["refine_rounds"],
                                        self.options["rest_restarts"])

@@ -23,8 +23,7 @@ import numpy as np
 
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
-from ._sqp import (LoopOptions, TimeGridNLP, block_diagonal, positive_definite, restarted_without_rests,
-                   sqp_loop, verified)
+from ._sqp import LoopOptions, TimeGridNLP, block_diagonal, positive_definite, restarted_without_rests, sqp_loop
 from .base import Backend, RawResult
 
 
@@ -107,10 +106,7 @@ class DenseSQP(Backend):
         blocks = positive_definite(self.nlp.lagrangian_blocks(y0, np.zeros(self.nlp.inequalities(y0)[0].size), worst),
                                    HESSIAN_FLOOR)
         bfgs = DampedBFGS(self.nlp, block_diagonal(self.nlp, blocks, HESSIAN_FLOOR).toarray())
-
-        def solve_from(y_start):
-            return verified(self.nlp, y_start, lambda y, ref: sqp_loop(self.nlp, y, bfgs, self.loop, reference=ref),
-                            self.options["refine_rounds"])
-        raw = restarted_without_rests(self.nlp, solve_from(y0), solve_from, self.options["rest_restarts"])
+        raw = restarted_without_rests(self.nlp, y0, lambda y, ref: sqp_loop(self.nlp, y, bfgs, self.loop, reference=ref),
+                                      self.options["refine_rounds"], self.options["rest_restarts"])
         return RawResult(raw.status, raw.retiming, objective=raw.objective, nit=raw.nit, message=raw.message,
                          history=raw.history, extras={**raw.extras, "bfgs_updates": bfgs.updates, "bfgs_resets": bfgs.resets})

@@ -12,8 +12,7 @@ from __future__ import annotations
 
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
-from ._sqp import (LoopOptions, TimeGridNLP, block_diagonal, positive_definite, restarted_without_rests,
-                   sqp_loop, verified)
+from ._sqp import LoopOptions, TimeGridNLP, block_diagonal, positive_definite, restarted_without_rests, sqp_loop
 from .base import Backend, RawResult
 
 
@@ -38,9 +37,6 @@ class SparseSQP(Backend):
 
     def solve(self, x0: Retiming | None = None) -> RawResult:
         start = None if x0 is None else self.nlp.grid.states_of(x0)
-
-        def solve_from(y0):
-            return verified(self.nlp, y0, lambda y, ref: sqp_loop(self.nlp, y, self._hessian, self.loop, reference=ref),
-                            self.options["refine_rounds"])
-        return restarted_without_rests(self.nlp, solve_from(self.nlp.start(start)), solve_from,
-                                       self.options["rest_restarts"])
+        return restarted_without_rests(self.nlp, self.nlp.start(start),
+                                       lambda y, ref: sqp_loop(self.nlp, y, self._hessian, self.loop, reference=ref),
+                                       self.options["refine_rounds"], self.options["rest_restarts"])
