@@ -397,6 +397,15 @@ class TimeGrid:
             out[rows, :, 4 * step + c4] += flat[:, :, c4]
         return out.reshape(grad_point.shape[:-1] + (self.n_x,))
 
+    def chain_total(self, grad_point: np.ndarray, quadrature: bool = False) -> np.ndarray:
+        """chain(grad_point).sum(axis=0) for (n_points, m, 3) gradients, shape (m, n_x), scattered
+        straight into x's columns (chain's dense (n_points, m, n_x) array grows as K^2: 480 MB
+        for the damage gradient at K = 1000)."""
+        step, maps = (self.q_step, self.q_maps) if quadrature else (self.step, self.maps)
+        local = np.einsum("pmr,prc->mpc", grad_point, maps)        # (m, n_points, 4)
+        cols = (4 * step[:, None] + np.arange(4)).ravel()
+        return np.stack([np.bincount(cols, weights=row.ravel(), minlength=self.n_x) for row in local])
+
     def chain_sparse(self, grad_point: np.ndarray, points=None) -> sp.csr_matrix:
         """Like chain for (n_points, n, r) gradients, as a sparse (n_points * n, n_x) matrix:
         each row has the 4 entries of its step (rows ordered point-major). points = (step, maps)
@@ -413,7 +422,7 @@ class TimeGrid:
         pv = self.point_values(x, quadrature=True)
         w = self.q_weight * self.T0
         value = w @ pv.density
-        grad = self.chain(pv.ddensity * w[:, None, None], quadrature=True).sum(axis=0)
+        grad = self.chain_total(pv.ddensity * w[:, None, None], quadrature=True)
         return value, grad
 
     def states_of(self, retiming: Retiming) -> np.ndarray:

@@ -15,7 +15,7 @@ Each iteration solves the QP
     min g.d + 1/2 d^T H d  s.t.  E d = e - E x,  c + J d <= 0,  bounds
 (elastic: with slacks on what is violated at the current iterate, so it is always solvable)
 with Clarabel straight from scipy.sparse matrices (no cvxpy: it would re-canonicalise every
-iteration) inside a trust region |d|_inf <= radius (grown after a full step, shrunk to the
+iteration), given at first only the rows near their limits (`solve_qp`), inside a trust region |d|_inf <= radius (grown after a full step, shrunk to the
 accepted step otherwise: the path's rest ends leave directions the objective barely sees, in
 which unbounded QP steps were hundreds of times too long), then a backtracking line search on
 the l1 merit f + rho (|E x - e|_1 + sum max(c, 0)) (each row's breach beyond a dead zone,
@@ -44,6 +44,7 @@ from ..problems.time_grid import TimeGrid
 from .base import IterationRecord, RawResult, SolverOptionError, Status
 
 FORMS = ("paper", "epigraph")
+
 
 
 class TimeGridNLP:
@@ -224,8 +225,12 @@ def positive_definite(blocks: np.ndarray, floor: float) -> np.ndarray:
 def block_diagonal(nlp: TimeGridNLP, blocks: np.ndarray, floor: float) -> sp.csc_matrix:
     """The sparse Hessian: the step blocks on x, a small floor on the final knot (and t)."""
     K = blocks.shape[0]
-    parts = [sp.block_diag(list(blocks), format="csc"), sp.identity(nlp.n - 4 * K, format="csc") * floor]
-    return sp.block_diag(parts, format="csc")
+    first = 4 * np.arange(K)[:, None, None]
+    rows = np.broadcast_to(first + np.arange(4)[None, :, None], blocks.shape).ravel()
+    cols = np.broadcast_to(first + np.arange(4)[None, None, :], blocks.shape).ravel()
+    tail = np.arange(4 * K, nlp.n)
+    return sp.csc_matrix((np.concatenate([blocks.ravel(), np.full(tail.size, floor)]),
+                          (np.concatenate([rows, tail]), np.concatenate([cols, tail]))), shape=(nlp.n, nlp.n))
 
 
 @dataclass
@@ -249,37 +254,69 @@ QP_EQUILIBRATIONS = ({"equilibrate_max_iter": 50, "equilibrate_min_scaling": 1e-
                       "equilibrate_max_scaling": 1e8}, {})
 
 
+#: Rows further than this inside their limit (c < -SCREEN_MARGIN; the limit rows are ratios minus
+#: one) start outside the QP's working set; the rows the step then breaks, or comes within
+#: SCREEN_MARGIN of, join it and the QP is solved again (`solve_qp`).
+SCREEN_MARGIN = 0.2
+#: Solves with a grown working set before the QP is solved with every reachable row.
+MAX_SCREEN_ROUNDS = 4
+
+
 def solve_qp(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: float) -> QPResult:
     """min g.d + 1/2 d^T H d + penalty * sum(slacks)
     s.t. E d + p - n = e - E y,  c + J d <= w  (for rows violated now),  J d <= -c (the others),
          max(lb - y, -radius) <= d <= min(ub - y, radius),  p, n, w >= 0   (Clarabel).
     The slacks (elastic mode) make the QP solvable from a start that breaks the constraints,
-    e.g. a timing taken from another back-end; they are only there while something is violated."""
+    e.g. a timing taken from another back-end; they are only there while something is violated.
+    A row that no step within the trust region can make active is left out (multiplier 0). Of
+    the others, only those within SCREEN_MARGIN of their limit are passed to Clarabel at first;
+    a step that meets every left-out row's linearisation as well solves the whole QP (its
+    feasible set lies inside the relaxed one), and one that does not is solved again with the
+    rows it breaks or nears added. m16ib-xz K = 100: about 95 rows of 8,400 are active at
+    the optimum, and Clarabel's cost follows the rows it is given."""
+    reachable = c + np.asarray(abs(J).sum(axis=1)).ravel() * radius > 0.0
+    working = reachable & (c > -SCREEN_MARGIN)
+    for _ in range(MAX_SCREEN_ROUNDS):
+        qp = _solve_qp_rows(nlp, y, H, g, c, J, radius, penalty, np.flatnonzero(working))
+        if qp.step is None:
+            return qp
+        linearised = c + J @ qp.step
+        joining = reachable & ~working & (linearised > -SCREEN_MARGIN)
+        if not np.any(joining & (linearised > 0.0)):
+            return qp
+        working |= joining
+    return _solve_qp_rows(nlp, y, H, g, c, J, radius, penalty, np.flatnonzero(reachable))
+
+
+def _solve_qp_rows(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: float, keep: np.ndarray) -> QPResult:
+    """solve_qp's QP with only the inequality rows `keep` (multipliers 0 for the others)."""
     n = nlp.n
-    # a row that no step within the trust region can make active is left out (multiplier 0)
-    reach = np.asarray(abs(J).sum(axis=1)).ravel() * radius
-    keep = np.flatnonzero(c + reach > 0.0)
     violated = np.flatnonzero(c[keep] > 0.0)
     eq_residual = nlp.e - nlp.E @ y
     n_eq = nlp.E.shape[0]
     elastic_eq = bool(np.abs(eq_residual).max() > 1e-12)
     n_slack = (2 * n_eq if elastic_eq else 0) + violated.size
-    eye = sp.identity(n, format="csr")
-    blocks_eq = [nlp.E] + ([sp.identity(n_eq), -sp.identity(n_eq)] if elastic_eq else []) \
-        + ([sp.csr_matrix((n_eq, violated.size))] if violated.size else [])
-    rows_in = J[keep]
-    w_cols = sp.csr_matrix((-np.ones(violated.size), (violated, np.arange(violated.size))),
-                           shape=(keep.size, violated.size))
-    blocks_in = [rows_in] + ([sp.csr_matrix((keep.size, 2 * n_eq))] if elastic_eq else []) \
-        + ([w_cols] if violated.size else [])
-    zero_slack = sp.csr_matrix((n, n_slack))
-    A = sp.vstack([sp.hstack(blocks_eq), sp.hstack(blocks_in), sp.hstack([-eye, zero_slack]),
-                   sp.hstack([eye, zero_slack])], format="csc")
-    b = np.concatenate([eq_residual, -c[keep], -np.maximum(nlp.lb - y, -radius), np.minimum(nlp.ub - y, radius)])
-    if n_slack:
-        A = sp.vstack([A, sp.hstack([sp.csr_matrix((n_slack, n)), -sp.identity(n_slack)])], format="csc")
-        b = np.concatenate([b, np.zeros(n_slack)])
-    P = sp.block_diag([sp.csc_matrix(H), sp.csc_matrix((n_slack, n_slack))], format="csc")
+    # A in one COO assembly; columns (d, eq slacks p and n if elastic, w), rows (E, kept J rows,
+    # -d, d, -slacks); stacking blocks with scipy.sparse took a fifth of an iteration
+    E, rows_in = nlp.E.tocoo(), J[keep].tocoo()
+    eq_cols = np.arange(n_eq) + n
+    w_cols = np.arange(violated.size) + n + (2 * n_eq if elastic_eq else 0)
+    slacks, d_cols = np.arange(n_slack), np.arange(n)
+    n_rows = n_eq + keep.size + 2 * n + n_slack
+    first_bound, first_slack = n_eq + keep.size, n_eq + keep.size + 2 * n
+    parts = [(E.row, E.col, E.data), (rows_in.row + n_eq, rows_in.col, rows_in.data),
+             (violated + n_eq, w_cols, -np.ones(violated.size)),
+             (first_bound + d_cols, d_cols, -np.ones(n)), (first_bound + n + d_cols, d_cols, np.ones(n)),
+             (first_slack + slacks, n + slacks, -np.ones(n_slack))]
+    if elastic_eq:
+        parts += [(np.arange(n_eq), eq_cols, np.ones(n_eq)), (np.arange(n_eq), eq_cols + n_eq, -np.ones(n_eq))]
+    rows, cols, data = (np.concatenate(column) for column in zip(*parts))
+    A = sp.csc_matrix((data, (rows, cols)), shape=(n_rows, n + n_slack))
+    b = np.concatenate([eq_residual, -c[keep], -np.maximum(nlp.lb - y, -radius), np.minimum(nlp.ub - y, radius),
+                        np.zeros(n_slack)])
+    H = sp.csc_matrix(H)
+    P = sp.triu(sp.csc_matrix((H.data, H.indices, np.append(H.indptr, np.full(n_slack, H.indptr[-1]))),
+                              shape=(n + n_slack, n + n_slack))).tocsc()
     q = np.concatenate([g, np.full(n_slack, penalty)])
     cones = [clarabel.ZeroConeT(n_eq), clarabel.NonnegativeConeT(A.shape[0] - n_eq)]
     for equilibration in QP_EQUILIBRATIONS:
@@ -287,7 +324,7 @@ def solve_qp(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: float) -> 
         settings.verbose = False
         for name, value in equilibration.items():
             setattr(settings, name, value)
-        solution = clarabel.DefaultSolver(sp.triu(P).tocsc(), q, A, b, cones, settings).solve()
+        solution = clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
         status = str(solution.status)
         if status == "InsufficientProgress" and _feasible(A, b, n_eq, np.asarray(solution.x)):
             status = "InsufficientProgress (feasible iterate used)"

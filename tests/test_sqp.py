@@ -5,7 +5,8 @@ import pytest
 
 from pathlife.problems import evaluate, load_problem
 from pathlife.solvers import SolverOptionError, Status, solve
-from pathlife.solvers._sqp import TimeGridNLP
+from pathlife.solvers._sqp import (SCREEN_MARGIN, TimeGridNLP, _solve_qp_rows, block_diagonal, positive_definite,
+                                   solve_qp)
 from pathlife.solvers.sqp_dense import DampedBFGS
 
 
@@ -123,3 +124,29 @@ def test_every_time_grid_back_end_maximises_the_sum_of_lives(planar, planar_sum)
 def test_the_sum_objective_has_no_epigraph_form(planar_sum):
     with pytest.raises(SolverOptionError, match="epigraph form is for the worst life"):
         solve(planar_sum, "sqp-sparse", K=10, form="epigraph")
+
+
+def test_the_screened_qp_is_the_whole_qp(planar, rng):
+    """solve_qp gives Clarabel only the rows near their limits at first; its step solves the QP
+    with every row (a relaxed QP's solution that meets the rows left out solves the whole one):
+    it meets every row and reaches the same QP objective. (The steps themselves differ by up to
+    1e-5: the Hessian's floor 1e-6 makes the QP flat in some directions, where that changes the
+    objective by 1e-16 and Clarabel's tolerance decides.)"""
+    nlp = TimeGridNLP(planar, 20, 3, "paper")
+    y = nlp.start()
+    y[1:-3:4] *= 1.0 + rng.normal(0.0, 0.02, y[1:-3:4].size)      # off the start, still feasible-ish
+    y = nlp.start(y)
+    damages = nlp.damages(y)
+    f, g, worst = nlp.objective(y, damages)
+    c, J = nlp.inequalities(y, damages)
+    H = block_diagonal(nlp, positive_definite(nlp.lagrangian_blocks(y, np.zeros(c.size), worst), 1e-6), 1e-6)
+    for radius in (0.1, 1.0, 10.0):
+        screened = solve_qp(nlp, y, H, g, c, J, radius, 10.0)
+        whole = _solve_qp_rows(nlp, y, H, g, c, J, radius, 10.0, np.arange(c.size))
+        assert np.count_nonzero(c > -SCREEN_MARGIN) < c.size / 2        # the screen leaves most rows out
+        assert (c + J @ screened.step).max() <= 1e-8
+        model = [g @ qp.step + 0.5 * qp.step @ (H @ qp.step) for qp in (screened, whole)]
+        assert model[0] == pytest.approx(model[1], rel=1e-7, abs=1e-10)
+        left_out = c <= -SCREEN_MARGIN
+        assert np.all(screened.multipliers[left_out] == 0.0) and whole.multipliers[left_out].max() <= 1e-6
+
