@@ -13,6 +13,10 @@ from scipy.interpolate import PPoly
 from ..models.errors import ProblemError
 
 
+#: How close to its start or end value s must stay over a piece for the piece to count as a rest.
+REST_TOLERANCE = 1e-6
+
+
 @dataclass(frozen=True)
 class Retiming:
     """s(t) on [0, duration_s]: the PPoly and its first two derivatives."""
@@ -42,7 +46,7 @@ class Retiming:
         sdd = np.where(inside, self.s_of_t.derivative(2)(tc), 0.0)
         return s, sd, sdd
 
-    def without_rests(self, cycle_time_s: float, tolerance: float = 1e-6) -> Retiming | None:
+    def without_rests(self, cycle_time_s: float, tolerance: float = REST_TOLERANCE) -> Retiming | None:
         """The same motion slowed uniformly to fill the cycle: the pieces at the start in which
         s stays within `tolerance` of s(0), and those at the end in which it stays within it of its
         final value (an optimiser's rest may creep: 6e-9 over 9 steps), are dropped

@@ -21,9 +21,10 @@ which unbounded QP steps were hundreds of times too long), then a backtracking l
 the l1 merit f + rho (|E x - e|_1 + sum max(c, 0)) (each row's breach beyond a dead zone,
 `breach`) with rho at least twice the largest multiplier of the rows the QP held without a
 slack (`updated_penalty`). H comes from the back-end: for sqp_sparse the paper's K blocks of
-4 x 4 Hessians of the one-step Lagrangians made positive definite. A solution that rests at
-the start or the end of the cycle is solved again from its motion stretched over the whole
-cycle (`restarted_without_rests`). Converged when the constraint violation is below tolerance
+4 x 4 Hessians of the one-step Lagrangians made positive definite. A feasible iterate that
+rests at the start or the end of the cycle moves to its motion stretched over the whole cycle
+when that is no worse (`stretched_rest`), and a solution that still rests is solved again
+from it (`restarted_without_rests`). Converged when the constraint violation is below tolerance
 and either the step or the objective's change over the last three iterations is, and a QP at
 radius 1 predicts no decrease (OPTIMAL); OPTIMAL_INACCURATE if the objective stays settled but
 that QP keeps predicting one; at the iteration limit MAX_ITER; a QP Clarabel cannot solve, even
@@ -40,6 +41,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..problems.problem import Problem
+from ..problems.retiming import REST_TOLERANCE
 from ..problems.time_grid import TimeGrid
 from .base import IterationRecord, RawResult, SolverOptionError, Status
 
@@ -381,6 +383,7 @@ class LoopOptions:
     stop_on_step_alone: bool = True   # False: a small step must come with a settled objective
     tol_stationary: float = 1e-6      # the probe QP may predict at most this relative decrease
     merit_dead_zone: float = 1e-9     # a row's violation below this is not counted by the merit
+    rest_escapes: int = 3             # iterates resting at a cycle end stretched at most this often
 
 
 def breach(nlp: TimeGridNLP, y: np.ndarray, c: np.ndarray, dead_zone: float) -> float:
@@ -392,6 +395,26 @@ def breach(nlp: TimeGridNLP, y: np.ndarray, c: np.ndarray, dead_zone: float) -> 
     stalls in 190 iterations)."""
     return float(np.maximum(np.abs(nlp.E @ y - nlp.e) - dead_zone, 0.0).sum()
                  + np.maximum(c - dead_zone, 0.0).sum())
+
+
+def stretched_rest(nlp: TimeGridNLP, y: np.ndarray, damages, tol_violation: float) -> tuple[np.ndarray, tuple] | None:
+    """(y', damages at y') of the iterate's motion without its rests (Retiming.without_rests:
+    stretched over the whole cycle), if the iterate rests at the start or the end of the cycle and
+    the stretched motion is feasible and no worse; else None. A rest costs time and saves no
+    damage, yet the SQP cannot leave one: leaving moves every step at once, against the active
+    bounds sd >= 0 of the resting steps, and it crawls instead (m16ib-xz K = 100: the objective
+    fell 3e-7 an iteration for 250 iterations with s = 0 over the first 12 steps)."""
+    x = y[:nlp.n_x]
+    if REST_TOLERANCE < x[4] < 1.0 - REST_TOLERANCE and REST_TOLERANCE < x[-7] < 1.0 - REST_TOLERANCE:
+        return None   # s has left 0 by the end of the first step and not reached 1 by the last's start
+    stretched = nlp.grid.retiming(x).without_rests(nlp.problem.cycle_time_s)
+    if stretched is None:
+        return None
+    y_new = nlp.start(nlp.grid.states_of(stretched))
+    damages_new = nlp.damages(y_new)
+    if nlp.goal(y_new, damages_new) > nlp.goal(y, damages) or nlp.violation(y_new) > tol_violation:
+        return None
+    return y_new, damages_new
 
 
 def updated_penalty(rho: float, qp: QPResult) -> float:
@@ -418,7 +441,7 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
     start_f, start_violation = (nlp.goal(y, damages), nlp.violation(y, c)) if reference is None else reference
     history = [IterationRecord(f, nlp.violation(y, c))]
     switches, last_worst = 0, worst
-    corrections, stalls, qp_retries, breakdowns, collapsed, probe_stalls = 0, 0, 0, 0, 0, 0
+    corrections, stalls, qp_retries, breakdowns, collapsed, probe_stalls, escapes = 0, 0, 0, 0, 0, 0, 0
     radius = options.initial_radius
     for it in range(1, options.maxiter + 1):
         H = hessian(y, mu, worst)
@@ -489,6 +512,18 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
             switches += 1
             last_worst = worst
         violation = nlp.violation(y, c)
+        if escapes < options.rest_escapes and violation <= options.tol_violation:
+            # a resting iterate jumps to its motion stretched over the cycle, when that is no
+            # worse (a move the merit accepts); the loop goes on from there afresh
+            moved = stretched_rest(nlp, y, damages, options.tol_violation)
+            if moved is not None:
+                y, damages = moved
+                f, g, worst = nlp.objective(y, damages)
+                c, J = nlp.inequalities(y, damages)
+                violation = nlp.violation(y, c)
+                mu = np.zeros_like(mu)
+                radius = options.initial_radius
+                escapes += 1
         history.append(IterationRecord(f, violation))
         # a region collapsed by line searches that fail even at 1e-8 steps while a limit is still
         # broken would stay collapsed (the stationarity probe below needs a feasible iterate):
@@ -520,15 +555,18 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
                                    f"the objective settled (change {max(recent) - min(recent):.1e} over the last 3 "
                                    f"iterations) but a QP still predicts a relative decrease of "
                                    f"{predicted / abs(f):.1e} after {MAX_PROBE_STALLS} restarts of the trust region "
-                                   f"({stalls} stalls restarted, {qp_retries} QPs retried)")
+                                   f"({stalls} stalls restarted, {qp_retries} QPs retried, "
+                                   f"{escapes} rest(s) stretched)")
         if violation <= options.tol_violation and stationary:
             return _finish(nlp, y, Status.OPTIMAL, it, history, switches, start_f, start_violation,
                            f"converged in {it} iterations (QP step {np.abs(d).max():.1e}, objective "
                            f"change {max(recent) - min(recent):.1e} over the last 3; {corrections} "
-                           f"second-order corrections, {stalls} stalls restarted, {qp_retries} QPs retried)")
+                           f"second-order corrections, {stalls} stalls restarted, {qp_retries} QPs retried, "
+                           f"{escapes} rest(s) stretched)")
     return _finish(nlp, y, Status.MAX_ITER, options.maxiter, history, switches, start_f, start_violation,
                    f"stopped at the iteration limit {options.maxiter} ({corrections} second-order corrections, "
-                   f"{stalls} stalls restarted, {qp_retries} QPs retried)")
+                   f"{stalls} stalls restarted, {qp_retries} QPs retried, "
+                   f"{escapes} rest(s) stretched)")
 
 
 def worse(goal: float, reference: float) -> bool:

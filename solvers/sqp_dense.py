@@ -97,7 +97,8 @@ class DenseSQP(Backend):
         super().__init__(problem, K, **options)
         self.nlp = TimeGridNLP(problem, K, self.options["interior"], self.options["form"])
         self.loop = LoopOptions(self.options["maxiter"], self.options["tol_step"], self.options["tol_violation"],
-                                self.options["tol_objective"], stop_on_step_alone=False)
+                                self.options["tol_objective"], stop_on_step_alone=False,
+                                rest_escapes=self.options["rest_restarts"])
 
     def solve(self, x0: Retiming | None = None) -> RawResult:
         start = None if x0 is None else self.nlp.grid.states_of(x0)

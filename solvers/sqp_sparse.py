@@ -29,7 +29,8 @@ class SparseSQP(Backend):
         super().__init__(problem, K, **options)
         self.nlp = TimeGridNLP(problem, K, self.options["interior"], self.options["form"])
         self.loop = LoopOptions(self.options["maxiter"], self.options["tol_step"], self.options["tol_violation"],
-                                self.options["tol_objective"], self.options["hessian_floor"])
+                                self.options["tol_objective"], self.options["hessian_floor"],
+                                rest_escapes=self.options["rest_restarts"])
 
     def _hessian(self, y, mu, worst):
         blocks = positive_definite(self.nlp.lagrangian_blocks(y, mu, worst), self.loop.hessian_floor)

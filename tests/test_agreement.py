@@ -16,7 +16,7 @@ SETTINGS = {
     ("dp", "planar2-swing"): (60, 0.01, {"levels": 60}),
     ("dp", "m16ib-xz"): (60, 0.01, {"levels": 60}),
     # time-grid back-ends: measured 0.07 % (sqp-sparse, K = 40) and 0.2 % (slsqp, K = 20); on
-    # m16ib-xz sqp-sparse 0.63 % at K = 50 (41.08 kh, after two restarts from its rests)
+    # m16ib-xz sqp-sparse 0.77 % at K = 50 (41.02 kh, after leaving its rests by stretching)
     ("sqp-sparse", "planar2-swing"): (40, 0.005, {}),
     ("slsqp", "planar2-swing"): (20, 0.005, {}),
     ("sqp-sparse", "m16ib-xz"): (50, 0.01, {}),
@@ -30,7 +30,7 @@ SETTINGS = {
 }
 KNOWN_SHORTFALLS = {
     ("sqp-dense", "m16ib-xz"): "40.14 kh at K = 20 (after a restart from its rests), 2.9 % below the optimum: "
-                               "the coarse time grid (the sparse SQP at K = 20: 40.14 kh too) (issue 3)",
+                               "the coarse time grid (the sparse SQP at K = 20: 40.49 kh, 2.1 % below) (issue 3)",
     ("slsqp", "m16ib-xz"): "39.97 kh at K = 20, 3.3 % below the optimum: the coarse time grid (K > 30 is too slow)",
 }
 

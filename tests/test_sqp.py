@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 from pathlife.problems import evaluate, load_problem
+from pathlife.problems.retiming import REST_TOLERANCE
 from pathlife.solvers import SolverOptionError, Status, solve
 from pathlife.solvers._sqp import (SCREEN_MARGIN, TimeGridNLP, _solve_qp_rows, block_diagonal, positive_definite,
-                                   solve_qp)
+                                   solve_qp, stretched_rest)
 from pathlife.solvers.sqp_dense import DampedBFGS
 
 
@@ -150,3 +151,38 @@ def test_the_screened_qp_is_the_whole_qp(planar, rng):
         left_out = c <= -SCREEN_MARGIN
         assert np.all(screened.multipliers[left_out] == 0.0) and whole.multipliers[left_out].max() <= 1e-6
 
+
+def _resting_start(nlp, rest_steps):
+    """x that rests for rest_steps steps, then moves rest-to-rest to s = 1 with a jerk of
+    +a, -a, -a, +a over four equal quarters of the remaining steps, through the exact dynamics."""
+    K, dt = nlp.grid.K, nlp.grid.dt
+    quarter = (K - rest_steps) // 4
+    assert rest_steps + 4 * quarter == K
+    jerks = np.concatenate([np.zeros(rest_steps), np.repeat([1.0, -1.0, -1.0, 1.0], quarter)])
+    A = np.array([[1.0, dt, dt ** 2 / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+    B = np.array([dt ** 2 / 6, dt / 2, 1.0])
+    z = np.zeros((K + 1, 3))
+    for k in range(K):
+        z[k + 1] = A @ z[k] + B * jerks[k]
+    scale = 1.0 / z[-1, 0]                     # the dynamics are linear in the jerks
+    x = np.zeros(nlp.n_x)
+    x[0::4], x[1::4], x[2::4] = (scale * z).T
+    x[3::4] = scale * jerks
+    return x
+
+
+def test_a_resting_iterate_moves_to_its_stretched_motion(planar):
+    """stretched_rest: an iterate that waits 4 of 24 steps at s = 0 moves to the same motion
+    stretched over the cycle (no rest, exact dynamics, no worse); one that does not rest stays."""
+    slow = planar.replace(cycle_time_s=2.5 * planar.cycle_time_s)   # the S-curve's peak speed is twice its mean
+    nlp = TimeGridNLP(slow, 24, 3, "paper")
+    rested = _resting_start(nlp, 4)
+    assert nlp.violation(rested) <= 1e-7 and rested[4] == 0.0
+    moved = stretched_rest(nlp, rested, nlp.damages(rested), 1e-7)
+    assert moved is not None
+    y, damages = moved
+    assert y[4] > 100 * REST_TOLERANCE                     # it moves in the first step
+    assert nlp.violation(y) <= 1e-7
+    assert nlp.goal(y, damages) < nlp.goal(rested, nlp.damages(rested))
+    assert stretched_rest(nlp, y, damages, 1e-7) is None
+    assert stretched_rest(nlp, nlp.start(), nlp.damages(nlp.start()), 1e-7) is None
