@@ -15,9 +15,10 @@ Each iteration solves the QP
     min g.d + 1/2 d^T H d  s.t.  E d = e - E x,  c + J d <= 0,  bounds
 (elastic: with slacks on what is violated at the current iterate, so it is always solvable)
 with Clarabel straight from scipy.sparse matrices (no cvxpy: it would re-canonicalise every
-iteration), given at first only the rows near their limits (`solve_qp`), inside a trust region |d|_inf <= radius (grown after a full step, shrunk to the
-accepted step otherwise: the path's rest ends leave directions the objective barely sees, in
-which unbounded QP steps were hundreds of times too long), then a backtracking line search on
+iteration), given at first only the rows near their limits (`solve_qp`), inside a trust region
+|d|_inf <= radius (grown after a full step, shrunk to the accepted step otherwise: the path's
+rest ends leave directions the objective barely sees, in which unbounded QP steps were hundreds
+of times too long), then a backtracking line search on
 the l1 merit f + rho (|E x - e|_1 + sum max(c, 0)) (each row's breach beyond a dead zone,
 `breach`) with rho at least twice the largest multiplier of the rows the QP held without a
 slack (`updated_penalty`). H comes from the back-end: for sqp_sparse the paper's K blocks of
@@ -46,7 +47,6 @@ from ..problems.time_grid import TimeGrid
 from .base import IterationRecord, RawResult, SolverOptionError, Status
 
 FORMS = ("paper", "epigraph")
-
 
 
 class TimeGridNLP:
@@ -274,8 +274,9 @@ def solve_qp(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: float) -> 
     the others, only those within SCREEN_MARGIN of their limit are passed to Clarabel at first;
     a step that meets every left-out row's linearisation as well solves the whole QP (its
     feasible set lies inside the relaxed one), and one that does not is solved again with the
-    rows it breaks or nears added. m16ib-xz K = 100: about 95 rows of 8,400 are active at
-    the optimum, and Clarabel's cost follows the rows it is given."""
+    rows it breaks or nears added. m16ib-xz K = 100: 182 of the 8,418 rows are within the margin
+    at the start and about 95 active at the optimum; Clarabel's cost follows the rows it is
+    given (8 ms a QP instead of 35)."""
     reachable = c + np.asarray(abs(J).sum(axis=1)).ravel() * radius > 0.0
     working = reachable & (c > -SCREEN_MARGIN)
     for _ in range(MAX_SCREEN_ROUNDS):
