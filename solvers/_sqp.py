@@ -637,8 +637,9 @@ def restarted_without_rests(nlp: TimeGridNLP, y0: np.ndarray, run, rounds: int, 
     did worse. A rest costs
     time and saves no damage, so such a point is not the optimum, yet the SQP cannot leave it:
     leaving a rest moves every step at once, against the active bounds sd >= 0 of the resting
-    steps (m16ib-xz, K = 100: a 9-step rest at the start, 40.26 kh; restarted twice, 41.19 kh,
-    as IPOPT's 41.18)."""
+    steps. The loop's stretched_rest leaves a rest only when the stretched motion is no worse;
+    this restart takes the worse start too and keeps what it converges to only if that is better
+    (m16ib-xz K = 200: the stretch was worse at every rest, the restart reached 41.25 kh)."""
     raw = verified(nlp, y0, run, rounds)
     best, total_it, done = raw, raw.nit, 0
     cycle_time_s = nlp.problem.cycle_time_s

@@ -154,21 +154,16 @@ def test_the_screened_qp_is_the_whole_qp(planar, rng):
 
 def _resting_start(nlp, rest_steps):
     """x that rests for rest_steps steps, then moves rest-to-rest to s = 1 with a jerk of
-    +a, -a, -a, +a over four equal quarters of the remaining steps, through the exact dynamics."""
-    K, dt = nlp.grid.K, nlp.grid.dt
+    +a, -a, -a, +a over four equal quarters of the remaining steps, through the NLP's own exact
+    dynamics (rows 3k..3k+2 of E x = e: A z_k + B U_k - z_{k+1} = 0)."""
+    K = nlp.grid.K
     quarter = (K - rest_steps) // 4
     assert rest_steps + 4 * quarter == K
-    jerks = np.concatenate([np.zeros(rest_steps), np.repeat([1.0, -1.0, -1.0, 1.0], quarter)])
-    A = np.array([[1.0, dt, dt ** 2 / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
-    B = np.array([dt ** 2 / 6, dt / 2, 1.0])
-    z = np.zeros((K + 1, 3))
-    for k in range(K):
-        z[k + 1] = A @ z[k] + B * jerks[k]
-    scale = 1.0 / z[-1, 0]                     # the dynamics are linear in the jerks
     x = np.zeros(nlp.n_x)
-    x[0::4], x[1::4], x[2::4] = (scale * z).T
-    x[3::4] = scale * jerks
-    return x
+    x[3::4] = np.concatenate([np.zeros(rest_steps), np.repeat([1.0, -1.0, -1.0, 1.0], quarter)])
+    for k in range(K):                         # z_{k+1} is still 0 here, so the rows give A z_k + B U_k
+        x[4 * k + 4:4 * k + 7] = nlp.E_x[3 * k:3 * k + 3] @ x
+    return x / x[-3]                           # the dynamics are linear: scaled to s_K = 1
 
 
 def test_a_resting_iterate_moves_to_its_stretched_motion(planar):
