@@ -15,6 +15,7 @@ from scipy.optimize import minimize
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ._sqp import TimeGridNLP, restarted_without_rests, worse
+from ._start import dp_start, solved_from_start
 from .base import Backend, IterationRecord, RawResult, Status
 
 
@@ -24,13 +25,14 @@ class ScipySLSQP(Backend):
     transcription = "time grid"
     objectives = ("worst", "sum")
     default_options = {"interior": 3, "maxiter": 500, "ftol": 1e-10, "feasibility_tol": 1e-6, "refine_rounds": 4,
-                       "rest_restarts": 3}
+                       "rest_restarts": 3, "start": "original"}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
         self.nlp = TimeGridNLP(problem, K, self.options["interior"], "paper" if problem.objective == "sum" else "epigraph")
         self._unit_t = np.zeros(self.nlp.n)
         self._unit_t[-1] = 1.0
+        self.dp = dp_start(problem, self.options["start"])
 
     def _objective(self, y: np.ndarray) -> tuple[float, np.ndarray]:
         """(f, gradient) for SLSQP: in the epigraph form f = t, read off y (nlp.objective would
@@ -68,6 +70,11 @@ class ScipySLSQP(Backend):
                          history=tuple(history), extras=extras)
 
     def solve(self, x0: Retiming | None = None) -> RawResult:
+        if x0 is None:
+            return solved_from_start(self.problem, self.dp, self.options["start"], self._solve_from)
+        return self._solve_from(x0)
+
+    def _solve_from(self, x0: Retiming | None) -> RawResult:
         start = None if x0 is None else self.nlp.grid.states_of(x0)
         return restarted_without_rests(self.nlp, self.nlp.start(start), self._run, self.options["refine_rounds"],
                                        self.options["rest_restarts"])

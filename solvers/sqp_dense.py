@@ -24,6 +24,7 @@ import numpy as np
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ._sqp import LoopOptions, TimeGridNLP, block_diagonal, positive_definite, restarted_without_rests, sqp_loop
+from ._start import dp_start, solved_from_start
 from .base import Backend, RawResult
 
 
@@ -91,7 +92,7 @@ class DenseSQP(Backend):
     objectives = ("worst", "sum")
     default_options = {"interior": 3, "form": "paper", "maxiter": 500, "tol_step": 1e-6,
                        "tol_violation": 1e-7, "tol_objective": 1e-9, "refine_rounds": 4,
-                       "rest_restarts": 3}
+                       "rest_restarts": 3, "start": "original"}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
@@ -99,8 +100,14 @@ class DenseSQP(Backend):
         self.loop = LoopOptions(self.options["maxiter"], self.options["tol_step"], self.options["tol_violation"],
                                 self.options["tol_objective"], stop_on_step_alone=False,
                                 rest_escapes=self.options["rest_restarts"])
+        self.dp = dp_start(problem, self.options["start"])
 
     def solve(self, x0: Retiming | None = None) -> RawResult:
+        if x0 is None:
+            return solved_from_start(self.problem, self.dp, self.options["start"], self._solve_from)
+        return self._solve_from(x0)
+
+    def _solve_from(self, x0: Retiming | None) -> RawResult:
         start = None if x0 is None else self.nlp.grid.states_of(x0)
         y0 = self.nlp.start(start)
         worst = self.nlp.objective(y0)[2]

@@ -5,7 +5,9 @@ Lagrangians, and the Hessian is K blocks of 4 x 4 (one per step's (s, sd, sdd, v
 analytically (TimeGrid.point_hessians) and each made positive definite by raising its
 eigenvalues to a floor. The QP is solved by Clarabel from scipy.sparse matrices.
 `form="epigraph"` replaces the fixed worst joint by t >= D_i for all joints (no switching of i
-between iterations; the damage rows' multipliers weight the Hessian blocks).
+between iterations; the damage rows' multipliers weight the Hessian blocks). It starts from the
+DP's timing on a coarse s grid by default (`start="dp"`, solvers/_start.py); `start="original"`
+is the paper's start.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ._sqp import LoopOptions, TimeGridNLP, block_diagonal, positive_definite, restarted_without_rests, sqp_loop
+from ._start import dp_start, solved_from_start
 from .base import Backend, RawResult
 
 
@@ -23,7 +26,7 @@ class SparseSQP(Backend):
     objectives = ("worst", "sum")
     default_options = {"interior": 3, "form": "paper", "maxiter": 300, "tol_step": 1e-6,
                        "tol_violation": 1e-7, "tol_objective": 1e-6, "hessian_floor": 1e-6, "refine_rounds": 8,
-                       "rest_restarts": 3}
+                       "rest_restarts": 3, "start": "dp"}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
@@ -31,12 +34,18 @@ class SparseSQP(Backend):
         self.loop = LoopOptions(self.options["maxiter"], self.options["tol_step"], self.options["tol_violation"],
                                 self.options["tol_objective"], self.options["hessian_floor"],
                                 rest_escapes=self.options["rest_restarts"])
+        self.dp = dp_start(problem, self.options["start"])
 
     def _hessian(self, y, mu, worst):
         blocks = positive_definite(self.nlp.lagrangian_blocks(y, mu, worst), self.loop.hessian_floor)
         return block_diagonal(self.nlp, blocks, self.loop.hessian_floor)
 
     def solve(self, x0: Retiming | None = None) -> RawResult:
+        if x0 is None:
+            return solved_from_start(self.problem, self.dp, self.options["start"], self._solve_from)
+        return self._solve_from(x0)
+
+    def _solve_from(self, x0: Retiming | None) -> RawResult:
         start = None if x0 is None else self.nlp.grid.states_of(x0)
         return restarted_without_rests(self.nlp, self.nlp.start(start),
                                        lambda y, ref: sqp_loop(self.nlp, y, self._hessian, self.loop, reference=ref),

@@ -13,6 +13,7 @@ from pathlife.problems import Problem, evaluate, load_problem
 from pathlife.problems.time_grid import TimeGrid
 from pathlife.solvers import SolverOptionError, minimum_cycle_time, solve
 from pathlife.solvers._sqp import TimeGridNLP
+from pathlife.solvers._start import dp_start
 
 from solver_agreement import assert_agrees_with_convex
 
@@ -201,6 +202,13 @@ def test_time_grid_back_ends_agree_under_jerk_limits(jerk_limited, planar, solve
     free = evaluate(planar, solve(planar, "ipopt", K=20).retiming).worst_life_kh
     original = evaluate(planar, planar.original_retiming()).worst_life_kh
     assert original < e.worst_life_kh < 0.95 * free
+
+
+def test_a_jerk_limited_problem_starts_from_the_original_timing(jerk_limited):
+    """The DP's s grid cannot impose jerk limits, so its timing is no start there."""
+    assert dp_start(jerk_limited, "dp") is None
+    solution = solve(jerk_limited, "sqp-sparse", K=10)
+    assert solution.extras["start"] == "original" and "cannot impose jerk limits" in solution.message
 
 
 @pytest.mark.parametrize("solver", ["convex", "dp"])

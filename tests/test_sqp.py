@@ -8,6 +8,8 @@ from pathlife.problems.retiming import REST_TOLERANCE
 from pathlife.solvers import SolverOptionError, Status, solve
 from pathlife.solvers._sqp import (SCREEN_MARGIN, TimeGridNLP, _solve_qp_rows, block_diagonal, positive_definite,
                                    solve_qp, stretched_rest)
+from pathlife.solvers._start import dp_start, solved_from_start
+from pathlife.solvers.base import RawResult
 from pathlife.solvers.sqp_dense import DampedBFGS
 
 
@@ -31,6 +33,41 @@ def test_sqp_is_never_worse_than_its_start(planar):
     assert solution.history[-1].objective <= solution.history[0].objective
     start = evaluate(planar, planar.original_retiming()).worst_life_kh
     assert evaluate(planar, solution.retiming).worst_life_kh >= start
+
+
+def test_the_dp_start_reaches_a_longer_life_than_the_papers_start():
+    """m16ib-xz at K = 50: from the coarse DP's timing the sparse SQP ends at 41.20 kh, from the
+    original timing (the paper's start) at 41.02 kh, a local optimum past two rests (measured)."""
+    problem = load_problem("m16ib-xz")
+    from_dp = solve(problem, "sqp-sparse", K=50)
+    from_original = solve(problem, "sqp-sparse", K=50, start="original")
+    assert from_dp.success and from_original.success
+    assert (from_dp.extras["start"], from_original.extras["start"]) == ("dp", "original")
+    assert from_dp.evaluate().feasible
+    assert from_dp.evaluate().worst_life_kh > from_original.evaluate().worst_life_kh
+
+
+def test_a_failed_solve_from_the_dp_start_falls_back_to_the_original_timing(planar):
+    """Whatever goes wrong from the DP's timing, the back-end's own start is tried, and the
+    message says why; the iterations of both count."""
+    dp = dp_start(planar, "dp")
+    starts = []
+
+    def solve_from(x0):
+        starts.append(x0)
+        if x0 is not None:
+            return RawResult(Status.MAX_ITER, None, nit=7, message="stopped")
+        return RawResult(Status.OPTIMAL, planar.original_retiming(), nit=3, message="converged")
+
+    raw = solved_from_start(planar, dp, "dp", solve_from)
+    assert starts[0] is not None and starts[1] is None
+    assert raw.status is Status.OPTIMAL and raw.nit == 10 and raw.extras["start"] == "original"
+    assert "the solve from the DP's timing ended max_iter" in raw.message
+
+
+def test_an_unknown_start_is_refused(planar):
+    with pytest.raises(SolverOptionError, match="start must be one of"):
+        solve(planar, "sqp-sparse", K=10, start="convex")
 
 
 def test_a_shorter_feasible_cycle_time_still_solves(planar):
