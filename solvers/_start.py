@@ -2,16 +2,20 @@
 
 "original" is the paper's start (its section V: the constant-speed s(t) = t / T). From there
 the sparse SQP on m16ib-xz runs into rests and out of them again (stretched_rest,
-restarted_without_rests) and ends at a local optimum: 41.18 kh in 218 iterations at K = 100,
-41.25 kh in 882 at K = 200. "dp" first solves the phase-plane DP (dp_numba) on a coarse
-s grid, DP_START_NODES nodes and DP_START_LEVELS speed levels (0.12 s on m16ib-xz, 0.09 s on
-planar2-swing), and starts from its timing: 41.30 kh in 113 iterations at K = 100, 41.35 kh
-in 57 at K = 200 (bench medians in the README). The DP's tables are built in the back-end's
-setup; its solve is part of the back-end's solve time.
+restarted_without_rests) and ends at a local optimum that depends on K: 41.18 kh in 218
+iterations at K = 100, 41.25 kh in 882 at K = 200, and at K = 1000 no convergence in 300.
+"dp" first solves the phase-plane DP (dp_numba) on a coarse s grid, DP_START_NODES nodes and
+DP_START_LEVELS speed levels (0.12 s on m16ib-xz, 0.09 s on planar2-swing), and starts from its
+timing: 41.30 kh in 113 iterations at K = 100, 41.35 kh in 57 at K = 200, 41.36 kh in 241 at
+K = 1000 (full bench, medians of 3). The DP's tables are built in the back-end's setup; its
+solve is part of the back-end's solve time.
 
-The s grid cannot impose jerk limits, so a jerk-limited problem starts from the original
-timing; so does a solve whose DP start fails, or whose solve from the DP's timing does not
-succeed (m16ib-xz at K = 20: its refinement rounds ran out), and the message says which.
+The original timing is the start instead when the DP's timing, sampled on the back-end's time
+grid (TimeGridNLP.start), has the worse objective: a coarse time grid cannot follow it
+(m16ib-xz: 12 times the original's worst damage at K = 10, 21 times at K = 20, 2.2 times at
+K = 30, and the solves from there ran out of iterations or of refinement rounds); when the
+DP or the solve from its timing fails; and for jerk limits, which the s grid cannot impose.
+The message and extras["start"] say which start the result came from.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from dataclasses import replace
 
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
+from ._sqp import TimeGridNLP
 from .base import RawResult, SolverOptionError
 from .dp_numba import GriddedDP
 
@@ -39,26 +44,31 @@ def dp_start(problem: Problem, start: str) -> GriddedDP | None:
     return GriddedDP(problem, DP_START_NODES, **{**GriddedDP.default_options, "levels": DP_START_LEVELS})
 
 
-def solved_from_start(problem: Problem, dp: GriddedDP | None, start: str,
+def solved_from_start(nlp: TimeGridNLP, dp: GriddedDP | None, start: str,
                       solve_from: Callable[[Retiming | None], RawResult]) -> RawResult:
-    """solve_from(the DP's timing) when there is a DP start, falling back to solve_from(None)
-    (the back-end's own start, the original timing) if the DP or that solve fails; the message
-    and extras["start"] say where the result started."""
+    """solve_from(the DP's timing) when there is a DP start and, sampled on the back-end's grid
+    (nlp), that timing's objective is better than the original timing's; else, and if the DP or
+    the solve from its timing fails, solve_from(None) (the original timing). The message and
+    extras["start"] say where the result started."""
     if dp is None:
         why = "the s grid cannot impose jerk limits; " if start == "dp" else ""
         return _started(solve_from(None), "original", f"started from the original timing ({why}start={start!r})")
-    first = dp.solve()
-    if first.status.success:
-        raw = solve_from(first.retiming)
-        if raw.status.success:
-            return _started(raw, "dp", f"started from the DP's timing ({DP_START_NODES} nodes, "
-                                       f"{DP_START_LEVELS} levels)")
-        failure, nit = f"the solve from the DP's timing ended {raw.status.value}", raw.nit
+    first, nit = dp.solve(), 0
+    if not first.status.success:
+        failure = f"the DP start ended {first.status.value}"
     else:
-        failure, nit = f"the DP start ended {first.status.value}", 0
+        on_grid, original = nlp.goal(nlp.start(nlp.grid.states_of(first.retiming))), nlp.goal(nlp.start())
+        if on_grid >= original:
+            failure = (f"on this grid the DP's timing is worse than the original: objective {on_grid:.4g} "
+                       f"against {original:.4g}")
+        else:
+            raw = solve_from(first.retiming)
+            if raw.status.success:
+                return _started(raw, "dp", f"started from the DP's timing ({DP_START_NODES} nodes, "
+                                           f"{DP_START_LEVELS} levels)")
+            failure, nit = f"the solve from the DP's timing ended {raw.status.value}", raw.nit
     raw = solve_from(None)
-    return _started(replace(raw, nit=raw.nit + nit), "original",
-                    f"started from the original timing ({failure})")
+    return _started(replace(raw, nit=raw.nit + nit), "original", f"started from the original timing ({failure})")
 
 
 def _started(raw: RawResult, where: str, note: str) -> RawResult:

@@ -71,7 +71,7 @@ class ScipySLSQP(Backend):
 
     def solve(self, x0: Retiming | None = None) -> RawResult:
         if x0 is None:
-            return solved_from_start(self.problem, self.dp, self.options["start"], self._solve_from)
+            return solved_from_start(self.nlp, self.dp, self.options["start"], self._solve_from)
         return self._solve_from(x0)
 
     def _solve_from(self, x0: Retiming | None) -> RawResult:

@@ -16,10 +16,10 @@ SETTINGS = {
     ("dp", "planar2-swing"): (60, 0.01, {"levels": 60}),
     ("dp", "m16ib-xz"): (60, 0.01, {"levels": 60}),
     # time-grid back-ends: measured 0.07 % (sqp-sparse, K = 40) and 0.2 % (slsqp, K = 20); on
-    # m16ib-xz sqp-sparse 0.77 % at K = 50 (41.02 kh, after leaving its rests by stretching)
+    # m16ib-xz sqp-sparse 0.34 % at K = 50 (41.20 kh from the DP's timing; 0.77 % from the original)
     ("sqp-sparse", "planar2-swing"): (40, 0.005, {}),
     ("slsqp", "planar2-swing"): (20, 0.005, {}),
-    ("sqp-sparse", "m16ib-xz"): (50, 0.01, {}),
+    ("sqp-sparse", "m16ib-xz"): (50, 0.005, {}),
     ("slsqp", "m16ib-xz"): (20, 0.01, {}),
     # the dense-BFGS SQP: measured 0.2 % (planar2, K = 20)
     ("sqp-dense", "planar2-swing"): (20, 0.005, {}),

@@ -48,9 +48,9 @@ def test_the_dp_start_reaches_a_longer_life_than_the_papers_start():
 
 
 def test_a_failed_solve_from_the_dp_start_falls_back_to_the_original_timing(planar):
-    """Whatever goes wrong from the DP's timing, the back-end's own start is tried, and the
-    message says why; the iterations of both count."""
-    dp = dp_start(planar, "dp")
+    """Whatever goes wrong from the DP's timing, the original timing is tried, and the message
+    says why; the iterations of both count."""
+    nlp = TimeGridNLP(planar, 20, 3, "paper")
     starts = []
 
     def solve_from(x0):
@@ -59,10 +59,18 @@ def test_a_failed_solve_from_the_dp_start_falls_back_to_the_original_timing(plan
             return RawResult(Status.MAX_ITER, None, nit=7, message="stopped")
         return RawResult(Status.OPTIMAL, planar.original_retiming(), nit=3, message="converged")
 
-    raw = solved_from_start(planar, dp, "dp", solve_from)
+    raw = solved_from_start(nlp, dp_start(planar, "dp"), "dp", solve_from)
     assert starts[0] is not None and starts[1] is None
     assert raw.status is Status.OPTIMAL and raw.nit == 10 and raw.extras["start"] == "original"
     assert "the solve from the DP's timing ended max_iter" in raw.message
+
+
+def test_a_grid_too_coarse_for_the_dp_timing_starts_from_the_original():
+    """m16ib-xz at K = 10: sampled on the time grid the DP's timing has 12 times the original's
+    worst damage (measured), so it is no start."""
+    solution = solve(load_problem("m16ib-xz"), "sqp-sparse", K=10)
+    assert solution.success and solution.extras["start"] == "original"
+    assert "the DP's timing is worse than the original" in solution.message
 
 
 def test_an_unknown_start_is_refused(planar):
