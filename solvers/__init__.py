@@ -28,8 +28,9 @@ from .time_optimal import TimeOptimal, minimum_cycle_time
 SOLVERS: dict[str, type[Backend]] = {cls.name: cls for cls in (GriddedDP, SparseSQP, DenseSQP, ScipySLSQP,
                                                                 IpoptCasadi, ConvexClarabel)}
 
-#: DESIGN.md names sqp-sparse as the default; until it converges on the M-16iB case (issue 3)
-#: the default is the convex reference, the global optimum of the s-grid problem.
+#: DESIGN.md names sqp-sparse as the default. The convex reference stays the default: it is the
+#: global optimum of the s-grid problem, about as fast on m16ib-xz (1.8 s at K = 100 against the
+#: sparse SQP's 2.3), while the point the sparse SQP reaches depends on its start and on K.
 DEFAULT_SOLVER = "convex"
 
 
