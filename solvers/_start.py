@@ -8,7 +8,8 @@ iterations at K = 100, 41.25 kh in 882 at K = 200, and at K = 1000 no convergenc
 DP_START_LEVELS speed levels (0.12 s on m16ib-xz, 0.09 s on planar2-swing), and starts from its
 timing: 41.30 kh in 113 iterations at K = 100, 41.35 kh in 57 at K = 200, 41.36 kh in 241 at
 K = 1000 (full bench, medians of 3). The DP's tables are built in the back-end's setup; its
-solve is part of the back-end's solve time.
+solve is part of the back-end's solve time. The DP maximises the worst life; for the sum of
+lives its timing is a start all the same.
 
 The original timing is the start instead when the DP's timing, sampled on the back-end's time
 grid (TimeGridNLP.start), has the worse objective: a coarse time grid cannot follow it

@@ -37,7 +37,7 @@ def test_sqp_is_never_worse_than_its_start(planar):
 
 def test_the_dp_start_reaches_a_longer_life_than_the_papers_start():
     """m16ib-xz at K = 50: from the coarse DP's timing the sparse SQP ends at 41.20 kh, from the
-    original timing (the paper's start) at 41.02 kh, a local optimum past two rests (measured)."""
+    original timing (the paper's start) at 41.02 kh, another local optimum (measured)."""
     problem = load_problem("m16ib-xz")
     from_dp = solve(problem, "sqp-sparse", K=50)
     from_original = solve(problem, "sqp-sparse", K=50, start="original")
