@@ -21,13 +21,14 @@ The message and extras["start"] say which start the result came from.
 
 from __future__ import annotations
 
+from abc import abstractmethod
 from collections.abc import Callable
 from dataclasses import replace
 
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ._sqp import TimeGridNLP
-from .base import RawResult, SolverOptionError
+from .base import Backend, RawResult, SolverOptionError
 from .dp_numba import GriddedDP
 
 STARTS = ("original", "dp")
@@ -74,3 +75,21 @@ def solved_from_start(nlp: TimeGridNLP, dp: GriddedDP | None, start: str,
 
 def _started(raw: RawResult, where: str, note: str) -> RawResult:
     return replace(raw, message=f"{note}; {raw.message}", extras={**raw.extras, "start": where})
+
+
+class StartedBackend(Backend):
+    """A time-grid back-end with the option `start`: its DP start is set up with it, and a solve
+    without x0 goes through solved_from_start. Subclasses set self.nlp and define _solve_from."""
+
+    def __init__(self, problem: Problem, K: int, **options):
+        super().__init__(problem, K, **options)
+        self.dp = dp_start(problem, self.options["start"])
+
+    def solve(self, x0: Retiming | None = None) -> RawResult:
+        if x0 is not None:
+            return self._solve_from(x0)
+        return solved_from_start(self.nlp, self.dp, self.options["start"], self._solve_from)
+
+    @abstractmethod
+    def _solve_from(self, x0: Retiming | None) -> RawResult:
+        """The back-end's solve from x0 (None: the original timing)."""

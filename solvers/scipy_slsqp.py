@@ -15,11 +15,11 @@ from scipy.optimize import minimize
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ._sqp import TimeGridNLP, restarted_without_rests, worse
-from ._start import dp_start, solved_from_start
-from .base import Backend, IterationRecord, RawResult, Status
+from ._start import StartedBackend
+from .base import IterationRecord, RawResult, Status
 
 
-class ScipySLSQP(Backend):
+class ScipySLSQP(StartedBackend):
     name = "slsqp"
     description = "scipy SLSQP on the time-grid NLP (epigraph of the worst joint, analytic Jacobians)"
     transcription = "time grid"
@@ -32,7 +32,6 @@ class ScipySLSQP(Backend):
         self.nlp = TimeGridNLP(problem, K, self.options["interior"], "paper" if problem.objective == "sum" else "epigraph")
         self._unit_t = np.zeros(self.nlp.n)
         self._unit_t[-1] = 1.0
-        self.dp = dp_start(problem, self.options["start"])
 
     def _objective(self, y: np.ndarray) -> tuple[float, np.ndarray]:
         """(f, gradient) for SLSQP: in the epigraph form f = t, read off y (nlp.objective would
@@ -68,11 +67,6 @@ class ScipySLSQP(Backend):
         retiming = nlp.grid.retiming(y[:nlp.n_x]) if status.success else None
         return RawResult(status, retiming, objective=nlp.reported(goal), nit=result.nit, message=message,
                          history=tuple(history), extras=extras)
-
-    def solve(self, x0: Retiming | None = None) -> RawResult:
-        if x0 is None:
-            return solved_from_start(self.nlp, self.dp, self.options["start"], self._solve_from)
-        return self._solve_from(x0)
 
     def _solve_from(self, x0: Retiming | None) -> RawResult:
         start = None if x0 is None else self.nlp.grid.states_of(x0)

@@ -24,8 +24,8 @@ import numpy as np
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ._sqp import LoopOptions, TimeGridNLP, block_diagonal, positive_definite, restarted_without_rests, sqp_loop
-from ._start import dp_start, solved_from_start
-from .base import Backend, RawResult
+from ._start import StartedBackend
+from .base import RawResult
 
 
 #: Eigenvalue floor of the start Hessian's blocks (as sqp_sparse's default).
@@ -85,7 +85,7 @@ class DampedBFGS:
         self.updates += 1
 
 
-class DenseSQP(Backend):
+class DenseSQP(StartedBackend):
     name = "sqp-dense"
     description = "standard SQP: one dense damped-BFGS Hessian (4K x 4K), dense QP by Clarabel"
     transcription = "time grid"
@@ -100,12 +100,6 @@ class DenseSQP(Backend):
         self.loop = LoopOptions(self.options["maxiter"], self.options["tol_step"], self.options["tol_violation"],
                                 self.options["tol_objective"], stop_on_step_alone=False,
                                 rest_escapes=self.options["rest_restarts"])
-        self.dp = dp_start(problem, self.options["start"])
-
-    def solve(self, x0: Retiming | None = None) -> RawResult:
-        if x0 is None:
-            return solved_from_start(self.nlp, self.dp, self.options["start"], self._solve_from)
-        return self._solve_from(x0)
 
     def _solve_from(self, x0: Retiming | None) -> RawResult:
         start = None if x0 is None else self.nlp.grid.states_of(x0)

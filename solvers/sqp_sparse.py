@@ -15,11 +15,11 @@ from __future__ import annotations
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ._sqp import LoopOptions, TimeGridNLP, block_diagonal, positive_definite, restarted_without_rests, sqp_loop
-from ._start import dp_start, solved_from_start
-from .base import Backend, RawResult
+from ._start import StartedBackend
+from .base import RawResult
 
 
-class SparseSQP(Backend):
+class SparseSQP(StartedBackend):
     name = "sqp-sparse"
     description = "the paper's SQP: K blocks of 4x4 Hessians (eq. 13), QP by Clarabel from scipy.sparse"
     transcription = "time grid"
@@ -34,16 +34,10 @@ class SparseSQP(Backend):
         self.loop = LoopOptions(self.options["maxiter"], self.options["tol_step"], self.options["tol_violation"],
                                 self.options["tol_objective"], self.options["hessian_floor"],
                                 rest_escapes=self.options["rest_restarts"])
-        self.dp = dp_start(problem, self.options["start"])
 
     def _hessian(self, y, mu, worst):
         blocks = positive_definite(self.nlp.lagrangian_blocks(y, mu, worst), self.loop.hessian_floor)
         return block_diagonal(self.nlp, blocks, self.loop.hessian_floor)
-
-    def solve(self, x0: Retiming | None = None) -> RawResult:
-        if x0 is None:
-            return solved_from_start(self.nlp, self.dp, self.options["start"], self._solve_from)
-        return self._solve_from(x0)
 
     def _solve_from(self, x0: Retiming | None) -> RawResult:
         start = None if x0 is None else self.nlp.grid.states_of(x0)
