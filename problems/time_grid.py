@@ -65,6 +65,7 @@ class TimeGrid:
         self.step = np.append(np.repeat(np.arange(self.K), frac.size), self.K - 1)
         self.tau = np.append(np.tile(frac * self.dt, self.K), self.dt)
         self.maps = self._linear_maps(self.tau)  # (n_points, 3, 4): (S, V, A) from (S_k, V_k, A_k, U_k)
+        self._base_points = (self.step, self.tau, self.maps)
         # quadrature points: m + 2 per step (start, interior, end)
         q_frac = np.arange(self.interior + 2) / (self.interior + 1)
         self.q_step = np.repeat(np.arange(self.K), q_frac.size)
@@ -156,6 +157,10 @@ class TimeGrid:
         self.step = np.concatenate([self.step, np.asarray(steps, dtype=int)])
         self.tau = np.concatenate([self.tau, np.asarray(taus, dtype=float)])
         self.maps = self._linear_maps(self.tau)
+
+    def drop_added_points(self) -> None:
+        """Back to the points of construction (every step's start and interior points)."""
+        self.step, self.tau, self.maps = self._base_points
 
     def worst_violations(self, x: np.ndarray, tolerance: float = VERIFY_TOLERANCE):
         """Dense check of the drive-torque, speed, acceleration and jerk limits inside every step, at points

@@ -89,6 +89,11 @@ class TimeGridNLP:
         G, h = self.grid.path_rows()
         self.G, self.h = G, h
 
+    def drop_added_points(self) -> None:
+        """Forget the points a refinement added (`verified`): each solve starts on the same grid."""
+        self.grid.drop_added_points()
+        self.refresh()
+
     def start(self, x: np.ndarray | None = None) -> np.ndarray:
         """The start in y: the original timing, or x projected onto the dynamics E x = e
         (least squares: a timing sampled from elsewhere, e.g. the DP's, is not an exact
@@ -639,7 +644,9 @@ def restarted_without_rests(nlp: TimeGridNLP, y0: np.ndarray, run, rounds: int, 
     leaving a rest moves every step at once, against the active bounds sd >= 0 of the resting
     steps. The loop's stretched_rest leaves a rest only when the stretched motion is no worse;
     this restart takes the worse start too and keeps what it converges to only if that is better
-    (m16ib-xz K = 200: the stretch was worse at every rest, the restart reached 41.25 kh)."""
+    (m16ib-xz K = 200: the stretch was worse at every rest, the restart reached 41.25 kh).
+    It starts on the grid's own points: those an earlier solve added are dropped."""
+    nlp.drop_added_points()
     raw = verified(nlp, y0, run, rounds)
     best, total_it, done = raw, raw.nit, 0
     cycle_time_s = nlp.problem.cycle_time_s

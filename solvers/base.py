@@ -133,4 +133,6 @@ class Backend(ABC):
 
     @abstractmethod
     def solve(self, x0: Retiming | None = None) -> RawResult:
-        """Solve from x0 (None: the back-end's default start)."""
+        """Solve from x0 (None: the back-end's default start). Each call starts from the set-up
+        state (what a solve adds for itself, e.g. refinement points, it drops again): the same
+        back-end solved twice gives the same result."""

@@ -93,7 +93,7 @@ class ConvexClarabel(Backend):
         super().__init__(problem, K, **options)
         self.grid = SGrid(problem, K, self.options["interior"])
         self.b_ref = 1.0 / problem.original_cycle_time_s ** 2
-        self.checks = self.grid.regular_points()
+        self.checks = self._setup_checks = self.grid.regular_points()
         self._b_tangent = self.grid.original_b()
         self.static_violation = self._static_violation()
         self._build()
@@ -220,9 +220,13 @@ class ConvexClarabel(Backend):
 
     def solve(self, x0: Retiming | None = None) -> RawResult:
         """SCP on the current check points, then a dense check of every interval; intervals that
-        break a limit between check points get their worst point added, and the SCP resumes."""
+        break a limit between check points get their worst point added, and the SCP resumes.
+        Each solve starts on the set-up's check points (the model is rebuilt after a refined solve)."""
         if self.static_violation:
             return RawResult(Status.INFEASIBLE, None, message=self.static_violation)
+        if self.checks is not self._setup_checks:
+            self.checks = self._setup_checks
+            self._build()
         b = self._start_b(x0)
         history: list[IterationRecord] = []
         nit, rounds = 0, 0

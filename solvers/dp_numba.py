@@ -190,7 +190,7 @@ class GriddedDP(Backend):
             np.array([robot.reducers[j].life_exponent for j in joints]))
         self.mvc = self._maximum_velocity_curve()
         self.levels = np.linspace(0.0, 1.0, M)[None, :] * self.mvc[:, None]
-        self._tables = self._tabulate(self.levels)  # the first call also compiles (or loads) the kernels
+        self._tables = self._tabulate(self.levels, self.checks)  # the first call also compiles (or loads) the kernels
 
     def _maximum_velocity_curve(self) -> np.ndarray:
         """Highest sd at every node with a = 0: speed limits, cap, and drive torque (bisection in b,
@@ -218,10 +218,10 @@ class GriddedDP(Backend):
             lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
         return np.sqrt(np.where(top_ok, b_hi, lo))
 
-    def _tabulate(self, levels: np.ndarray):
+    def _tabulate(self, levels: np.ndarray, checks: CheckPoints):
         grid = self.grid
         n_int = grid.n_nodes - 1
-        starts, f = _points_by_interval(self.checks, n_int)
+        starts, f = _points_by_interval(checks, n_int)
         args = (f["theta"], f["m"], f["c"], f["g"], f["viscous"], f["coulomb_hi"], f["coulomb_lo"],
                 f["b_max"], grid.limits)
         lo, hi = _band(levels, grid.ds, starts, *args)
@@ -285,7 +285,8 @@ class GriddedDP(Backend):
 
     def solve(self, x0: Retiming | None = None) -> RawResult:
         cycle = self.problem.cycle_time_s
-        levels, tables = self.levels, self._tables
+        # the set-up's levels, check points and tables: a solve adds points for itself only
+        levels, checks, tables = self.levels, self.checks, self._tables
         history, passes, rounds = [], 0, 0
         n_life = len(self.problem.life_joints)
         weights, mu = np.full(n_life, 1.0 / n_life), 1.0
@@ -309,8 +310,8 @@ class GriddedDP(Backend):
                     return RawResult(Status.MAX_ITER, None, nit=passes, history=tuple(history),
                                      message=f"limits still exceeded between check points after {rounds} rounds "
                                              f"(worst ratio {worst_ratio:.5f})")
-                self.checks = CheckPoints.concatenate([self.checks, self.grid.check_points(bad, theta)])
-                tables = self._tabulate(levels)
+                checks = CheckPoints.concatenate([checks, self.grid.check_points(bad, theta)])
+                tables = self._tabulate(levels, checks)
                 rounds += 1
             if stage == "coarse" and self.options["refine"]:
                 spacing = self.mvc / (levels.shape[1] - 1)
@@ -320,7 +321,7 @@ class GriddedDP(Backend):
                 high = np.clip(centre + half, 0.0, self.mvc)
                 n_fine = self.options["refine_levels"] or max(11, levels.shape[1] // 4)
                 levels = low[:, None] + np.linspace(0.0, 1.0, n_fine)[None, :] * (high - low)[:, None]
-                tables = self._tabulate(levels)
+                tables = self._tabulate(levels, checks)
                 # the refined problem is a perturbation: start from the coarse multipliers, small steps
                 iterations, first_step = max(2, iterations // 4), 0.5
         gap = (upper - lower) / upper if upper > 0 else 0.0

@@ -338,5 +338,9 @@ class IpoptCasadi(Backend):
                          message=message, extras=extras)
 
     def solve(self, x0: Retiming | None = None) -> RawResult:
+        """verified IPOPT from x0, on the grid's own points: an earlier solve's pins and time
+        points are dropped and its multipliers not reused."""
         start = None if x0 is None else self.nlp.grid.states_of(x0)
+        self.nlp.drop_added_points()
+        self._pinned_s, self._last = np.empty(0), None
         return verified(self.nlp, self.nlp.start(start), self._run, self.options["refine_rounds"], self._pin)

@@ -1,6 +1,10 @@
+import re
+
+import numpy as np
 import pytest
 
 from pathlife.models import ProblemError
+from pathlife.problems import load_problem
 from pathlife.solvers import (SOLVERS, SolverNotFound, SolverOptionError, Status, available_solvers,
                               solve)
 
@@ -43,3 +47,22 @@ def test_an_objective_a_back_end_does_not_optimise_is_refused(xz, solver):
 
 def test_the_s_grid_back_ends_are_the_ones_without_the_sum():
     assert sorted(name for name, backend in SOLVERS.items() if "sum" not in backend.objectives) == ["convex", "dp"]
+
+
+@pytest.mark.parametrize("solver, K, options", [("dp", 50, {"levels": 50}), ("convex", 10, {}), ("sqp-sparse", 10, {}),
+                                                ("sqp-dense", 10, {}), ("slsqp", 10, {}), ("ipopt", 20, {})])
+def test_a_back_end_solved_twice_gives_the_same_timing(solver, K, options):
+    """Each of these first solves adds points where a limit broke between the grid's own (the
+    message counts the rounds); a second solve of the same set-up back-end starts on the set-up's
+    points again, not on those, and so repeats the first (it once did not: DP, convex and
+    sqp-sparse kept the first solve's points)."""
+    if not SOLVERS[solver].availability()[0]:
+        pytest.skip(SOLVERS[solver].availability()[1])
+    problem = load_problem("m16ib-xz")
+    backend = SOLVERS[solver](problem, K, **{**SOLVERS[solver].default_options, **options})
+    first, second = backend.solve(), backend.solve()
+    rounds = re.findall(r"(\d+) (?:verification|refinement) round", first.message)
+    assert first.status.success and rounds and int(rounds[-1]) >= 1
+    assert (second.status, second.nit, second.message) == (first.status, first.nit, first.message)
+    t = np.linspace(0.0, problem.cycle_time_s, 200)
+    assert np.array_equal(second.retiming.sample(t)[1], first.retiming.sample(t)[1])
