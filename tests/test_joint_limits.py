@@ -157,25 +157,22 @@ def test_the_nlp_rows_and_their_lagrangian_blocks_include_the_new_limits(accel_l
 #: convex 0.15 %, ipopt 0.19 % at K = 40, sqp-sparse 0.19 % at K = 40 (after three restarts
 #: from its rests; before the merit's penalty stopped counting slack prices Clarabel ended a QP
 #: there AlmostDualInfeasible), sqp-dense 0.38 % at K = 20 (it stopped 0.78 % below before),
-#: the DP 0.99 % (its speed levels make a staircase of the constant-acceleration arcs that a
-#: binding limit asks for).
+#: slsqp 0.23 % at K = 20 (after 5 refinement rounds; with its former budget of 4 the dense
+#: check still found the limit exceeded by 0.08 %: MAX_ITER), the DP 0.99 % (its speed levels
+#: make a staircase of the constant-acceleration arcs that a binding limit asks for).
 ACCEL_SETTINGS = {
     "convex": (60, 0.005, {}),
     "dp": (60, 0.015, {"levels": 150}),
     "sqp-sparse": (40, 0.005, {}),
     "sqp-dense": (20, 0.005, {}),
+    "slsqp": (20, 0.005, {}),
     "ipopt": (40, 0.005, {}),
 }
-ACCEL_SHORTFALLS = {
-    "slsqp": (20, "the dense check keeps finding the acceleration limit exceeded between points (1.0011 after "
-                  "4 refinement rounds at K = 20, 1.0008 at K = 15): MAX_ITER"),
-}
 
 
-@pytest.mark.parametrize("solver", list(ACCEL_SETTINGS) + [
-    pytest.param(name, marks=pytest.mark.xfail(strict=True, reason=reason)) for name, (_, reason) in ACCEL_SHORTFALLS.items()])
+@pytest.mark.parametrize("solver", list(ACCEL_SETTINGS))
 def test_every_back_end_meets_acceleration_limits_at_the_convex_optimum(accel_limited, solver):
-    K, rtol, options = ACCEL_SETTINGS.get(solver, (ACCEL_SHORTFALLS.get(solver, (20,))[0], 0.005, {}))
+    K, rtol, options = ACCEL_SETTINGS[solver]
     assert_agrees_with_convex(accel_limited, solver, K=K, rtol=rtol, **options)
 
 
