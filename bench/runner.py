@@ -48,7 +48,7 @@ DEFAULT = Sweep(problems=("m16ib-xz", "planar2-swing"),
                 solvers=("convex", "dp", "sqp-sparse", "sqp-dense", "slsqp", "ipopt"),
                 sizes={"convex": (10, 20, 30, 50, 100, 200, 500, 1000), "dp": (10, 20, 30, 50, 100, 200, 500),
                        "sqp-sparse": (10, 20, 30, 50, 100, 200, 500, 1000), "sqp-dense": (10, 20, 30, 50, 100, 200),
-                       "slsqp": (10, 20, 30),
+                       "slsqp": (10, 20, 30, 50, 100),
                        "ipopt": (10, 20, 30, 50, 100, 200, 500, 1000)},
                 repeats=3, budget_s=60.0)
 
