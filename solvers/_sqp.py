@@ -623,6 +623,8 @@ def verified(nlp: TimeGridNLP, y0: np.ndarray, run, rounds: int, add_points=add_
                              message=raw.message + f"; {round_} refinement round(s), {added} points added, "
                                                    f"worst dense limit ratio {worst_ratio:.5f}",
                              extras={**raw.extras, "refine_rounds": round_, "dense_limit_ratio": worst_ratio})
+        if round_ == rounds:  # no solve follows: the grid stays as this result was solved on
+            break
         add_points(nlp, x, bad, taus)
         added += bad.size
         y = np.concatenate([x, y0[nlp.n_x:]]) if nlp.n > nlp.n_x else x
