@@ -105,11 +105,10 @@ def test_a_non_converged_sqp_says_so_and_returns_the_original(planar):
     assert solution.retiming.duration_s == pytest.approx(planar.original_cycle_time_s)
 
 
-@pytest.mark.parametrize("K", [20, pytest.param(50, marks=pytest.mark.xfail(
-    strict=True, reason="slsqp stops at its iteration limit (500) on planar2 K = 50; sqp-sparse and sqp-dense "
-                        "both reach 7.370 kh there; open in issue 3"))])
+@pytest.mark.parametrize("K", [20, 50])
 def test_the_three_time_grid_back_ends_agree(planar, K):
-    """Sparse SQP, dense-BFGS SQP and SLSQP on the same NLP: evaluated worst lives within 0.5 %."""
+    """Sparse SQP, dense-BFGS SQP and SLSQP on the same NLP: evaluated worst lives within 0.5 %
+    (K = 50, measured: 7.3701, 7.3701, 7.3696 kh; SLSQP needs 823 iterations there)."""
     lives = {}
     for solver in ("sqp-sparse", "sqp-dense", "slsqp"):
         solution = solve(planar, solver, K=K)
