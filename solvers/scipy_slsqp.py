@@ -24,8 +24,10 @@ class ScipySLSQP(StartedBackend):
     description = "scipy SLSQP on the time-grid NLP (epigraph of the worst joint, analytic Jacobians)"
     transcription = "time grid"
     objectives = ("worst", "sum")
-    #: maxiter per SLSQP run: it needs 823 on planar2-swing at K = 50 (measured; 500 stopped it there)
-    default_options = {"interior": 3, "maxiter": 2000, "ftol": 1e-10, "feasibility_tol": 1e-6, "refine_rounds": 8,
+    #: maxiter per SLSQP run: 500 (scipy's own default, 100, stops it early everywhere). It needs
+    #: 823 on planar2-swing at K = 50 (36 s); with 2000 one solve on m16ib-xz at K = 100 ran for
+    #: over 26 min before it was stopped, so larger budgets are the caller's choice.
+    default_options = {"interior": 3, "maxiter": 500, "ftol": 1e-10, "feasibility_tol": 1e-6, "refine_rounds": 8,
                        "rest_restarts": 3, "start": "original"}
 
     def __init__(self, problem: Problem, K: int, **options):

@@ -108,10 +108,11 @@ def test_a_non_converged_sqp_says_so_and_returns_the_original(planar):
 @pytest.mark.parametrize("K", [20, 50])
 def test_the_three_time_grid_back_ends_agree(planar, K):
     """Sparse SQP, dense-BFGS SQP and SLSQP on the same NLP: evaluated worst lives within 0.5 %
-    (K = 50, measured: 7.3701, 7.3701, 7.3696 kh; SLSQP needs 823 iterations there)."""
+    (K = 50, measured: 7.3701, 7.3701, 7.3696 kh; SLSQP needs 823 iterations there, more than
+    its default budget of 500, so it is given 2000)."""
     lives = {}
-    for solver in ("sqp-sparse", "sqp-dense", "slsqp"):
-        solution = solve(planar, solver, K=K)
+    for solver, options in (("sqp-sparse", {}), ("sqp-dense", {}), ("slsqp", {"maxiter": 2000})):
+        solution = solve(planar, solver, K=K, **options)
         assert solution.success, (solver, solution.message)
         lives[solver] = evaluate(planar, solution.retiming).worst_life_kh
     assert max(lives.values()) <= min(lives.values()) * 1.005, lives
