@@ -79,7 +79,6 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
     if unknown:
         raise SolverOptionError(f"solver {solver!r} has no option(s) {unknown}; "
                                 f"its options: {sorted(cls.default_options) or 'none'}")
-    merged = {**cls.default_options, **options}
     if problem.objective not in cls.objectives:
         able = [name for name, c in SOLVERS.items() if problem.objective in c.objectives]
         raise SolverOptionError(f"solver {solver!r} optimises objective {' or '.join(repr(o) for o in cls.objectives)} "
@@ -97,7 +96,7 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
                         objective=None, nit=0, setup_s=0.0, solve_s=0.0, solve_cpu_s=0.0, message=too_fast,
                         history=(), extras={}, problem=problem)
     start = time.perf_counter()
-    backend = cls(problem, K, **merged)
+    backend = cls(problem, K, **options)
     setup_s = time.perf_counter() - start
     start, start_cpu = time.perf_counter(), time.process_time()
     raw = backend.solve(x0)

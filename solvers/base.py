@@ -129,7 +129,9 @@ class Backend(ABC):
         return True, ""
 
     def __init__(self, problem: Problem, K: int, **options):
-        self.problem, self.K, self.options = problem, K, options
+        """options: any of default_options (the others take their defaults; solve() refuses
+        unknown ones before it sets a back-end up)."""
+        self.problem, self.K, self.options = problem, K, {**self.default_options, **options}
 
     @abstractmethod
     def solve(self, x0: Retiming | None = None) -> RawResult:

@@ -59,7 +59,7 @@ def test_a_back_end_solved_twice_gives_the_same_timing(solver, K, options):
     if not SOLVERS[solver].availability()[0]:
         pytest.skip(SOLVERS[solver].availability()[1])
     problem = load_problem("m16ib-xz")
-    backend = SOLVERS[solver](problem, K, **{**SOLVERS[solver].default_options, **options})
+    backend = SOLVERS[solver](problem, K, **options)
     first, second = backend.solve(), backend.solve()
     rounds = re.findall(r"(\d+) (?:verification|refinement) round", first.message)
     assert first.status.success and rounds and int(rounds[-1]) >= 1
