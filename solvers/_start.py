@@ -25,6 +25,8 @@ from abc import abstractmethod
 from collections.abc import Callable
 from dataclasses import replace
 
+import numpy as np
+
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ._sqp import TimeGridNLP
@@ -47,29 +49,31 @@ def dp_start(problem: Problem, start: str) -> GriddedDP | None:
 
 
 def solved_from_start(nlp: TimeGridNLP, dp: GriddedDP | None, start: str,
-                      solve_from: Callable[[Retiming | None], RawResult]) -> RawResult:
-    """solve_from(the DP's timing) when there is a DP start and, sampled on the back-end's grid
-    (nlp), that timing's objective is better than the original timing's; else, and if the DP or
-    the solve from its timing fails, solve_from(None) (the original timing). The message and
+                      solve_from: Callable[[np.ndarray], RawResult]) -> RawResult:
+    """solve_from(the DP's timing on the back-end's grid, nlp.start) when there is a DP start and
+    that timing's objective is better than the original timing's; else, and if the DP or the
+    solve from its timing fails, solve_from(nlp.start()) (the original timing). The message and
     extras["start"] say where the result started."""
+    original = nlp.start()
     if dp is None:
         why = "the s grid cannot impose jerk limits; " if start == "dp" else ""
-        return _started(solve_from(None), "original", f"started from the original timing ({why}start={start!r})")
+        return _started(solve_from(original), "original", f"started from the original timing ({why}start={start!r})")
     first, nit = dp.solve(), 0
     if not first.status.success:
         failure = f"the DP start ended {first.status.value}"
     else:
-        on_grid, original = nlp.goal(nlp.start(nlp.grid.states_of(first.retiming))), nlp.goal(nlp.start())
-        if on_grid >= original:
+        from_dp = nlp.start(nlp.grid.states_of(first.retiming))
+        on_grid, at_original = nlp.goal(from_dp), nlp.goal(original)
+        if on_grid >= at_original:
             failure = (f"on this grid the DP's timing is worse than the original: objective {on_grid:.4g} "
-                       f"against {original:.4g}")
+                       f"against {at_original:.4g}")
         else:
-            raw = solve_from(first.retiming)
+            raw = solve_from(from_dp)
             if raw.status.success:
                 return _started(raw, "dp", f"started from the DP's timing ({DP_START_NODES} nodes, "
                                            f"{DP_START_LEVELS} levels)")
             failure, nit = f"the solve from the DP's timing ended {raw.status.value}", raw.nit
-    raw = solve_from(None)
+    raw = solve_from(original)
     return _started(replace(raw, nit=raw.nit + nit), "original", f"started from the original timing ({failure})")
 
 
@@ -87,9 +91,9 @@ class StartedBackend(Backend):
 
     def solve(self, x0: Retiming | None = None) -> RawResult:
         if x0 is not None:
-            return self._solve_from(x0)
+            return self._solve_from(self.nlp.start(self.nlp.grid.states_of(x0)))
         return solved_from_start(self.nlp, self.dp, self.options["start"], self._solve_from)
 
     @abstractmethod
-    def _solve_from(self, x0: Retiming | None) -> RawResult:
-        """The back-end's solve from x0 (None: the original timing)."""
+    def _solve_from(self, y0: np.ndarray) -> RawResult:
+        """The back-end's solve from y0, a start on its grid (TimeGridNLP.start)."""

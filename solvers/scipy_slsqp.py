@@ -13,7 +13,6 @@ import numpy as np
 from scipy.optimize import minimize
 
 from ..problems.problem import Problem
-from ..problems.retiming import Retiming
 from ._sqp import TimeGridNLP, restarted_without_rests, worse
 from ._start import StartedBackend
 from .base import IterationRecord, RawResult, Status
@@ -71,7 +70,6 @@ class ScipySLSQP(StartedBackend):
         return RawResult(status, retiming, objective=nlp.reported(goal), nit=result.nit, message=message,
                          history=tuple(history), extras=extras)
 
-    def _solve_from(self, x0: Retiming | None) -> RawResult:
-        start = None if x0 is None else self.nlp.grid.states_of(x0)
-        return restarted_without_rests(self.nlp, self.nlp.start(start), self._run, self.options["refine_rounds"],
+    def _solve_from(self, y0: np.ndarray) -> RawResult:
+        return restarted_without_rests(self.nlp, y0, self._run, self.options["refine_rounds"],
                                        self.options["rest_restarts"])

@@ -22,7 +22,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..problems.problem import Problem
-from ..problems.retiming import Retiming
 from ._sqp import LoopOptions, TimeGridNLP, block_diagonal, positive_definite, restarted_without_rests, sqp_loop
 from ._start import StartedBackend
 from .base import RawResult
@@ -101,9 +100,7 @@ class DenseSQP(StartedBackend):
                                 self.options["tol_objective"], stop_on_step_alone=False,
                                 rest_escapes=self.options["rest_restarts"])
 
-    def _solve_from(self, x0: Retiming | None) -> RawResult:
-        start = None if x0 is None else self.nlp.grid.states_of(x0)
-        y0 = self.nlp.start(start)
+    def _solve_from(self, y0: np.ndarray) -> RawResult:
         worst = self.nlp.objective(y0)[2]
         blocks = positive_definite(self.nlp.lagrangian_blocks(y0, np.zeros(self.nlp.inequalities(y0)[0].size), worst),
                                    HESSIAN_FLOOR)

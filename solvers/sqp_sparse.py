@@ -12,8 +12,9 @@ is the paper's start.
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..problems.problem import Problem
-from ..problems.retiming import Retiming
 from ._sqp import LoopOptions, TimeGridNLP, block_diagonal, positive_definite, restarted_without_rests, sqp_loop
 from ._start import StartedBackend
 from .base import RawResult
@@ -39,8 +40,7 @@ class SparseSQP(StartedBackend):
         blocks = positive_definite(self.nlp.lagrangian_blocks(y, mu, worst), self.loop.hessian_floor)
         return block_diagonal(self.nlp, blocks, self.loop.hessian_floor)
 
-    def _solve_from(self, x0: Retiming | None) -> RawResult:
-        start = None if x0 is None else self.nlp.grid.states_of(x0)
-        return restarted_without_rests(self.nlp, self.nlp.start(start),
+    def _solve_from(self, y0: np.ndarray) -> RawResult:
+        return restarted_without_rests(self.nlp, y0,
                                        lambda y, ref: sqp_loop(self.nlp, y, self._hessian, self.loop, reference=ref),
                                        self.options["refine_rounds"], self.options["rest_restarts"])

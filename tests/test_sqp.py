@@ -51,16 +51,17 @@ def test_a_failed_solve_from_the_dp_start_falls_back_to_the_original_timing(plan
     """Whatever goes wrong from the DP's timing, the original timing is tried, and the message
     says why; the iterations of both count."""
     nlp = TimeGridNLP(planar, 20, 3, "paper")
+    original = nlp.start()
     starts = []
 
-    def solve_from(x0):
-        starts.append(x0)
-        if x0 is not None:
+    def solve_from(y0):
+        starts.append(y0)
+        if not np.array_equal(y0, original):
             return RawResult(Status.MAX_ITER, None, nit=7, message="stopped")
         return RawResult(Status.OPTIMAL, planar.original_retiming(), nit=3, message="converged")
 
     raw = solved_from_start(nlp, dp_start(planar, "dp"), "dp", solve_from)
-    assert starts[0] is not None and starts[1] is None
+    assert not np.array_equal(starts[0], original) and np.array_equal(starts[1], original)
     assert raw.status is Status.OPTIMAL and raw.nit == 10 and raw.extras["start"] == "original"
     assert "the solve from the DP's timing ended max_iter" in raw.message
 
