@@ -27,7 +27,8 @@ from ._start import StartedBackend
 from .base import RawResult
 
 
-#: Eigenvalue floor of the start Hessian's blocks (as sqp_sparse's default).
+#: Eigenvalue floor of the start Hessian's blocks; after the first step the damped BFGS update,
+#: not this floor, sets the curvature.
 HESSIAN_FLOOR = 1e-6
 
 

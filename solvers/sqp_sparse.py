@@ -20,13 +20,25 @@ from ._start import StartedBackend
 from .base import RawResult
 
 
+#: The eigenvalue floor of the blocks. The Hessian reduced to the dynamics' null space has
+#: eigenvalues from 0 to about 5e-3 (m16ib-xz, K = 100: the first and last steps' path
+#: accelerations and jerks, where f' = f'' = 0, move almost nothing), so a floor of 1e-6
+#: sets the step length there and the stationarity probe's predicted decrease with it: the
+#: loop crawled along those steps and stopped short, OPTIMAL at 41.299 kh where floors of
+#: 1e-8 to 1e-10 all reach 41.310. At 1e-10, from K = 10 to 1000: 755 iterations in all
+#: instead of 1,197 (K = 1000: 66 instead of 241), a higher life at every K >= 100, 131
+#: instead of 113 iterations at K = 100, and at K = 20 (from the original timing) another
+#: local optimum, 40.09 kh instead of 40.49 (README, the back-end table).
+HESSIAN_FLOOR = 1e-10
+
+
 class SparseSQP(StartedBackend):
     name = "sqp-sparse"
     description = "the paper's SQP: K blocks of 4x4 Hessians (eq. 13), QP by Clarabel from scipy.sparse"
     transcription = "time grid"
     objectives = ("worst", "sum")
     default_options = {"interior": 3, "form": "paper", "maxiter": 300, "tol_step": 1e-6,
-                       "tol_violation": 1e-7, "tol_objective": 1e-6, "hessian_floor": 1e-6, "refine_rounds": 8,
+                       "tol_violation": 1e-7, "tol_objective": 1e-6, "hessian_floor": HESSIAN_FLOOR, "refine_rounds": 8,
                        "rest_restarts": 3, "start": "dp"}
 
     def __init__(self, problem: Problem, K: int, **options):
