@@ -382,7 +382,6 @@ class LoopOptions:
     tol_step: float = 1e-6
     tol_violation: float = 1e-7
     tol_objective: float = 1e-9
-    hessian_floor: float = 1e-10      # sqp_sparse's eigenvalue floor of its blocks
     initial_radius: float = 1.0
     max_radius: float = 10.0
     min_stop_radius: float = 1e-3

@@ -45,12 +45,11 @@ class SparseSQP(StartedBackend):
         super().__init__(problem, K, **options)
         self.nlp = TimeGridNLP(problem, K, self.options["interior"], self.options["form"])
         self.loop = LoopOptions(self.options["maxiter"], self.options["tol_step"], self.options["tol_violation"],
-                                self.options["tol_objective"], self.options["hessian_floor"],
-                                rest_escapes=self.options["rest_restarts"])
+                                self.options["tol_objective"], rest_escapes=self.options["rest_restarts"])
 
     def _hessian(self, y, mu, worst):
-        blocks = positive_definite(self.nlp.lagrangian_blocks(y, mu, worst), self.loop.hessian_floor)
-        return block_diagonal(self.nlp, blocks, self.loop.hessian_floor)
+        floor = self.options["hessian_floor"]
+        return block_diagonal(self.nlp, positive_definite(self.nlp.lagrangian_blocks(y, mu, worst), floor), floor)
 
     def _solve_from(self, y0: np.ndarray) -> RawResult:
         return restarted_without_rests(self.nlp, y0,
