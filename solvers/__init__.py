@@ -29,8 +29,8 @@ SOLVERS: dict[str, type[Backend]] = {cls.name: cls for cls in (GriddedDP, Sparse
                                                                 IpoptCasadi, ConvexClarabel)}
 
 #: DESIGN.md names sqp-sparse as the default. The convex reference stays the default: it is the
-#: global optimum of the s-grid problem, about as fast on m16ib-xz (2.0 s at K = 100 against the
-#: sparse SQP's 2.2, full bench), while the point the sparse SQP reaches depends on its start and on K.
+#: global optimum of the s-grid problem, faster on m16ib-xz (1.7 s at K = 100 against the sparse
+#: SQP's 3.1, full bench), while the point the sparse SQP reaches depends on its start and on K.
 DEFAULT_SOLVER = "convex"
 
 

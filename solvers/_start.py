@@ -2,11 +2,11 @@
 
 "original" is the paper's start (its section V: the constant-speed s(t) = t / T). From there
 the sparse SQP on m16ib-xz runs into rests and out of them again (stretched_rest,
-restarted_without_rests) and ends at a local optimum that depends on K: 41.18 kh in 218
-iterations at K = 100, 41.25 kh in 882 at K = 200, and at K = 1000 no convergence in 300.
+restarted_without_rests) and ends at a local optimum that depends on K: 41.08 kh in 86
+iterations at K = 50, 41.24 kh in 327 at K = 100, 40.18 kh in 210 at K = 200 (one run each).
 "dp" first solves the phase-plane DP (dp_numba) on a coarse s grid, DP_START_NODES nodes and
 DP_START_LEVELS speed levels (0.12 s on m16ib-xz, 0.09 s on planar2-swing), and starts from its
-timing: 41.30 kh in 113 iterations at K = 100, 41.35 kh in 57 at K = 200, 41.36 kh in 241 at
+timing: 41.31 kh in 131 iterations at K = 100, 41.36 kh in 113 at K = 200, 41.37 kh in 66 at
 K = 1000 (full bench, medians of 3). The DP's tables are built in the back-end's setup; its
 solve is part of the back-end's solve time. The DP maximises the worst life; for the sum of
 lives its timing is a start all the same.
