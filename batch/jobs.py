@@ -15,7 +15,7 @@ job, the same field names as columns, `options` as JSON text):
     cycle_time_s = 2.1            # default: the motion's own duration
     objective = "worst"
     options = { interior = 3 }    # back-end options
-    figures = false               # also write the three PNG figures (slow: about 1 s a job)
+    figures = false               # also write the three PNG figures (slower: matplotlib per job)
 
 Relative paths are relative to the jobs file. The key is a SHA-256 over the job's settings, the
 contents of every file it reads (robot TOML, its URDF, the motion) and pathlife's version: a

@@ -1,6 +1,6 @@
 """RobotModel: a URDF (kinematics, inertials) plus a TOML (drives, reducers, limits), via pinocchio.
 
-Two torques per joint, kept apart on purpose (DESIGN.md section 1):
+Two torques per joint, kept apart on purpose (docs/design.md, notation):
     tau_out = rnea(q, qd, qdd)                 reducer output torque, links + payload [N m]
     tau_drv = tau_out + N^2 J_rotor qdd + fc sign(qd) + fv qd      drive torque [N m]
 Reducer life uses tau_out; the torque limit |tau_drv| <= torque_max_nm applies to tau_drv.

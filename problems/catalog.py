@@ -7,14 +7,12 @@ m16ib-xz, the paper's case study (section V, Fig. 1) rebuilt on our M-16iB model
     blended over 0.35 m on each side by a curvature-continuous quintic Bezier;
   - original timing: a controller-style linear move (problems/cartesian.py), constant TCP
     speed 0.75 m/s, S-curve ramps with 2.5 m/s^2 and 25 m/s^3, sampled at 1 kHz.
-  Why these numbers: the issue asks for a peak drive-torque ratio over J1-J3 of 0.85 +- 0.05
-  with no joint above 0.95. Gravity alone already takes J2 and J3 to 0.67 of their limits
-  here (the arm reaches forward with an 18.37 kg payload). With the ramps fixed, J2's peak
-  (0.83, set by the start ramp) does not depend on the speed; J3's peak is set by the
-  corner's centripetal acceleration and rises steeply with speed (0.77 at 0.7 m/s, 0.85 at
-  0.75 m/s, 1.07 at 0.8 m/s, where the corner swings J3's torque negative). 0.75 m/s gives
-  0.850 (J3), J5 0.54, cycle time 2.404 s (measured; tests/test_catalog.py checks the window).
-  J3 has the shortest life, as in the paper's Table II.
+  Why these numbers: the case should load J1-J3 to a peak drive-torque ratio of 0.85 +- 0.05
+  with no joint above 0.95, as a realistic, not saturated, original. With the ramps fixed,
+  J2's peak is set by the start ramp and does not depend on the speed; J3's is set by the
+  corner's centripetal acceleration and rises steeply with the cruise speed, which is
+  therefore the one knob; tests/test_catalog.py checks the window. J3 has the shortest life,
+  as in the paper's Table II.
 """
 
 from __future__ import annotations
@@ -67,7 +65,7 @@ def _m16ib_pick_place() -> Problem:
 
 def _planar2_swing() -> Problem:
     """A quintic rest-to-rest joint move of the 2-link test arm, (-1.2, 1.6) -> (0.5, -0.3) rad
-    in 1.4 s, sampled at 1 kHz: peak torque ratio 0.76 (J1), peak speed ratio 0.81 (J2)."""
+    in 1.4 s, sampled at 1 kHz; it loads both joints below their torque and speed limits."""
     duration_s = 1.4
     t = np.linspace(0.0, duration_s, 1401)
     x = t / duration_s

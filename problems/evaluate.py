@@ -1,4 +1,4 @@
-"""The common evaluator: the only judge of a trajectory (DESIGN.md section 4).
+"""The common evaluator: the only judge of a trajectory (docs/design.md, the evaluator).
 
 It samples s(t) at the controller rate over the whole cycle [0, T] (a motion that ends early
 rests at s = 1 until T), maps it through the path f, and runs pinocchio RNEA directly (not

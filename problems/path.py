@@ -1,7 +1,7 @@
 """JointPath: the fixed joint-space path q = f(s), s in [0, 1] (rad).
 
 Built from an original trajectory q_o(t), t in [0, T], as f(s) = q_o(s T) (the paper's choice,
-DESIGN.md section 1): the timing s(t) = t / T reproduces the original motion exactly.
+docs/design.md, notation): the timing s(t) = t / T reproduces the original motion exactly.
 f is a quintic interpolating B-spline through the samples (C4, so f', f'', f''' are
 continuous). An end that is at rest gets f' = f'' = 0 there exactly.
 Chain rule: qd = f'(s) sd,  qdd = f''(s) sd^2 + f'(s) sdd.

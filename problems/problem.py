@@ -1,7 +1,7 @@
 """Problem: one robot, one fixed path, one cycle time, one objective; and the path-projected
 dynamics that every back-end uses (the evaluator does not: it runs RNEA itself).
 
-Projected dynamics (DESIGN.md section 1), for s in [0, 1], sd = ds/dt >= 0, sdd = d2s/dt2:
+Projected dynamics (docs/design.md, notation), for s in [0, 1], sd = ds/dt >= 0, sdd = d2s/dt2:
     tau_out(s, sd, sdd) = m(s) sdd + c(s) sd^2 + g(s)
     tau_drv(s, sd, sdd) = m_drv(s) sdd + c_drv(s) sd^2 + g(s) + fc sign(f'(s)) + fv f'(s) sd
 with m = M f', c = M f'' + C(q, f') f', g = gravity, from pinocchio RNEA

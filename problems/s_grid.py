@@ -1,4 +1,4 @@
-"""The s-grid transcription (DESIGN.md section 3), shared by the DP and the convex reference.
+"""The s-grid transcription (docs/design.md, transcriptions), shared by the DP and the convex reference.
 
 Nodes s_0 .. s_{N-1} (uniform, ds = 1 / (N - 1)); state b_j = sd^2 at the nodes; on interval
 i the path acceleration sdd = a_i = (b_{i+1} - b_i) / (2 ds) is constant, which makes b

@@ -1,4 +1,4 @@
-"""The time-grid transcription (the paper's sections III-IV, DESIGN.md section 3).
+"""The time-grid transcription (the paper's sections III-IV; docs/design.md, transcriptions).
 
 K equal steps of dt = T / K. Knot states z_k = (s_k, sd_k, sdd_k), k = 0..K, and jerk inputs
 v_k, k = 0..K-1, with the exact third-order discretisation of eq. (8):

@@ -1,4 +1,4 @@
-"""Interchangeable back-ends behind one signature (DESIGN.md section 6).
+"""Interchangeable back-ends behind one signature (docs/design.md, the solver interface).
 
     solve(problem, solver="convex", K=100, x0=None, **options) -> Solution
 
@@ -28,9 +28,9 @@ from .time_optimal import TimeOptimal, minimum_cycle_time
 SOLVERS: dict[str, type[Backend]] = {cls.name: cls for cls in (GriddedDP, SparseSQP, DenseSQP, ScipySLSQP,
                                                                 IpoptCasadi, ConvexClarabel)}
 
-#: DESIGN.md names sqp-sparse as the default. The convex reference stays the default: it is the
-#: global optimum of the s-grid problem, faster on m16ib-xz (1.7 s at K = 100 against the sparse
-#: SQP's 3.1, full bench), while the point the sparse SQP reaches depends on its start and on K.
+#: The convex reference is the default: it is the global optimum of the s-grid problem and
+#: needs no start, while the point the sparse SQP reaches depends on its start and on K
+#: (reports/table3.md compares their times).
 DEFAULT_SOLVER = "convex"
 
 

@@ -279,9 +279,8 @@ def solve_qp(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: float) -> 
     the others, only those within SCREEN_MARGIN of their limit are passed to Clarabel at first;
     a step that meets every left-out row's linearisation as well solves the whole QP (its
     feasible set lies inside the relaxed one), and one that does not is solved again with the
-    rows it breaks or nears added. m16ib-xz K = 100: 182 of the 8,418 rows are within the margin
-    at the start and about 95 active at the optimum; Clarabel's cost follows the rows it is
-    given (8 ms a QP instead of 35)."""
+    rows it breaks or nears added. Only a small share of the rows is ever near its limit, and
+    Clarabel's cost follows the rows it is given."""
     reachable = c + np.asarray(abs(J).sum(axis=1)).ravel() * radius > 0.0
     working = reachable & (c > -SCREEN_MARGIN)
     for _ in range(MAX_SCREEN_ROUNDS):
@@ -396,8 +395,7 @@ def breach(nlp: TimeGridNLP, y: np.ndarray, c: np.ndarray, dead_zone: float) -> 
     exceeds dead_zone per row: the limit rows are ratios minus one and the dynamics rows O(1),
     so their rounding is ~1e-15 a row; with thousands of rows times a penalty of 1e8 (which the
     penalty reached when a path row repeated a knot's equality, see TimeGrid.path_rows) the merit
-    followed the rounding noise instead of the objective (m16ib-xz K = 100: 61 line-search
-    stalls in 190 iterations)."""
+    followed the rounding noise instead of the objective, and the line search stalled."""
     return float(np.maximum(np.abs(nlp.E @ y - nlp.e) - dead_zone, 0.0).sum()
                  + np.maximum(c - dead_zone, 0.0).sum())
 
@@ -407,8 +405,8 @@ def stretched_rest(nlp: TimeGridNLP, y: np.ndarray, damages, tol_violation: floa
     stretched over the whole cycle), if the iterate rests at the start or the end of the cycle and
     the stretched motion is feasible and no worse; else None. A rest costs time and saves no
     damage, yet the SQP cannot leave one: leaving moves every step at once, against the active
-    bounds sd >= 0 of the resting steps, and it crawls instead (m16ib-xz K = 100: the objective
-    fell 3e-7 an iteration for 250 iterations with s = 0 over the first 12 steps)."""
+    bounds sd >= 0 of the resting steps, and it crawls instead, by a tiny decrease an
+    iteration, for hundreds of iterations."""
     x = y[:nlp.n_x]
     if REST_TOLERANCE < x[4] < 1.0 - REST_TOLERANCE and REST_TOLERANCE < x[-7] < 1.0 - REST_TOLERANCE:
         return None   # s has left 0 by the end of the first step and not reached 1 by the last's start
@@ -645,7 +643,7 @@ def restarted_without_rests(nlp: TimeGridNLP, y0: np.ndarray, run, rounds: int, 
     leaving a rest moves every step at once, against the active bounds sd >= 0 of the resting
     steps. The loop's stretched_rest leaves a rest only when the stretched motion is no worse;
     this restart takes the worse start too and keeps what it converges to only if that is better
-    (m16ib-xz K = 200: the stretch was worse at every rest, the restart reached 41.25 kh).
+    (a stretch can be worse at every rest while the restart from it still ends higher).
     It starts on the grid's own points: those an earlier solve added are dropped."""
     nlp.drop_added_points()
     raw = verified(nlp, y0, run, rounds)

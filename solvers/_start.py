@@ -2,19 +2,17 @@
 
 "original" is the paper's start (its section V: the constant-speed s(t) = t / T). From there
 the sparse SQP on m16ib-xz runs into rests and out of them again (stretched_rest,
-restarted_without_rests) and ends at a local optimum that depends on K: 41.08 kh in 86
-iterations at K = 50, 41.24 kh in 327 at K = 100, 40.18 kh in 210 at K = 200 (one run each).
+restarted_without_rests) and ends at a local optimum that depends on K.
 "dp" first solves the phase-plane DP (dp_numba) on a coarse s grid, DP_START_NODES nodes and
-DP_START_LEVELS speed levels (0.12 s on m16ib-xz, 0.09 s on planar2-swing), and starts from its
-timing: 41.31 kh in 131 iterations at K = 100, 41.36 kh in 113 at K = 200, 41.37 kh in 66 at
-K = 1000 (full bench, medians of 3). The DP's tables are built in the back-end's setup; its
-solve is part of the back-end's solve time. The DP maximises the worst life; for the sum of
-lives its timing is a start all the same.
+DP_START_LEVELS speed levels, and starts from its timing, which is already near the global
+optimum of the s grid, so the SQP has only the last percent to go (docs/sqp.md has the
+measurements). The DP's tables are built in the back-end's setup; its solve is part of the
+back-end's solve time. The DP maximises the worst life; for the sum of lives its timing is a
+start all the same.
 
 The original timing is the start instead when the DP's timing, sampled on the back-end's time
-grid (TimeGridNLP.start), has the worse objective: a coarse time grid cannot follow it
-(m16ib-xz: 12 times the original's worst damage at K = 10, 21 times at K = 20, 2.2 times at
-K = 30, and the solves from there ran out of iterations or of refinement rounds); when the
+grid (TimeGridNLP.start), has the worse objective: a coarse time grid cannot follow it,
+and a solve from such a start runs out of iterations or of refinement rounds; when the
 DP or the solve from its timing fails; and for jerk limits, which the s grid cannot impose.
 The message and extras["start"] say which start the result came from.
 """

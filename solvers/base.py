@@ -1,4 +1,4 @@
-"""The solver interface shared by every back-end (DESIGN.md section 6).
+"""The solver interface shared by every back-end (docs/design.md, the solver interface).
 
 A back-end is a class with a registry name, its default options, a constructor that does
 the setup (timed apart: transcription, JIT warm-up, canonicalisation) and a `solve` that

@@ -1,6 +1,6 @@
 """The convex global reference: the life-optimal problem on the s grid, solved by Clarabel.
 
-With b = sd^2 and a = sdd (DESIGN.md section 2) every torque on the s grid is affine in
+With b = sd^2 and a = sdd (docs/design.md, the life) every torque on the s grid is affine in
 (a, b) (problems/s_grid.py), |tau|^c is convex, and the cycle time
 sum 2 ds / (sqrt b_i + sqrt b_{i+1}) is convex: for the `worst` objective the problem is
 convex and its optimum is global.
@@ -17,17 +17,17 @@ avoids 1/ds coefficients that made Clarabel stall from K = 500. Rows that no tim
 the path-speed cap can push to a limit are left out, and a damage term whose torque cannot
 change is a constant: a near-empty (1e-12) row made Clarabel fail at K = 200.
 |tau|^c: cone="soc" (default) uses cvxpy's exact SOC tower for the rational c = 10/3 (five
-cones a point); cone="power" uses 3-D power cones, |tau| <= u^(1/c) 1^(1-1/c). Measured on
-the embedded cases, Clarabel failed with power cones at K >= 100 (planar2) and K >= 300
-(m16ib), with or without its equilibration; with SOCs every K from 10 to 1000 solved.
+cones a point); cone="power" uses 3-D power cones, |tau| <= u^(1/c) 1^(1-1/c). Through cvxpy,
+Clarabel fails with power cones on the larger grids of the embedded cases, with or without
+its equilibration, where the SOC form solves (docs/solvers.md).
 Viscous friction adds fv f' sqrt(b) to tau_drv: on the side of a limit where that term is
 concave it is replaced by its tangent at the last iterate (an upper bound of sqrt), on the
 other side by r (a lower bound): a conservative restriction, re-solved until the objective
 stops falling (sequential convex programming; the iterations are reported as nit).
 The cycle time is a cvxpy Parameter (DPP): a new cycle time re-solves without
 re-canonicalisation. The tangent points are constants and the model is rebuilt at each SCP
-step: as Parameters they made cvxpy's compile take 53 s at K = 1000 (0.2 s as constants),
-because re-ordering the parameter tensor for the cones grows with rows x parameters.
+step: as Parameters they make cvxpy's compile far slower than a rebuild, because
+re-ordering the parameter tensor for the cones grows with rows x parameters.
 After the SCP settles, every interval is checked densely (SGrid.worst_violations); an
 interval that breaks a limit between its check points gets its worst point added as a new
 check point and the SCP resumes (at most refine_rounds times).

@@ -25,14 +25,11 @@ worst ratio 1.027, 1.022, 1.025, 1.051, 1.018, ... over 8 rounds). A pinned poin
 own variable theta_j in [0, dt] inside its step k_j with S_k(theta_j) = s_j, and the limits
 at (s_j, V_k(theta_j), A_k(theta_j)); k_j follows the solution (re-solved when it moves).
 
-Settings, chosen by measurement (m16ib-xz and planar2, K = 20 ... 200, one solve each):
-MUMPS (the linear solver that ships with CasADi's IPOPT), exact Hessian, tol 1e-8 with
-acceptable_tol 1e-6, IPOPT's default mu_strategy "monotone" ("adaptive" was faster on planar2
-but 1.5x slower on m16ib at K = 100), the MX graph not expanded to SX (expand = True took 3-4x
-longer to build, which every refinement round pays, for a similar solve). A re-solve after a
-refinement round or a Coulomb update is warm: the last primal and dual values, mu_init =
-WARM_MU_INIT and small bound pushes (at K = 100 on m16ib: 8.7-16 s in total instead of 34 s
-cold; with mu_init 1e-6 it was fastest but ended 0.5-1 % lower). The start is the original
+Settings (why each, and what was tried instead: docs/solvers.md): MUMPS (the linear solver
+that ships with CasADi's IPOPT), exact Hessian, tol 1e-8 with acceptable_tol 1e-6, IPOPT's
+default mu_strategy "monotone", the MX graph not expanded to SX (every refinement round pays
+the build). A re-solve after a refinement round or a Coulomb update is warm: the last primal
+and dual values, mu_init = WARM_MU_INIT and small bound pushes. The start is the original
 timing.
 """
 
@@ -154,8 +151,7 @@ class IpoptCasadi(Backend):
         z = (x, t, C, theta) (no t for the sum of lives): C (L x (K + 1)) is the damage accumulated up to each knot, scaled
         by d_ref, the standard quadrature-state lifting (C_0 = 0, C_{k+1} = C_k + the step's
         quadrature, C_K <= t). Without it every D_i is a dense Jacobian row, and CasADi's
-        colouring needed n_x directional derivatives per Jacobian (measured: 95 ms a call, 9 s
-        to build, at K = 100 on m16ib-xz). theta: the pinned points' offsets in their steps
+        colouring needs n_x directional derivatives per Jacobian. theta: the pinned points' offsets in their steps
         pin_step (constants: as a parameter, the step selection made every pinned row dense).
         The x and t parts are the shared NLP's. Parameters: the Coulomb terms."""
         nlp, grid = self.nlp, self.nlp.grid
@@ -215,7 +211,7 @@ class IpoptCasadi(Backend):
 
     def _solver(self, warm: bool) -> ca.Function:
         """IPOPT on the current model, cold (the first solve) or warm (a re-solve from the last
-        solution's primal and dual values, which took 0 iterations where nothing changed)."""
+        solution's primal and dual values, which needs no iteration where nothing changed)."""
         if warm not in self._solvers:
             ipopt = {"print_level": 0, "sb": "yes", "max_iter": self.options["maxiter"], "tol": self.options["tol"],
                      "acceptable_tol": self.options["acceptable_tol"], "mu_strategy": self.options["mu_strategy"],

@@ -23,9 +23,9 @@ class ScipySLSQP(StartedBackend):
     description = "scipy SLSQP on the time-grid NLP (epigraph of the worst joint, analytic Jacobians)"
     transcription = "time grid"
     objectives = ("worst", "sum")
-    #: maxiter per SLSQP run: 500 (scipy's own default, 100, stops it early everywhere). It needs
-    #: 823 on planar2-swing at K = 50 (36 s); with 2000 one solve on m16ib-xz at K = 100 ran for
-    #: over 26 min before it was stopped, so larger budgets are the caller's choice.
+    #: maxiter per SLSQP run: scipy's own default (100) stops it early on every embedded case;
+    #: 500 bounds a dense solve's time at the larger grids, so larger budgets are the caller's
+    #: choice (the agreement tests give it more).
     default_options = {"interior": 3, "maxiter": 500, "ftol": 1e-10, "feasibility_tol": 1e-6, "refine_rounds": 8,
                        "rest_restarts": 3, "start": "original"}
 

@@ -8,8 +8,8 @@ The Hessian of the Lagrangian is one dense n x n matrix (n = 4K + 3) kept by dam
     B <- B - (B s)(B s)^T / s.B s + r r^T / s.r
 starting from the exact Hessian at the start (the paper's blocks, made positive definite, as
 one dense matrix), and reset to r.r / s.r times I if rounding ever costs it definiteness.
-Started from B = I instead (fmincon's choice) it stopped at another KKT point of the
-non-convex NLP, 6.92 kh on planar2 K = 10 against 7.32 kh for the sparse SQP and IPOPT.
+Started from B = I instead (fmincon's choice) it stops at a worse KKT point of the
+non-convex NLP than the sparse SQP and IPOPT reach on the same grid.
 A quasi-Newton B can be large in directions it has not explored, so a small QP step does not
 mean stationarity here: the loop stops only on the settled objective and the probe QP
 (LoopOptions.stop_on_step_alone = False). The QP is the shared elastic QP with this dense matrix, solved by

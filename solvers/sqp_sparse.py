@@ -20,15 +20,11 @@ from ._start import StartedBackend
 from .base import RawResult
 
 
-#: The eigenvalue floor of the blocks. The Hessian reduced to the dynamics' null space has
-#: eigenvalues from 0 to about 5e-3 (m16ib-xz, K = 100: the first and last steps' path
-#: accelerations and jerks, where f' = f'' = 0, move almost nothing), so a floor of 1e-6
-#: sets the step length there and the stationarity probe's predicted decrease with it: the
-#: loop crawled along those steps and stopped short, OPTIMAL at 41.299 kh where floors of
-#: 1e-8 to 1e-10 all reach 41.310. At 1e-10, from K = 10 to 1000: 755 iterations in all
-#: instead of 1,197 (K = 1000: 66 instead of 241), a higher life at every K >= 100, 131
-#: instead of 113 iterations at K = 100, and at K = 20 (from the original timing) another
-#: local optimum, 40.09 kh instead of 40.49 (README, the back-end table).
+#: The eigenvalue floor of the blocks. At a rest end of the path f' = f'' = 0, so the first
+#: and last steps' path accelerations and jerks move almost no torque and the Hessian reduced
+#: to the dynamics' null space has eigenvalues near 0 along them. A floor above those sets
+#: the step length there and bounds the stationarity probe's predicted decrease with it, and
+#: the loop stops short of the optimum; the floor must stay below them (docs/sqp.md).
 HESSIAN_FLOOR = 1e-10
 
 
