@@ -62,6 +62,7 @@ def _cmd_solvers(args) -> int:
         ok, reason = cls.availability()
         print(f"{name:<12} {'available' if ok else 'NOT available: ' + reason:<12} {cls.transcription:<10} "
               f"{cls.description}")
+        print(f"{'':<12} options: " + ", ".join(f"{key}={value!r}" for key, value in cls.default_options.items()))
     return 0
 
 
