@@ -147,16 +147,23 @@ class SGrid:
         per_interval = max(16, int(np.ceil(self.ds * self.problem.original_cycle_time_s * VERIFY_RATE_HZ)) + 1)
         theta = np.linspace(0.0, 1.0, per_interval)
         pts = self.check_points(np.repeat(np.arange(n_int), per_interval), np.tile(theta, n_int))
-        b = np.maximum(np.asarray(b, dtype=float), 0.0)
-        b_p = (1.0 - pts.theta) * b[pts.interval] + pts.theta * b[pts.interval + 1]
-        a = ((b[1:] - b[:-1]) / (2.0 * self.ds))[pts.interval]
-        base = pts.m * a[:, None] + pts.c * b_p[:, None] + pts.g + pts.viscous * np.sqrt(b_p)[:, None]
-        channels = np.maximum(base + pts.coulomb_hi, -(base + pts.coulomb_lo)) / self.limits
-        speed = np.sqrt(b_p / pts.b_max)
-        ratio = np.maximum(channels.max(axis=1), speed).reshape(n_int, per_interval)
+        ratio = self.limit_ratios(pts, b).reshape(n_int, per_interval)
         worst = ratio.argmax(axis=1)
         bad = np.flatnonzero(ratio[np.arange(n_int), worst] > 1.0 + tolerance)
         return bad, theta[worst[bad]], float(ratio.max())
+
+    def limit_ratios(self, points: CheckPoints, b: np.ndarray) -> np.ndarray:
+        """The largest limit ratio at every row of `points` for b (N,): over every channel
+        |value| / limit (both Coulomb sides) and the speed sqrt(b_p / b_max); a row is within
+        its limits when the ratio is at most 1. The one evaluation of the s grid's rows that
+        the back-ends' own copies (the DP's numba kernel, the toppra constraint) are tested
+        against."""
+        b = np.maximum(np.asarray(b, dtype=float), 0.0)
+        b_p = (1.0 - points.theta) * b[points.interval] + points.theta * b[points.interval + 1]
+        a = ((b[1:] - b[:-1]) / (2.0 * self.ds))[points.interval]
+        base = points.m * a[:, None] + points.c * b_p[:, None] + points.g + points.viscous * np.sqrt(b_p)[:, None]
+        channels = np.maximum(base + points.coulomb_hi, -(base + points.coulomb_lo)) / self.limits
+        return np.maximum(channels.max(axis=1), np.sqrt(b_p / points.b_max))
 
     # --- maps from b (N,) ---------------------------------------------------------------
     @property

@@ -1,0 +1,115 @@
+"""Parity of every re-implementation of the s grid's rows with the grid's own.
+
+The DP evaluates the limit rows and the damage in numba kernels, and the toppra constraint
+rebuilds the drive-torque rows in toppra's form; both must agree with SGrid (its
+limit_ratios and damage) on the same points, or the back-ends solve different problems.
+"""
+
+import numpy as np
+import pytest
+
+from pathlife.problems import load_problem
+from pathlife.problems.s_grid import SGrid
+from pathlife.solvers.dp_numba import GriddedDP, _admissible, _points_by_interval
+from pathlife.solvers.time_optimal import _DriveLimits, _PathForToppra
+
+CASES = ("planar2-swing", "m16ib-xz")
+
+
+@pytest.fixture(scope="module", params=CASES)
+def dp(request):
+    problem = load_problem(request.param)
+    return GriddedDP(problem, 16, **{**GriddedDP.default_options, "levels": 12})
+
+
+def _random_b(dp, rng) -> np.ndarray:
+    """b = sd^2 of a random level at every node, from the back-end's own level grid."""
+    pick = rng.integers(0, dp.levels.shape[1], dp.levels.shape[0])
+    return dp.levels[np.arange(dp.levels.shape[0]), pick] ** 2
+
+
+def test_dp_admissibility_is_the_grids_limit_check(dp):
+    """The numba kernel admits a transition exactly when SGrid.limit_ratios has every row of
+    the interval within its limits (ties within 1e-9 of a limit are not counted)."""
+    grid, rng = dp.grid, np.random.default_rng(7)
+    n_int = grid.n_nodes - 1
+    starts, f = _points_by_interval(dp.checks, n_int)
+    admitted = rejected = 0
+    for _ in range(40):
+        b = _random_b(dp, rng)
+        ratios = grid.limit_ratios(dp.checks, b)
+        for j in range(n_int):
+            rows = dp.checks.interval == j
+            worst = ratios[rows].max()
+            if abs(worst - 1.0) < 1e-9 or np.sqrt(b[j]) + np.sqrt(b[j + 1]) <= 0.0:
+                continue
+            kernel = _admissible(b[j], b[j + 1], grid.ds, starts[j], starts[j + 1], f["theta"], f["m"], f["c"],
+                                 f["g"], f["viscous"], f["coulomb_hi"], f["coulomb_lo"], f["b_max"],
+                                 grid.limits, grid.limits.size)
+            assert kernel == (worst <= 1.0), f"interval {j}: kernel {kernel}, grid's worst ratio {worst}"
+            admitted, rejected = admitted + kernel, rejected + (not kernel)
+    assert admitted > 0 and rejected > 0  # both branches were exercised
+
+
+def test_dp_tabulated_damage_is_the_grids_damage(dp):
+    """The damage the DP tabulates along a level path, summed, is SGrid.damage of that path."""
+    lo, time, damage = dp._tables
+    rng = np.random.default_rng(11)
+    checked = 0
+    for _ in range(200):
+        m = [int(rng.integers(0, dp.levels.shape[1]))]
+        for j in range(lo.shape[0]):  # walk the admissible band
+            width = np.flatnonzero(np.isfinite(time[j, m[-1]]))
+            if width.size == 0:
+                break
+            m.append(int(lo[j, m[-1]] + rng.choice(width)))
+        if len(m) != dp.levels.shape[0]:
+            continue
+        b = dp.levels[np.arange(len(m)), m] ** 2
+        steps = [m[j + 1] - lo[j, m[j]] for j in range(len(m) - 1)]
+        tabulated = sum(damage[j, m[j], steps[j]].astype(float) for j in range(len(steps))) * dp.d_ref
+        assert tabulated == pytest.approx(dp.grid.damage(b), rel=1e-5)  # float32 tables
+        assert sum(float(time[j, m[j], steps[j]]) for j in range(len(steps))) == pytest.approx(
+            dp.grid.interval_times(b).sum(), rel=1e-5)
+        checked += 1
+    assert checked > 10
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_toppra_constraint_is_the_grids_drive_torque_rows(case, monkeypatch):
+    """toppra's a u + b x + c at x = k^2 (where its viscous tangent is exact) equals the grid's
+    drive-torque channel at the same s, for both limit sides, wherever sign(f') does not
+    change between neighbouring grid points (there toppra takes both signs, as the grid does
+    over an interval)."""
+    problem = load_problem(case)
+    grid = SGrid(problem, 41)
+    speed = np.random.default_rng(5).uniform(0.3, 1.5, grid.n_nodes) / problem.original_cycle_time_s
+    constraint = _DriveLimits(problem, speed)
+    raw = {}
+
+    def keep(a, b, c, F, g, *rest, **kwargs):  # the rows before toppra's interpolation re-shaping
+        raw.update(a=a, b=b, c=c)
+        return a, b, c, F, g, None, None
+
+    monkeypatch.setattr("pathlife.solvers.time_optimal.canlinear_colloc_to_interpolate", keep)
+    constraint.compute_constraint_params(_PathForToppra(problem), grid.s)
+    n = problem.robot.n_joints
+    u = np.random.default_rng(6).uniform(-2.0, 2.0, grid.n_nodes) / problem.original_cycle_time_s ** 2
+    x = speed ** 2
+    toppra_up = raw["a"][:, :n] * u[:, None] + raw["b"][:, :n] * x[:, None] + raw["c"][:, :n]
+    toppra_lo = raw["a"][:, n:2 * n] * u[:, None] + raw["b"][:, n:2 * n] * x[:, None] + raw["c"][:, n:2 * n]
+
+    # the grid's rows at the nodes: interval i's theta = 0 point (and the last interval's end)
+    interval = np.minimum(np.arange(grid.n_nodes), grid.n_nodes - 2)
+    theta = np.where(np.arange(grid.n_nodes) == grid.n_nodes - 1, 1.0, 0.0)
+    pts = grid.check_points(interval, theta)
+    base = (pts.m[:, :n] * u[:, None] + pts.c[:, :n] * x[:, None] + pts.g[:, :n]
+            + pts.viscous[:, :n] * speed[:, None])
+    # sign(f') at the nodes and the midpoints: toppra bounds Coulomb over a node's neighbours,
+    # the grid over the points of the node's interval; compare where both see one sign
+    half = np.sign(problem.dynamics.at(np.linspace(0.0, 1.0, 2 * grid.n_nodes - 1)).dq_ds)
+    around = np.stack([half[np.clip(2 * np.arange(grid.n_nodes) + k, 0, half.shape[0] - 1)] for k in (-2, -1, 0, 1, 2)])
+    steady = np.all(around == around[2], axis=0)
+    assert steady.sum() > 0.5 * steady.size
+    assert np.allclose(toppra_up[steady], (base + pts.coulomb_hi[:, :n])[steady], rtol=1e-9, atol=1e-9)
+    assert np.allclose(toppra_lo[steady], (base + pts.coulomb_lo[:, :n])[steady], rtol=1e-9, atol=1e-9)
