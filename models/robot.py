@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import string
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -23,6 +25,7 @@ import pinocchio as pin
 
 from .errors import IKError, ModelError
 from .reducer import Reducer
+from .urdf import driven_model, read_urdf
 
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 #: Robots shipped with pathlife: the paper's FANUC M-16iB and a 2-link planar test arm.
@@ -59,7 +62,8 @@ class JointDrive:
 
 
 def _number(table: dict, key: str, where: str, unit: str, *, positive: bool = True,
-            required: bool = True) -> float | None:
+            required: bool = True, signed: bool = False) -> float | None:
+    """table[key] as a float: finite, > 0 (positive), >= 0 (not positive) or any sign (signed)."""
     if key not in table:
         if required:
             raise ModelError(f"{where}: missing field '{key}' (a number in {unit})")
@@ -67,7 +71,7 @@ def _number(table: dict, key: str, where: str, unit: str, *, positive: bool = Tr
     value = table[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ModelError(f"{where}: field '{key}' must be a finite number in {unit}, got {value!r}")
-    if (value <= 0) if positive else (value < 0):
+    if not signed and ((value <= 0) if positive else (value < 0)):
         raise ModelError(f"{where}: field '{key}' must be {'> 0' if positive else '>= 0'} ({unit}), got {value!r}")
     return float(value)
 
@@ -125,6 +129,23 @@ def _attach_payload(model: pin.Model, table: dict, where: str, default_frame: st
     model.appendBodyToJoint(placed.parentJoint, pin.Inertia(mass, com, inertia), placed.placement)
 
 
+def _urdf_path(toml_path: Path, urdf: str) -> Path:
+    """The URDF a TOML names: $VAR / ${VAR} (environment variables, e.g. the folder of an
+    installed robot-description package) and ~ expanded; a relative path is relative to the TOML."""
+    try:
+        expanded = string.Template(urdf).substitute(os.environ)
+    except KeyError as exc:
+        raise ModelError(f"{toml_path}: [robot] urdf = '{urdf}' uses the environment variable {exc.args[0]}, "
+                         f"which is not set") from None
+    except ValueError:
+        raise ModelError(f"{toml_path}: [robot] urdf = '{urdf}': a '$' must start $NAME or ${{NAME}} "
+                         f"(write $$ for a literal $)") from None
+    urdf_path = toml_path.parent / Path(expanded).expanduser()
+    if not urdf_path.is_file():
+        raise ModelError(f"{toml_path}: [robot] urdf = '{urdf}' not found at {urdf_path}")
+    return urdf_path
+
+
 class RobotModel:
     """A serial robot: pinocchio model (no armature, no friction) plus per-joint drive data.
 
@@ -179,20 +200,17 @@ class RobotModel:
         for key in ("urdf", "tool_frame"):
             if not isinstance(robot.get(key), str):
                 raise ModelError(f"{toml_path}: [robot] needs '{key}' (a string)")
-        urdf_path = toml_path.parent / robot["urdf"]
-        if not urdf_path.is_file():
-            raise ModelError(f"{toml_path}: [robot] urdf = '{robot['urdf']}' not found at {urdf_path}")
-        try:
-            model = pin.buildModelFromUrdf(str(urdf_path))
-        except (RuntimeError, ValueError) as exc:
-            raise ModelError(f"{urdf_path}: pinocchio could not read the URDF ({exc})") from None
+        urdf_path = _urdf_path(toml_path, robot["urdf"])
+        model = read_urdf(urdf_path)
         joints = spec.get("joint")
         if not isinstance(joints, list) or not joints:
-            raise ModelError(f"{toml_path}: no [[joint]] tables (one per URDF joint, in URDF order)")
+            raise ModelError(f"{toml_path}: no [[joint]] tables (one per driven URDF joint, in URDF order)")
         drives = [_drive_from_table(t, f"{toml_path} [[joint]] #{i + 1}") for i, t in enumerate(joints)]
+        locked = spec.get("locked", {})
+        locked = {name: _number(locked, name, f"{toml_path} [locked]", "rad, or m for a prismatic joint",
+                                positive=False, signed=True) for name in locked}
+        model = driven_model(model, [d.name for d in drives], locked, robot["tool_frame"], str(toml_path))
         if "payload" in spec:
-            if not model.existFrame(robot["tool_frame"]):
-                raise ModelError(f"{toml_path}: [robot] tool_frame '{robot['tool_frame']}' is not a frame of the URDF")
             _attach_payload(model, spec["payload"], f"{toml_path} [payload]", robot["tool_frame"])
         return cls(model, drives, robot["tool_frame"], str(robot.get("name", toml_path.stem)))
 

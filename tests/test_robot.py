@@ -93,8 +93,10 @@ def test_negative_value_is_refused(tmp_path):
         RobotModel.from_toml(_write_robot(tmp_path, lambda j: j.update(gear_ratio=-3.0)))
 
 
-def test_joint_count_must_match_urdf(tmp_path):
-    with pytest.raises(ModelError, match="6 joints .* 5"):
+def test_a_joint_on_the_tool_chain_without_drive_data_is_named(tmp_path):
+    """Five [[joint]] tables for six joints: the sixth moves the tool, so it is not locked by
+    default; the error names it."""
+    with pytest.raises(ModelError, match=r"joint_6 move the tool frame 'tool0' but have no \[\[joint\]\] table"):
         RobotModel.from_toml(_write_robot(tmp_path, n_joints=5))
 
 
