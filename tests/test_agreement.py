@@ -32,8 +32,13 @@ SETTINGS = {
 }
 
 
-@pytest.mark.parametrize("solver, case", [pytest.param(solver, case, id=f"{solver}-{case}")
-                                          for solver in available_solvers() for case in ("planar2-swing", "m16ib-xz")])
+#: The dense back-ends at K = 50 on the M-16iB take tens of seconds each: the slow tier.
+SLOW = {("sqp-dense", "m16ib-xz"), ("slsqp", "m16ib-xz"), ("ipopt", "m16ib-xz")}
+
+
+@pytest.mark.parametrize("solver, case", [
+    pytest.param(solver, case, id=f"{solver}-{case}", marks=[pytest.mark.slow] if (solver, case) in SLOW else [])
+    for solver in available_solvers() for case in ("planar2-swing", "m16ib-xz")])
 def test_back_end_reaches_the_convex_optimum(solver, case):
     """Every available back-end on both cases; one without settings here fails."""
     if (solver, case) not in SETTINGS:
