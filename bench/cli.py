@@ -13,13 +13,14 @@ from ..models.errors import PathlifeError
 from ..problems import CATALOG, OBJECTIVES, evaluate, load_problem
 from ..problems.motion import WAYPOINT_BLEND_M
 from ..problems.problem import Problem
+from ..problems.ros_trajectory import EXPORT_RATE_HZ, timed_trajectory, write_joint_trajectory
 from ..problems.source import problem_from_source
 from ..solvers import DEFAULT_SOLVER, SOLVERS, below_minimum_cycle_time, minimum_cycle_time, solve
 from .execute import Execution
 from ..batch.jobs import load_jobs
 from ..batch.run import finished_row, run_batch
 from . import figures
-from .outputs import solution_record, write_frame, write_solution_outputs
+from .outputs import solution_record, write_atomic, write_frame, write_solution_outputs
 from .pareto import pareto_rows
 from .report import evaluation_table
 from .reports import write_reports
@@ -49,6 +50,17 @@ def _solver_options(pairs: list[str] | None) -> dict:
         except json.JSONDecodeError:
             options[key] = value
     return options
+
+
+def _positive_hz(text: str) -> float:
+    """A finite rate in Hz > 0, for argparse (its type errors exit with code 2)."""
+    try:
+        rate = float(text)
+    except ValueError:
+        rate = float("nan")
+    if not (0 < rate < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r}: give a rate in Hz > 0, e.g. 100")
+    return rate
 
 
 def _cmd_problems(args) -> int:
@@ -109,6 +121,9 @@ def _cmd_solve(args) -> int:
     gain = result["worst_life_gain"]
     if args.out:
         write_solution_outputs(Path(args.out), problem, solution, original, optimised, with_figures=True)
+    if args.export_ros and solution.success:
+        write_atomic(Path(args.export_ros), lambda tmp: write_joint_trajectory(
+            tmp, timed_trajectory(problem, solution.retiming, args.ros_rate_hz)))
     if args.json:
         print(json.dumps(result, indent=2))
     else:
@@ -119,6 +134,9 @@ def _cmd_solve(args) -> int:
         print(f"worst-case life gain: {100 * gain:+.2f} %")
         if args.out:
             print(f"wrote {args.out}/: trajectory_1khz.csv, solution.json, joints.png, torques.png, costs.png")
+        if args.export_ros:
+            print(f"wrote {args.export_ros}: the re-timed motion as a ROS JointTrajectory at {args.ros_rate_hz:g} Hz"
+                  if solution.success else f"{args.export_ros} not written: the solver did not succeed")
     return 0 if solution.success else 1
 
 
@@ -212,7 +230,8 @@ def _cmd_batch(args) -> int:
 
 def _source_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--problem", metavar="NAME", help="a case from `pathlife problems`")
-    p.add_argument("--motion", metavar="CSV", help="your own motion: columns t, q1..qn (s, rad), >= 50 Hz")
+    p.add_argument("--motion", metavar="FILE", help="your own motion: a CSV with columns t, q1..qn (s, rad), >= 50 "
+                                                     "Hz, or a ROS JointTrajectory .yaml (joints matched by name)")
     p.add_argument("--waypoints", metavar="CSV", help="your own TCP move: columns x_m, y_m, z_m, roll_rad, "
                                                        "pitch_rad, yaw_rad [, speed_m_s]")
     p.add_argument("--robot", metavar="TOML", help="your own robot for --motion or --waypoints (default: the "
@@ -267,6 +286,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a back-end option (repeatable), e.g. --option refine_rounds=8")
     p.add_argument("--json", action="store_true")
     p.add_argument("--out", metavar="DIR", help="write the 1 kHz CSV, the JSON and figures here")
+    p.add_argument("--export-ros", metavar="YAML", help="write the re-timed motion as a ROS trajectory_msgs/"
+                                                        "JointTrajectory (positions, velocities, accelerations, "
+                                                        "time_from_start) here; not written unless the solver "
+                                                        "succeeds")
+    p.add_argument("--ros-rate-hz", type=_positive_hz, default=EXPORT_RATE_HZ,
+                   help=f"--export-ros: points per second (default {EXPORT_RATE_HZ:g})")
     p.set_defaults(func=_cmd_solve)
 
     p = sub.add_parser("pareto", help="worst-case life against cycle time",

@@ -11,12 +11,13 @@ from ..models.robot import RobotModel
 from .catalog import load_problem
 from .motion import WAYPOINT_BLEND_M, load_motion_csv, load_waypoints_csv
 from .problem import Problem
+from .ros_trajectory import is_ros_trajectory, load_ros_motion
 
 
 def problem_from_source(*, problem: str | None = None, motion: str | None = None, waypoints: str | None = None,
                         robot: str | None = None, q_start: str | None = None, blend_m: float = WAYPOINT_BLEND_M,
                         cycle_time_s: float | None = None, objective: str | None = None) -> Problem:
-    """Exactly one of problem (a catalog name), motion (CSV t, q1..qn) or waypoints (CSV of TCP
+    """Exactly one of problem (a catalog name), motion (CSV t, q1..qn; .yaml: ROS) or waypoints (CSV of TCP
     poses); robot (TOML) goes with motion or waypoints; q_start ("q1,q2,...", rad) seeds the
     waypoints' IK. cycle_time_s and objective override the defaults."""
     changes = {}
@@ -35,7 +36,9 @@ def problem_from_source(*, problem: str | None = None, motion: str | None = None
         return load_problem(problem, **changes)
     model = RobotModel.from_toml(robot) if robot else RobotModel.m16ib()
     if motion:
-        return Problem(model, load_motion_csv(motion, model.n_joints), name=Path(motion).stem, **changes)
+        path = (load_ros_motion(motion, model.joint_names) if is_ros_trajectory(motion)
+                else load_motion_csv(motion, model.n_joints))
+        return Problem(model, path, name=Path(motion).stem, **changes)
     seed = None
     if q_start:
         try:
