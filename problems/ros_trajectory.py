@@ -3,12 +3,14 @@
 In: what `ros2 topic echo --once` prints for a JointTrajectory topic (the trailing `---` is
 fine), or a `moveit_msgs/RobotTrajectory` saved to YAML (its `joint_trajectory` is read). The
 joints are matched to the robot's by name, not by order; time is `time_from_start`, ROS 2
-`sec` + `nanosec` or ROS 1 `secs` + `nsecs`: t = sec + 1e-9 nanosec [s]. Points that come at
-MIN_RATE_HZ or faster become the path's samples as a motion CSV's rows do (problems/motion.py).
-Sparser points (a MoveIt plan) are accepted when every point carries velocities and
-accelerations: between two points the motion is then the quintic with those end positions,
-velocities and accelerations (the segment ros2_control's joint_trajectory_controller executes
-for such points), sampled at DENSE_RATE_HZ.
+`sec` + `nanosec` or ROS 1 `secs` + `nsecs`: t = sec + 1e-9 nanosec [s]. When every point
+carries velocities and accelerations (a MoveIt plan, or our own export), the motion between two
+points is the quintic with those end positions, velocities and accelerations (the segment
+ros2_control's joint_trajectory_controller executes for such points), sampled at DENSE_RATE_HZ
+or finer into the path's samples, the points among them: sparse points then mean what the
+controller makes of them, and the accelerations a spline through positions alone would miss
+are kept. Points with positions only must come at MIN_RATE_HZ or faster and become the path's
+samples as a motion CSV's rows do (problems/motion.py).
 
 Out: the timed motion sampled at the rate the user chooses: positions [rad], velocities
 [rad/s], accelerations [rad/s^2] of the common evaluator's trace (problems/evaluate.py) and
@@ -191,14 +193,12 @@ def load_ros_motion(yaml_path: str | Path, joint_names) -> JointPath:
     yaml_path = Path(yaml_path)
     trajectory = read_joint_trajectory(yaml_path).reordered(tuple(joint_names), str(yaml_path))
     t, q = trajectory.time_s, trajectory.positions_rad
-    largest_step = float(np.diff(t).max()) if t.size > 1 else 0.0
-    if largest_step > 1.0 / MIN_RATE_HZ + 1e-9:
-        if trajectory.velocities_rad_s is None or trajectory.accelerations_rad_s2 is None:
-            k = int(np.diff(t).argmax()) + 1
-            raise ProblemError(f"{yaml_path}: points {k - 1} and {k} are {1e3 * largest_step:.1f} ms apart; give "
-                               f"points at {MIN_RATE_HZ:.0f} Hz or faster, or velocities and accelerations on every "
-                               f"point")
+    if trajectory.velocities_rad_s is not None and trajectory.accelerations_rad_s2 is not None:
         t, q = _quintic_samples(trajectory, DENSE_RATE_HZ)
+    elif t.size > 1 and np.diff(t).max() > 1.0 / MIN_RATE_HZ + 1e-9:
+        k = int(np.diff(t).argmax()) + 1
+        raise ProblemError(f"{yaml_path}: points {k - 1} and {k} are {1e3 * (t[k] - t[k - 1]):.1f} ms apart; give "
+                           f"points at {MIN_RATE_HZ:.0f} Hz or faster, or velocities and accelerations on every point")
     try:
         return JointPath.from_samples(t, q)      # too few samples, nothing moves
     except ProblemError as exc:
