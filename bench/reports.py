@@ -12,6 +12,7 @@ from ..solvers import solve
 from . import figures
 from .outputs import write_atomic, write_frame
 from .pareto import pareto_rows
+from .report_page import write_report_page
 from .runner import Sweep, machine, size_options
 from .tables import knot_only_table, table2, table3
 
@@ -96,8 +97,11 @@ def write_reports(frame: pd.DataFrame, sweep: Sweep, out: Path, label: str, pare
         "| `torques_*.png` | drive torque against its limits |",
         "| `cpu_vs_K_*.png` | solve time against K, log-log |",
         "| `pareto_*.csv/png` | worst-case life against cycle time, T_min to 1.5 x the original |",
-        "| `benchmarks.json` | pytest-benchmark timings of the hot kernels (from CI's test run) |", "",
+        "| `benchmarks.json` | pytest-benchmark timings of the hot kernels (from CI's test run) |",
+        "| `index.html` | this folder on one page (these notes, the tables, sortable, and the figures); opens "
+        "offline |", "",
         "Every life and limit ratio here comes from the common evaluator (1 kHz resampling, "
         "pinocchio RNEA), never from a solver's own numbers.", ""]
     written.append(_write_text(out / "README.md", "\n".join(index)))
+    written.append(write_report_page(out, sweep.problems))
     return written
