@@ -318,7 +318,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="benchmark the back-ends; write tables and figures to reports/",
                        description="Problems x solvers x sizes x repeats, one run at a time, judged at 1 kHz; "
-                                   "writes runs.csv, table2.md, table3.md, figures and an index.")
+                                   "writes runs.csv, table2.md, table3.md, figures, an index (README.md) and "
+                                   "index.html, all of it on one page that opens offline.")
     p.add_argument("--quick", action="store_true", help="a reduced sweep (about 2 minutes on 2 cores)")
     p.add_argument("--problems", nargs="+", metavar="NAME")
     p.add_argument("--solvers", nargs="+", metavar="NAME")

@@ -33,6 +33,8 @@ from ..models.errors import ProblemError
 from .evaluate import evaluate
 from .motion import MIN_RATE_HZ
 from .path import JointPath
+from .problem import Problem
+from .retiming import Retiming
 
 #: File suffixes read as a ROS trajectory by --motion (anything else is a motion CSV).
 ROS_SUFFIXES = (".yaml", ".yml")
@@ -100,6 +102,10 @@ def _load_message(yaml_path: Path) -> dict:
                            f"(`ros2 topic echo --once`)")
     message = documents[0]
     if isinstance(message, dict) and isinstance(message.get("joint_trajectory"), dict):
+        base = message.get("multi_dof_joint_trajectory")
+        if isinstance(base, dict) and base.get("points"):
+            raise ProblemError(f"{yaml_path}: the RobotTrajectory's multi_dof_joint_trajectory has points; pathlife "
+                               f"re-times a serial arm's joint_trajectory only: empty its points")
         message = message["joint_trajectory"]          # moveit_msgs/RobotTrajectory
     if not isinstance(message, dict) or "joint_names" not in message or "points" not in message:
         raise ProblemError(f"{yaml_path}: not a JointTrajectory: the top level must be a mapping with "
@@ -226,7 +232,7 @@ def write_joint_trajectory(yaml_path: str | Path, trajectory: JointTrajectory) -
     return yaml_path
 
 
-def timed_trajectory(problem, retiming, rate_hz: float) -> JointTrajectory:
+def timed_trajectory(problem: Problem, retiming: Retiming, rate_hz: float) -> JointTrajectory:
     """The problem's path under `retiming`, sampled by the common evaluator at rate_hz from
     t = 0 to the cycle time (a rest at s = 1 after the motion included); the step is the
     cycle time split into whole steps of at most 1 / rate_hz."""

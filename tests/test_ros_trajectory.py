@@ -134,6 +134,8 @@ BAD = {
                       "joint 'finger' is not a joint of the robot"),
     "missing joint": (_echo_with(lambda m: (m["joint_names"].pop(), [p["positions"].pop() for p in m["points"]])),
                       "the robot's joint 'joint_1' is not in joint_names"),
+    "a moving base": (yaml.safe_dump({**yaml.safe_load(MOVEIT.read_text()), "multi_dof_joint_trajectory": {
+        "joint_names": ["base"], "points": [{"transforms": []}]}}), "multi_dof_joint_trajectory has points"),
     "ROS time spelled wrong": (_echo_with(_set(0, "time_from_start", {"seconds": 0})), "time_from_start must be"),
 }
 
