@@ -13,7 +13,7 @@ from ..models.errors import PathlifeError
 from ..problems import CATALOG, OBJECTIVES, evaluate, load_problem
 from ..problems.motion import WAYPOINT_BLEND_M
 from ..problems.problem import Problem
-from ..problems.ros_trajectory import EXPORT_RATE_HZ, timed_trajectory, write_joint_trajectory
+from ..problems.ros_trajectory import EXPORT_RATE_HZ, replay_export, timed_trajectory, write_joint_trajectory
 from ..problems.source import problem_from_source
 from ..solvers import DEFAULT_SOLVER, SOLVERS, below_minimum_cycle_time, minimum_cycle_time, solve
 from .execute import Execution
@@ -121,9 +121,9 @@ def _cmd_solve(args) -> int:
     gain = result["worst_life_gain"]
     if args.out:
         write_solution_outputs(Path(args.out), problem, solution, original, optimised, with_figures=True)
-    if args.export_ros and solution.success:
-        write_atomic(Path(args.export_ros), lambda tmp: write_joint_trajectory(
-            tmp, timed_trajectory(problem, solution.retiming, args.ros_rate_hz)))
+    exported = _export_ros(args, problem, solution)
+    if exported:
+        result["export_ros"] = exported
     if args.json:
         print(json.dumps(result, indent=2))
     else:
@@ -134,10 +134,28 @@ def _cmd_solve(args) -> int:
         print(f"worst-case life gain: {100 * gain:+.2f} %")
         if args.out:
             print(f"wrote {args.out}/: trajectory_1khz.csv, solution.json, joints.png, torques.png, costs.png")
-        if args.export_ros:
-            print(f"wrote {args.export_ros}: the re-timed motion as a ROS JointTrajectory at {args.ros_rate_hz:g} Hz"
-                  if solution.success else f"{args.export_ros} not written: the solver did not succeed")
-    return 0 if solution.success else 1
+        if exported:
+            verdict = ("feasible: yes" if exported["feasible"] else "feasible: NO - " + "; ".join(
+                exported["violations"]) + "; export at a higher --ros-rate-hz")
+            print(f"wrote {exported['file']}: the re-timed motion as a ROS JointTrajectory at {args.ros_rate_hz:g} Hz; "
+                  f"as a controller interpolates its points: worst life {exported['worst_life_kh']:.3f} kh, {verdict}")
+        elif args.export_ros:
+            print(f"{args.export_ros} not written: the solver did not succeed")
+    return 0 if solution.success and (exported is None or exported["feasible"]) else 1
+
+
+def _export_ros(args, problem: Problem, solution) -> dict | None:
+    """--export-ros: the re-timed motion written as a JointTrajectory (never a failed solve's),
+    then judged as a controller runs it (problems/ros_trajectory.py, replay_export); None when
+    nothing was written."""
+    if not (args.export_ros and solution.success):
+        return None
+    export = Path(args.export_ros)
+    write_atomic(export, lambda tmp: write_joint_trajectory(
+        tmp, timed_trajectory(problem, solution.retiming, args.ros_rate_hz)))
+    replayed = replay_export(problem, export)
+    return {"file": str(export), "rate_hz": args.ros_rate_hz, "worst_life_kh": replayed.worst_life_kh,
+            "feasible": replayed.feasible, "violations": replayed.violations}
 
 
 def _cmd_pareto(args) -> int:
@@ -288,8 +306,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="write the 1 kHz CSV, the JSON and figures here")
     p.add_argument("--export-ros", metavar="YAML", help="write the re-timed motion as a ROS trajectory_msgs/"
                                                         "JointTrajectory (positions, velocities, accelerations, "
-                                                        "time_from_start) here; not written unless the solver "
-                                                        "succeeds")
+                                                        "time_from_start) here, then judge the file as a controller "
+                                                        "interpolates it (exit code 1 if that breaks a limit); not "
+                                                        "written unless the solver succeeds")
     p.add_argument("--ros-rate-hz", type=_positive_hz, default=EXPORT_RATE_HZ,
                    help=f"--export-ros: points per second (default {EXPORT_RATE_HZ:g})")
     p.set_defaults(func=_cmd_solve)

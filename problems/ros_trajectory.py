@@ -30,7 +30,7 @@ import yaml
 from scipy.interpolate import BPoly
 
 from ..models.errors import ProblemError
-from .evaluate import evaluate
+from .evaluate import Evaluation, evaluate
 from .motion import MIN_RATE_HZ
 from .path import JointPath
 from .problem import Problem
@@ -239,3 +239,13 @@ def timed_trajectory(problem: Problem, retiming: Retiming, rate_hz: float) -> Jo
     trace = evaluate(problem, retiming, rate_hz=rate_hz).trace
     return JointTrajectory(tuple(problem.robot.joint_names), trace.t_s, trace.q_rad, trace.qd_rad_s,
                            trace.qdd_rad_s2)
+
+
+def replay_export(problem: Problem, yaml_path: str | Path) -> Evaluation:
+    """The common evaluator's verdict on an exported file as a controller runs it: read back (with
+    velocities and accelerations: the quintic segments between the points), timed as written, on
+    the problem's robot and life joints. Points too far apart for the motion show here as a
+    broken limit that the re-timing itself did not have."""
+    path = load_ros_motion(yaml_path, problem.robot.joint_names)
+    replayed = Problem(problem.robot, path, life_joints=problem.life_joints, name=problem.name)
+    return evaluate(replayed, replayed.original_retiming())

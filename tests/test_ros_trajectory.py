@@ -156,12 +156,34 @@ def test_solve_cli_exports_and_the_export_evaluates(tmp_path, capsys):
     out = tmp_path / "retimed.yaml"
     code = main(["solve", "--robot", str(ROBOT_TOML), "--motion", str(ECHO), "--solver", "convex", "--K", "40",
                  "--export-ros", str(out), "--ros-rate-hz", "125"])
-    assert code == 0 and f"wrote {out}" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert code == 0 and f"wrote {out}" in printed and "as a controller interpolates its points" in printed
+    assert "feasible: yes" in printed.splitlines()[-1]
     exported = read_joint_trajectory(out)
     assert exported.joint_names == ("joint_1", "joint_2")
     assert np.diff(exported.time_s).max() <= 1 / 125 + SAME and exported.time_s[-1] == pytest.approx(1.4, abs=SAME)
     assert main(["evaluate", "--robot", str(ROBOT_TOML), "--motion", str(out)]) == 0
     assert "feasible: yes" in capsys.readouterr().out
+
+
+def test_an_export_that_breaks_a_limit_as_replayed_exits_1(tmp_path, capsys, monkeypatch):
+    """The file is judged as a controller runs it, not trusted: an export whose points are timed
+    twice as fast as the re-timing (velocities and accelerations scaled to match) breaks the
+    torque limit when replayed, so the command says so and exits 1."""
+    import dataclasses
+
+    import pathlife.bench.cli as cli
+
+    def twice_as_fast(problem, retiming, rate_hz):
+        t = timed_trajectory(problem, retiming, rate_hz)
+        return dataclasses.replace(t, time_s=t.time_s / 2, velocities_rad_s=2 * t.velocities_rad_s,
+                                   accelerations_rad_s2=4 * t.accelerations_rad_s2)
+    monkeypatch.setattr(cli, "timed_trajectory", twice_as_fast)
+    out = tmp_path / "retimed.yaml"
+    code = main(["solve", "--problem", "planar2-swing", "--solver", "convex", "--K", "20", "--export-ros", str(out)])
+    printed = capsys.readouterr().out
+    assert code == 1 and out.exists()
+    assert "feasible: NO - J1 torque at" in printed and "export at a higher --ros-rate-hz" in printed
 
 
 def test_a_bad_export_rate_exits_2(capsys):
