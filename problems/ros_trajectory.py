@@ -16,7 +16,7 @@ Out: the timed motion sampled at the rate the user chooses: positions [rad], vel
 [rad/s], accelerations [rad/s^2] of the common evaluator's trace (problems/evaluate.py) and
 time_from_start rounded to the nanosecond (so a time read back is within 0.5 ns of the one
 sampled; positions, velocities and accelerations are written as the shortest decimal that reads
-back as the same double).
+back as the same double). replay_export judges a written file as a controller runs it.
 """
 
 from __future__ import annotations
@@ -41,7 +41,8 @@ ROS_SUFFIXES = (".yaml", ".yml")
 #: The default point rate of an export [Hz]: with velocities and accelerations on every point a
 #: controller interpolates between points by quintics, so points need not come at the servo rate.
 EXPORT_RATE_HZ = 100.0
-#: The rate at which sparse points' quintic segments are sampled into path samples [Hz].
+#: The rate at which the quintic segments between points with velocities and accelerations are
+#: sampled into path samples [Hz] (a segment already shorter than one step is kept whole).
 DENSE_RATE_HZ = 1000.0
 #: The spellings of time_from_start: ROS 2 first, then ROS 1.
 _TIME_KEYS = (("sec", "nanosec"), ("secs", "nsecs"))
