@@ -82,7 +82,8 @@ def _figure_groups(out: Path, problems) -> list[tuple[str, list[Path]]]:
 
 def _img(png: Path, embed: bool) -> str:
     src = f"data:image/png;base64,{base64.b64encode(png.read_bytes()).decode()}" if embed else png.name
-    return f'<figure><img src="{src}" alt="{html.escape(png.name)}"><figcaption>{html.escape(png.name)}</figcaption></figure>'
+    name = html.escape(png.name)
+    return f'<figure><img src="{src}" alt="{name}"><figcaption>{name}</figcaption></figure>'
 
 
 def report_page_html(out: Path, problems, embed_budget_bytes: int = EMBED_BUDGET_BYTES) -> str:

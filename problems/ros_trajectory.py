@@ -70,8 +70,9 @@ class JointTrajectory:
         every robot joint must be in the file and every file joint on the robot."""
         unknown = [name for name in self.joint_names if name not in joint_names]
         if unknown:
-            raise ProblemError(f"{where}: joint '{unknown[0]}' is not a joint of the robot ({', '.join(joint_names)}); "
-                               f"rename it in joint_names or give the robot it belongs to with --robot")
+            raise ProblemError(f"{where}: joint '{unknown[0]}' is not a driven joint of the robot "
+                               f"({', '.join(joint_names)}); drive it in the robot TOML ([[joint]]), drop it from the "
+                               f"trajectory, or give the robot it belongs to with --robot")
         missing = [name for name in joint_names if name not in self.joint_names]
         if missing:
             raise ProblemError(f"{where}: the robot's joint '{missing[0]}' is not in joint_names "

@@ -92,7 +92,7 @@ def check_in_browser(driver, folder: Path, screenshot: Path) -> None:
     expected = markdown_tables(folder)
     tables = driver.find_elements(By.TAG_NAME, "table")
     assert len(tables) == len(expected) > 0
-    for table, rows in zip(tables, expected):
+    for table, rows in zip(tables, expected, strict=True):
         shown = [[td.get_attribute("textContent").strip() for td in tr.find_elements(By.TAG_NAME, "td")]
                  for tr in table.find_elements(By.CSS_SELECTOR, "tbody tr")]
         assert shown == rows

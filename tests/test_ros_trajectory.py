@@ -19,8 +19,14 @@ import yaml
 from pathlife.bench.cli import main
 from pathlife.models import RobotModel
 from pathlife.problems import Problem, evaluate
-from pathlife.problems.ros_trajectory import (DENSE_RATE_HZ, JointTrajectory, load_ros_motion, read_joint_trajectory,
-                                              timed_trajectory, write_joint_trajectory)
+from pathlife.problems.ros_trajectory import (
+    DENSE_RATE_HZ,
+    JointTrajectory,
+    load_ros_motion,
+    read_joint_trajectory,
+    timed_trajectory,
+    write_joint_trajectory,
+)
 from pathlife.solvers import solve
 
 DATA = Path(__file__).parent / "data" / "ros"
@@ -131,7 +137,7 @@ BAD = {
     "NaN": (_echo_with(_set(7, "positions", [float("nan"), 0.0])), "point 7: positions holds nan"),
     "joint count": (_echo_with(_set(3, "positions", [0.1, 0.2, 0.3])), "point 3: positions has 3 values for 2"),
     "unknown joint": (_echo_with(lambda m: m["joint_names"].__setitem__(0, "finger")),
-                      "joint 'finger' is not a joint of the robot"),
+                      "joint 'finger' is not a driven joint of the robot"),
     "missing joint": (_echo_with(lambda m: (m["joint_names"].pop(), [p["positions"].pop() for p in m["points"]])),
                       "the robot's joint 'joint_1' is not in joint_names"),
     "a moving base": (yaml.safe_dump({**yaml.safe_load(MOVEIT.read_text()), "multi_dof_joint_trajectory": {
