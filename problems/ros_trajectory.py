@@ -134,7 +134,7 @@ def _seconds(stamp, where: str) -> float:
             if not all(isinstance(v, int) and not isinstance(v, bool) for v in (sec, ns)) or not 0 <= ns < _NS_PER_S:
                 raise ProblemError(f"{where}: time_from_start {stamp!r}: {sec_key} must be an integer and {ns_key} "
                                    f"an integer from 0 to 999999999")
-            return sec + ns / _NS_PER_S
+            return (sec * _NS_PER_S + ns) / _NS_PER_S     # one rounding: the double nearest the time
     raise ProblemError(f"{where}: time_from_start must be a mapping with sec and nanosec (ROS 2) or secs and "
                        f"nsecs (ROS 1); got {stamp!r}")
 

@@ -204,3 +204,29 @@ def test_no_file_when_the_solver_does_not_succeed(tmp_path, capsys):
                  "--option", "refine_rounds=0", "--export-ros", str(out)])
     assert code == 1 and not out.exists()
     assert "not written: the solver did not succeed" in capsys.readouterr().out
+
+
+def test_the_same_samples_as_yaml_or_csv_are_the_same_motion(panda, panda_toml, panda_motion_csv, tmp_path,
+                                                              capsys):
+    """A 7-joint arm with a locked hand: its CSV motion written as a JointTrajectory with the
+    joints shuffled gives the same path, so the same verdict; naming a locked finger is refused."""
+    import json
+
+    import pandas as pd
+    frame = pd.read_csv(panda_motion_csv)
+    shuffled = list(panda.joint_names[::2] + panda.joint_names[1::2])
+    columns = [f"q{panda.joint_names.index(name) + 1}" for name in shuffled]
+    file = write_joint_trajectory(tmp_path / "panda.yaml", JointTrajectory(
+        tuple(shuffled), frame["t"].to_numpy(), frame[columns].to_numpy(), None, None))
+    verdicts = []
+    for motion in (panda_motion_csv, file):
+        assert main(["evaluate", "--robot", str(panda_toml), "--motion", str(motion), "--json"]) == 0
+        verdicts.append(json.loads(capsys.readouterr().out))
+    assert verdicts[1]["life_kh"] == pytest.approx(verdicts[0]["life_kh"], rel=SAME) and verdicts[1]["feasible"]
+    message = yaml.safe_load(file.read_text())
+    message["joint_names"].append("panda_finger_joint1")
+    for point in message["points"]:
+        point["positions"].append(0.02)
+    file.write_text(yaml.safe_dump(message))
+    assert main(["evaluate", "--robot", str(panda_toml), "--motion", str(file)]) == 2
+    assert "'panda_finger_joint1' is not a driven joint" in capsys.readouterr().err
