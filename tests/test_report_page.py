@@ -116,7 +116,8 @@ def check_in_browser(driver, folder: Path, screenshot: Path) -> None:
         numbers = [c for c in cells if sort_key(c)[0] == 0]
         assert sorted(numbers, key=sort_key, reverse=direction == "descending") == numbers
         assert cells[:len(numbers)] == numbers and len(numbers) >= 2      # numbers first, then text
-    height = driver.execute_script("return document.documentElement.scrollHeight")
+    height = driver.execute_script("return document.documentElement.scrollHeight + window.outerHeight"
+                                   " - window.innerHeight")      # the whole page in the window
     driver.set_window_size(1400, min(height, 16000))
     driver.execute_script("window.scrollTo(0, 0)")
     assert driver.save_screenshot(str(screenshot))
