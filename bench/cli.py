@@ -21,7 +21,7 @@ from ..batch.run import finished_row, run_batch
 from . import figures
 from .outputs import solution_record, write_frame, write_solution_outputs
 from .pareto import pareto_rows
-from .report import evaluation_table
+from .report import evaluation_table, robot_line, robot_record
 from .reports import write_reports
 from .runner import DEFAULT, QUICK, Sweep, run_sweep
 
@@ -70,8 +70,10 @@ def _cmd_evaluate(args) -> int:
     problem = _problem(args)
     evaluation = evaluate(problem, problem.original_retiming(), rate_hz=args.rate_hz)
     if args.json:
-        print(json.dumps(evaluation.to_dict(), indent=2))
+        print(json.dumps({"problem": problem.name, "robot": robot_record(problem.robot), **evaluation.to_dict()},
+                         indent=2))
     else:
+        print(robot_line(problem.robot))
         print(evaluation_table(evaluation, f"{problem.name}: original trajectory"))
     return 0
 
@@ -81,13 +83,14 @@ def _cmd_tmin(args) -> int:
     fastest = minimum_cycle_time(problem)
     if fastest is None:
         raise PathlifeError(f"{problem.name}: no timing of this path meets the limits")
-    result = {"problem": problem.name, "t_min_s": fastest.cycle_time_s,
+    result = {"problem": problem.name, "robot": robot_record(problem.robot), "t_min_s": fastest.cycle_time_s,
               "original_cycle_time_s": problem.original_cycle_time_s,
               "ratio": fastest.cycle_time_s / problem.original_cycle_time_s,
               "grid_points": fastest.n_grid, "iterations": fastest.iterations, "solve_s": fastest.solve_s}
     if args.json:
         print(json.dumps(result, indent=2))
     else:
+        print(robot_line(problem.robot))
         print(f"{problem.name}: T_min = {fastest.cycle_time_s:.4f} s (toppra, {fastest.n_grid} grid points, "
               f"{fastest.iterations} viscous iterations); original cycle {problem.original_cycle_time_s:.4f} s "
               f"({100 * result['ratio']:.1f} % of it is the least possible)")
@@ -112,6 +115,7 @@ def _cmd_solve(args) -> int:
     if args.json:
         print(json.dumps(result, indent=2))
     else:
+        print(robot_line(problem.robot))
         print(f"{args.solver}: {solution.status.value} in {solution.solve_s:.2f} s "
               f"(setup {solution.setup_s:.2f} s, {solution.nit} iterations) - {solution.message}")
         print(evaluation_table(original, "original"))
@@ -215,8 +219,8 @@ def _source_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--motion", metavar="CSV", help="your own motion: columns t, q1..qn (s, rad), >= 50 Hz")
     p.add_argument("--waypoints", metavar="CSV", help="your own TCP move: columns x_m, y_m, z_m, roll_rad, "
                                                        "pitch_rad, yaw_rad [, speed_m_s]")
-    p.add_argument("--robot", metavar="TOML", help="your own robot for --motion or --waypoints (default: the "
-                                                    "embedded M-16iB); schema in models/README.md")
+    p.add_argument("--robot", metavar="TOML", help="the robot of --motion or --waypoints (needed): a TOML, schema "
+                                                    "in models/README.md, or m16ib / planar2 (embedded)")
     p.add_argument("--q-start", metavar="Q1,Q2,...", help="--waypoints: IK seed at the first waypoint, rad "
                                                           "(default: the middle of the joint ranges)")
     p.add_argument("--blend-m", type=float, default=WAYPOINT_BLEND_M,

@@ -5,6 +5,16 @@ from __future__ import annotations
 from ..problems.evaluate import Evaluation, joint_label
 
 
+def robot_record(robot) -> dict:
+    """Which robot a verdict is about: its name and where it was loaded from (the TOML's path,
+    or "embedded (NAME)"), so a verdict never leaves the robot to be guessed."""
+    return {"name": robot.name, "source": robot.source}
+
+
+def robot_line(robot) -> str:
+    return f"robot: {robot.name} ({robot.source})"
+
+
 def _life(value_kh: float) -> str:
     return "inf" if value_kh == float("inf") else f"{value_kh:,.1f}"
 

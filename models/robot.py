@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from . import schema
 from .errors import IKError, ModelError
 from .reducer import Reducer
 from .urdf import driven_model, read_urdf
@@ -76,18 +77,20 @@ def _number(table: dict, key: str, where: str, unit: str, *, positive: bool = Tr
     return float(value)
 
 
-def _drive_from_table(table: dict, where: str) -> JointDrive:
-    name = table.get("name")
-    if not isinstance(name, str):
-        raise ModelError(f"{where}: missing field 'name' (the URDF joint name)")
+def _drive_from_table(table, where: str) -> JointDrive:
+    table = schema.table(table, where, "each [[joint]]")
+    name = schema.text(table, "name", where, "the URDF joint name")
     where = f"{where} ('{name}')"
+    schema.known_keys(table, schema.JOINT_KEYS, where)
     reducer = None
     if "reducer" in table:
-        rt = table["reducer"]
+        rt = schema.table(table["reducer"], where, "[joint.reducer]")
+        where_reducer = where + " [joint.reducer]"
+        schema.known_keys(rt, schema.REDUCER_KEYS, where_reducer)
         reducer = Reducer(
-            life_lambda=_number(rt, "life_lambda", where + ".reducer", "h*(rad/s)*(N m)^c"),
-            life_exponent=_number(rt, "life_exponent", where + ".reducer", "1 (10/3 for RV reducers)"),
-            model=str(rt.get("model", "")))
+            life_lambda=_number(rt, "life_lambda", where_reducer, "h*(rad/s)*(N m)^c"),
+            life_exponent=_number(rt, "life_exponent", where_reducer, "1 (10/3 for RV reducers)"),
+            model=schema.text(rt, "model", where_reducer, "free text", required=False) or "")
     return JointDrive(
         name=name,
         torque_max_nm=_number(table, "torque_max_nm", where, "N m"),
@@ -115,8 +118,10 @@ def _attach_payload(model: pin.Model, table: dict, where: str, default_frame: st
     """Add a [payload] (rigid body) to the link that carries its frame, in place:
     mass_kg, com_m (in the frame, default its origin), inertia_kgm2 = [ixx, iyy, izz, ixy, ixz, iyz]
     about the COM in frame axes (default 0: a point mass), frame (default the tool frame)."""
-    frame = table.get("frame", default_frame)
-    if not isinstance(frame, str) or not model.existFrame(frame):
+    table = schema.table(table, where, "[payload]")
+    schema.known_keys(table, schema.PAYLOAD_KEYS, where)
+    frame = schema.text(table, "frame", where, "a frame of the URDF", required=False) or default_frame
+    if not model.existFrame(frame):
         raise ModelError(f"{where}: field 'frame' must name a frame of the URDF, got {frame!r}")
     mass = _number(table, "mass_kg", where, "kg")
     com = _vector(table, "com_m", where, "m (x, y, z in the payload frame)", 3, [0.0, 0.0, 0.0])
@@ -152,10 +157,17 @@ class RobotModel:
     Array arguments are (n_joints,) for one state or (n_samples, n_joints) for many.
     """
 
-    def __init__(self, model: pin.Model, drives: list[JointDrive], tool_frame: str, name: str = ""):
-        if len(drives) != model.nq or model.nq != model.nv:
-            raise ModelError(f"{name or 'robot'}: the URDF has {model.nq} joints but the drive data "
-                             f"lists {len(drives)}; give one [[joint]] table per URDF joint")
+    def __init__(self, model: pin.Model, drives: list[JointDrive], tool_frame: str, name: str = "",
+                 source: str = ""):
+        """`source` says where the robot came from (its TOML's path, or "embedded ..."): every
+        verdict names it."""
+        if model.nq != model.nv:
+            raise ModelError(f"{name or 'robot'}: the model has {model.nq} position coordinates for {model.nv} "
+                             f"joint speeds (a continuous joint read by pinocchio as cos, sin?); load the URDF "
+                             f"with RobotModel.from_toml, which reads continuous joints as one angle")
+        if len(drives) != model.nq:
+            raise ModelError(f"{name or 'robot'}: the model has {model.nq} joints but the drive data "
+                             f"lists {len(drives)}; give one [[joint]] table per driven joint")
         urdf_names = [model.names[i] for i in range(1, model.njoints)]
         for drive, urdf_name in zip(drives, urdf_names):
             if drive.name != urdf_name:
@@ -167,6 +179,7 @@ class RobotModel:
         self.model = model
         self.data = model.createData()
         self.name = name
+        self.source = source
         self.drives = tuple(drives)
         self.tool_frame = tool_frame
         self.tool_frame_id = model.getFrameId(tool_frame)
@@ -196,23 +209,26 @@ class RobotModel:
             raise ModelError(f"{toml_path}: robot file not found") from None
         except tomllib.TOMLDecodeError as exc:
             raise ModelError(f"{toml_path}: not valid TOML ({exc})") from None
-        robot = spec.get("robot", {})
-        for key in ("urdf", "tool_frame"):
-            if not isinstance(robot.get(key), str):
-                raise ModelError(f"{toml_path}: [robot] needs '{key}' (a string)")
-        urdf_path = _urdf_path(toml_path, robot["urdf"])
-        model = read_urdf(urdf_path)
+        schema.known_keys(spec, schema.TOP_KEYS, f"{toml_path} (top level)")
+        if "robot" not in spec:
+            raise ModelError(f"{toml_path}: no [robot] table (urdf, tool_frame, name)")
+        robot = schema.table(spec["robot"], str(toml_path), "[robot]")
+        schema.known_keys(robot, schema.ROBOT_KEYS, f"{toml_path} [robot]")
+        urdf = schema.text(robot, "urdf", f"{toml_path} [robot]", "the URDF's path")
+        tool_frame = schema.text(robot, "tool_frame", f"{toml_path} [robot]", "a frame of the URDF, the TCP")
+        name = schema.text(robot, "name", f"{toml_path} [robot]", "free text", required=False) or toml_path.stem
+        model = read_urdf(_urdf_path(toml_path, urdf))
         joints = spec.get("joint")
         if not isinstance(joints, list) or not joints:
             raise ModelError(f"{toml_path}: no [[joint]] tables (one per driven URDF joint, in URDF order)")
         drives = [_drive_from_table(t, f"{toml_path} [[joint]] #{i + 1}") for i, t in enumerate(joints)]
-        locked = spec.get("locked", {})
-        locked = {name: _number(locked, name, f"{toml_path} [locked]", "rad, or m for a prismatic joint",
-                                positive=False, signed=True) for name in locked}
-        model = driven_model(model, [d.name for d in drives], locked, robot["tool_frame"], str(toml_path))
+        locked = schema.table(spec.get("locked", {}), str(toml_path), "[locked]")
+        locked = {joint: _number(locked, joint, f"{toml_path} [locked]", "rad, or m for a prismatic joint",
+                                 positive=False, signed=True) for joint in locked}
+        model = driven_model(model, [d.name for d in drives], locked, tool_frame, str(toml_path))
         if "payload" in spec:
-            _attach_payload(model, spec["payload"], f"{toml_path} [payload]", robot["tool_frame"])
-        return cls(model, drives, robot["tool_frame"], str(robot.get("name", toml_path.stem)))
+            _attach_payload(model, spec["payload"], f"{toml_path} [payload]", tool_frame)
+        return cls(model, drives, tool_frame, name, source=str(toml_path))
 
     @classmethod
     def embedded(cls, name: str) -> RobotModel:
@@ -220,7 +236,9 @@ class RobotModel:
         if name not in EMBEDDED_ROBOTS:
             raise ModelError(f"no embedded robot {name!r}; embedded: {', '.join(EMBEDDED_ROBOTS)}")
         with resources.as_file(resources.files(__package__) / name / f"{name}.toml") as path:
-            return cls.from_toml(path)
+            robot = cls.from_toml(path)
+        robot.source = f"embedded ({name})"
+        return robot
 
     @classmethod
     def m16ib(cls) -> RobotModel:
@@ -231,7 +249,8 @@ class RobotModel:
         """The same robot with zero rotor inertia and friction: tau_drv == tau_out (the paper's u)."""
         drives = [dataclasses.replace(d, rotor_inertia_kgm2=0.0, coulomb_friction_nm=0.0,
                                       viscous_friction_nm_s_per_rad=0.0) for d in self.drives]
-        return RobotModel(self.model.copy(), drives, self.tool_frame, self.name + " (no drive losses)")
+        return RobotModel(self.model.copy(), drives, self.tool_frame, self.name + " (no drive losses)",
+                          self.source)
 
     @property
     def n_joints(self) -> int:
@@ -256,7 +275,7 @@ class RobotModel:
                 if any(v is not None and not v > 0 for v in values):
                     raise ModelError(f"{field}: every limit must be > 0 (None for no limit), got {list(values)}")
                 drives = [dataclasses.replace(d, **{field: v}) for d, v in zip(drives, values)]
-        return RobotModel(self.model.copy(), drives, self.tool_frame, self.name)
+        return RobotModel(self.model.copy(), drives, self.tool_frame, self.name, self.source)
 
     # --- dynamics ------------------------------------------------------------------------
     def rnea(self, q, v, a) -> np.ndarray:

@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import ModelError
+from .schema import nearest
 
 #: pinocchio's one-angle revolute joints (a URDF `revolute` or `continuous` joint read as such).
 _REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
@@ -75,8 +76,8 @@ def driven_model(model: pin.Model, driven: list[str], locked: dict[str, float], 
     names = _movable_joints(model)
     unknown = [n for n in [*driven, *locked] if n not in names]
     if unknown:
-        raise ModelError(f"{where}: joint(s) {', '.join(unknown)} are not movable joints of the URDF "
-                         f"(it has: {', '.join(names)})")
+        raise ModelError(f"{where}: joint '{unknown[0]}' is not a movable joint of the URDF"
+                         f"{nearest(unknown[0], names)}")
     both = sorted(set(driven) & set(locked))
     if both:
         raise ModelError(f"{where}: joint(s) {', '.join(both)} are both driven ([[joint]]) and [locked]; "

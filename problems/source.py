@@ -1,13 +1,16 @@
 """The problem a user names: a catalog case, or their own motion (joint CSV or TCP waypoints)
-on their own robot (a TOML; default the embedded M-16iB). One function for the command line
-and the batch jobs."""
+on the robot they name (a TOML, or an embedded robot by name). One function for the command
+line and the batch jobs.
+
+A motion never falls back to a default robot: a joint CSV read against the wrong arm is still
+a path, and its verdict would look as trustworthy as any other."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 from ..models.errors import PathlifeError
-from ..models.robot import RobotModel
+from ..models.robot import EMBEDDED_ROBOTS, RobotModel
 from .catalog import load_problem
 from .motion import WAYPOINT_BLEND_M, load_motion_csv, load_waypoints_csv
 from .problem import Problem
@@ -17,7 +20,8 @@ def problem_from_source(*, problem: str | None = None, motion: str | None = None
                         robot: str | None = None, q_start: str | None = None, blend_m: float = WAYPOINT_BLEND_M,
                         cycle_time_s: float | None = None, objective: str | None = None) -> Problem:
     """Exactly one of problem (a catalog name), motion (CSV t, q1..qn) or waypoints (CSV of TCP
-    poses); robot (TOML) goes with motion or waypoints; q_start ("q1,q2,...", rad) seeds the
+    poses); robot (a TOML, or an embedded robot's name: m16ib, planar2) goes with, and is needed by,
+    motion or waypoints; q_start ("q1,q2,...", rad) seeds the
     waypoints' IK. cycle_time_s and objective override the defaults."""
     changes = {}
     if cycle_time_s is not None:
@@ -33,7 +37,10 @@ def problem_from_source(*, problem: str | None = None, motion: str | None = None
         if robot:
             raise PathlifeError("--robot goes with --motion or --waypoints (a catalog problem brings its own robot)")
         return load_problem(problem, **changes)
-    model = RobotModel.from_toml(robot) if robot else RobotModel.m16ib()
+    if not robot:
+        raise PathlifeError(f"{given[0]} needs --robot: your robot's TOML (models/README.md), or "
+                            f"{' or '.join(EMBEDDED_ROBOTS)} for an embedded robot")
+    model = load_robot(robot)
     if motion:
         return Problem(model, load_motion_csv(motion, model.n_joints), name=Path(motion).stem, **changes)
     seed = None
@@ -44,3 +51,11 @@ def problem_from_source(*, problem: str | None = None, motion: str | None = None
             raise PathlifeError(f"--q-start {q_start!r}: give the joint angles in rad, comma-separated") from None
     path = load_waypoints_csv(waypoints, model, seed, blend_m=blend_m)
     return Problem(model, path, name=Path(waypoints).stem, **changes)
+
+
+def load_robot(robot: str) -> RobotModel:
+    """The robot `robot` names: an embedded robot's name (m16ib, planar2) unless a file of that
+    name exists, else a TOML path."""
+    if robot in EMBEDDED_ROBOTS and not Path(robot).exists():
+        return RobotModel.embedded(robot)
+    return RobotModel.from_toml(robot)

@@ -123,5 +123,47 @@ def test_a_motion_that_never_moves(tmp_path, capsys):
 
 
 def test_a_motion_file_that_is_not_there(tmp_path, capsys):
-    run_bad(capsys, tmp_path, ["solve", "--motion", str(tmp_path / "missing.csv"), "--K", "20"],
+    run_bad(capsys, tmp_path, ["solve", "--robot", str(PLANAR_TOML), "--motion", str(tmp_path / "missing.csv"),
+                               "--K", "20"],
             "missing.csv: motion file not found")
+
+
+def _planar_toml(tmp_path, edit) -> Path:
+    """The 2-link arm's TOML, its URDF by absolute path, changed by edit(text) -> text."""
+    text = PLANAR_TOML.read_text().replace('urdf = "planar2.urdf"', f'urdf = "{PLANAR_TOML.with_name("planar2.urdf")}"')
+    path = tmp_path / "robot.toml"
+    path.write_text(edit(text))
+    return path
+
+
+@pytest.mark.parametrize("edit, fragments", [
+    (lambda t: t + "\n[payloads]\nmass_kg = 5.0\n",
+     ["(top level): unknown key 'payloads'; did you mean 'payload'?"]),
+    (lambda t: t.replace("gear_ratio = 100.0", "gear_ratio = 100.0\nreducer_max_rmp = 20.0", 1),
+     ["[[joint]] #1 ('joint_1'): unknown key 'reducer_max_rmp'; did you mean 'reducer_max_rpm'?"]),
+    (lambda t: t.replace("life_lambda = 1.7035e12", "life_lamda = 1.7035e12", 1),
+     ["[[joint]] #1 ('joint_1') [joint.reducer]: unknown key 'life_lamda'; did you mean 'life_lambda'?"]),
+    (lambda t: t.replace('tool_frame = "tool0"', 'tool_frame = "tool0"\ntoolframe = "tool0"'),
+     ["[robot]: unknown key 'toolframe'; did you mean 'tool_frame'?"]),
+    (lambda t: t + "\n[payload]\nmass_kg = 5.0\ncom = [0.0, 0.0, 0.1]\n",
+     ["[payload]: unknown key 'com'; did you mean 'com_m'?"]),
+    (lambda t: "robot = 5\n" + t[t.index("[[joint]]"):], ["[robot] must be a table, got 5"]),
+    (lambda t: t + "\n[payload]\nmass_kg = \"5 kg\"\n", ["[payload]: field 'mass_kg' must be a finite number in kg"]),
+    (lambda t: t.replace('tool_frame = "tool0"', "tool_frame = 3"), ["[robot]: field 'tool_frame' must be a string"]),
+    (lambda t: t + "\n[locked]\njoint_one = 0.0\n", ["joint 'joint_one' is not a movable joint of the URDF; did "
+                                                    "you mean 'joint_"]),
+])
+def test_a_robot_file_is_read_whole_or_refused(tmp_path, capsys, edit, fragments):
+    """A misspelled table or key would otherwise be read as absent and change the answer (a
+    payload that vanishes); a wrong type is named with its unit. Exit 2, one line naming the
+    file, the table, the key and the nearest known key."""
+    toml = _planar_toml(tmp_path, edit)
+    argv = ["evaluate", "--robot", str(toml), "--motion", str(write_csv(tmp_path / "m.csv", motion_rows()))]
+    run_bad(capsys, tmp_path, argv, str(toml), *fragments)
+
+
+@pytest.mark.parametrize("flag", ["--motion", "--waypoints"])
+def test_a_motion_without_a_robot_is_refused(tmp_path, capsys, flag):
+    """A joint CSV read against the embedded M-16iB would give a verdict about the wrong arm."""
+    csv = write_csv(tmp_path / "m.csv", motion_rows())
+    run_bad(capsys, tmp_path, ["evaluate", flag, str(csv)], f"{flag} needs --robot", "m16ib or planar2")

@@ -83,7 +83,8 @@ def test_waypoints_give_the_catalog_move(tmp_path, capsys):
     """m16ib-xz's waypoints as a user's CSV (tool down = roll pi) reproduce its original timing."""
     csv = tmp_path / "xz.csv"
     csv.write_text(XZ_WAYPOINTS)
-    code = main(["evaluate", "--waypoints", str(csv), "--q-start", XZ_SEED, "--blend-m", "0.35", "--json"])
+    code = main(["evaluate", "--robot", "m16ib", "--waypoints", str(csv), "--q-start", XZ_SEED, "--blend-m", "0.35",
+                 "--json"])
     result = json.loads(capsys.readouterr().out)
     assert code == 0 and result["feasible"]
     assert result["cycle_time_s"] == pytest.approx(2.4043, abs=1e-4)
@@ -94,7 +95,7 @@ def test_an_unreachable_waypoint_is_named(tmp_path, capsys):
     csv = tmp_path / "far.csv"
     csv.write_text(XZ_WAYPOINTS.replace("1.5,0.4,0.3", "3.5,0.4,0.3"))
     out = tmp_path / "out"
-    code = main(["solve", "--waypoints", str(csv), "--q-start", XZ_SEED, "--out", str(out)])
+    code = main(["solve", "--robot", "m16ib", "--waypoints", str(csv), "--q-start", XZ_SEED, "--out", str(out)])
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert code == 2 and "waypoint 2 at [3.5, 0.4, 0.3] m is unreachable" in err and not out.exists()
 
@@ -102,5 +103,21 @@ def test_an_unreachable_waypoint_is_named(tmp_path, capsys):
 def test_a_changing_tool_orientation_is_refused(tmp_path, capsys):
     csv = tmp_path / "turn.csv"
     csv.write_text(XZ_WAYPOINTS.replace(f"1.2,0.4,1.1,{np.pi},", "1.2,0.4,1.1,3.0,"))
-    code = main(["evaluate", "--waypoints", str(csv), "--q-start", XZ_SEED])
+    code = main(["evaluate", "--robot", "m16ib", "--waypoints", str(csv), "--q-start", XZ_SEED])
     assert code == 2 and "changes the tool orientation" in capsys.readouterr().err
+
+
+def test_every_verdict_names_its_robot(tmp_path, capsys):
+    """Terminal, --json and solution.json say which robot was judged: its name and its TOML (or
+    that it is embedded)."""
+    motion = str(write_motion(tmp_path / "motion.csv"))
+    assert main(["evaluate", "--robot", str(UR5_TOML), "--motion", motion]) == 0
+    assert f"robot: UR5-like test arm (made-up drives) ({UR5_TOML})" in capsys.readouterr().out
+    assert main(["evaluate", "--robot", str(UR5_TOML), "--motion", motion, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["robot"] == {"name": "UR5-like test arm (made-up drives)",
+                                                            "source": str(UR5_TOML)}
+    out = tmp_path / "out"
+    assert main(["solve", "--problem", "planar2-swing", "--solver", "convex", "--K", "20", "--out", str(out)]) == 0
+    assert "robot: planar 2-link test arm (embedded (planar2))" in capsys.readouterr().out
+    robot = json.loads((out / "solution.json").read_text())["robot"]
+    assert robot == {"name": "planar 2-link test arm", "source": "embedded (planar2)"}
