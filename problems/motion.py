@@ -72,13 +72,22 @@ WAYPOINT_SPEED_M_S, WAYPOINT_ACCEL_M_S2, WAYPOINT_JERK_M_S3, WAYPOINT_BLEND_M = 
 _WAYPOINT_COLUMNS = ["x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"]
 
 
+def _middle_of_ranges(robot: RobotModel) -> np.ndarray:
+    """The middle of each joint's position range; 0 for an unbounded (continuous) joint, whose
+    middle -inf..inf is not a number."""
+    bounded = np.isfinite(robot.q_lower) & np.isfinite(robot.q_upper)
+    return np.where(bounded, 0.5 * (np.where(bounded, robot.q_lower, 0.0) + np.where(bounded, robot.q_upper, 0.0)),
+                    0.0)
+
+
 def load_waypoints_csv(csv_path: str | Path, robot: RobotModel, q_start=None, *,
                        blend_m: float = WAYPOINT_BLEND_M, rate_hz: float = 1000.0) -> JointPath:
     """The JointPath of a TCP waypoint CSV: header x_m, y_m, z_m, roll_rad, pitch_rad, yaw_rad
     [, speed_m_s]; straight lines blended at the corners, constant tool orientation (every row
     the same), a jerk-limited S-curve at the cruise speed (the lowest speed_m_s given, else
     WAYPOINT_SPEED_M_S), the original timing derived as for the catalog (problems/cartesian.py).
-    q_start seeds the IK at the first waypoint (default: the middle of the joint ranges)."""
+    q_start seeds the IK at the first waypoint (default: the middle of the joint ranges, 0 for a
+    joint without limits)."""
     csv_path = Path(csv_path)
     frame, columns = _read_csv(csv_path, "waypoint")
     if columns[:6] != _WAYPOINT_COLUMNS or columns[6:] not in ([], ["speed_m_s"]):
@@ -101,7 +110,7 @@ def load_waypoints_csv(csv_path: str | Path, robot: RobotModel, q_start=None, *,
         raise ProblemError(f"{csv_path}: speed_m_s must be > 0 (m/s), got {speed}")
     move = LinearMove(waypoints_m=values[:, :3], tool_rotation=pin.rpy.rpyToMatrix(*rpy[0]), speed_m_s=speed,
                       accel_m_s2=WAYPOINT_ACCEL_M_S2, jerk_m_s3=WAYPOINT_JERK_M_S3, blend_m=blend_m)
-    seed = 0.5 * (robot.q_lower + robot.q_upper) if q_start is None else np.asarray(q_start, dtype=float)
+    seed = _middle_of_ranges(robot) if q_start is None else np.asarray(q_start, dtype=float)
     if seed.shape != (robot.n_joints,):
         raise ProblemError(f"the IK seed has {seed.size} values; the robot has {robot.n_joints} joints")
     try:

@@ -1,12 +1,16 @@
+import json
 import shutil
 import tomllib
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
+from pathlife.bench.cli import main
 from pathlife.models import ModelError, RobotModel
+from test_bad_input import motion_rows, run_bad, write_csv
 
 
 def test_m16ib_gravity_matches_the_model_report(m16ib):
@@ -103,3 +107,97 @@ def test_a_joint_on_the_tool_chain_without_drive_data_is_named(tmp_path):
 def test_missing_robot_file(tmp_path):
     with pytest.raises(ModelError, match="not found"):
         RobotModel.from_toml(tmp_path / "nope.toml")
+
+
+# --- robots as they ship: driven and locked joints (models/urdf.py), through the CLI ---------
+PLANAR_DIR = resources.files("pathlife.models") / "planar2"
+#: A finger on link 2, sliding along the link (x), and a second one that mimics it.
+FINGERS = """
+  <link name="finger_a"><inertial><origin xyz="0.05 0 0"/><mass value="2.0"/>
+    <inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial></link>
+  <link name="finger_b"><inertial><origin xyz="0.05 0 0"/><mass value="1.5"/>
+    <inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial></link>
+  <joint name="finger_a_joint" type="{kind}">
+    <origin xyz="{xa} 0 0.1"/><parent link="link_2"/><child link="finger_a"/>
+    <axis xyz="1 0 0"/><limit lower="0" upper="0.04" effort="50" velocity="0.2"/></joint>
+  <joint name="finger_b_joint" type="{kind}">
+    <origin xyz="{xb} 0 -0.1"/><parent link="link_2"/><child link="finger_b"/>
+    <axis xyz="1 0 0"/><limit lower="0" upper="0.04" effort="50" velocity="0.2"/>{mimic}</joint>
+</robot>"""
+
+
+def _planar_variant(tmp_path, name: str, urdf_edit, toml_edit=lambda t: t) -> Path:
+    """The 2-link arm with its URDF and TOML edited, written to tmp_path/name/."""
+    folder = tmp_path / name
+    folder.mkdir()
+    (folder / "planar2.urdf").write_text(urdf_edit((PLANAR_DIR / "planar2.urdf").read_text()))
+    toml = folder / "planar2.toml"
+    toml.write_text(toml_edit((PLANAR_DIR / "planar2.toml").read_text()))
+    return toml
+
+
+def _with_fingers(kind: str, xa: float, xb: float, mimic: bool):
+    tail = FINGERS.format(kind=kind, xa=xa, xb=xb, mimic='<mimic joint="finger_a_joint"/>' if mimic else "")
+    return lambda urdf: urdf.replace("</robot>", tail)
+
+
+def _verdict(capsys, toml, motion) -> dict:
+    assert main(["evaluate", "--robot", str(toml), "--motion", str(motion), "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_locked_fingers_load_the_arm_as_fixed_ones_would(tmp_path, capsys):
+    """Prismatic fingers (one a mimic joint) not named in the TOML are locked: at their [locked]
+    position the verdict equals that of a URDF whose fingers are fixed joints at that offset
+    (lives and torque ratios), and differs from the bare arm's."""
+    motion = write_csv(tmp_path / "m.csv", motion_rows())
+    locked = _planar_variant(tmp_path, "locked", _with_fingers("prismatic", 0.8, 0.8, mimic=True),
+                             lambda t: t.replace("[[joint]]", "[locked]\nfinger_a_joint = 0.03\n"
+                                                              "finger_b_joint = 0.01\n\n[[joint]]", 1))
+    fixed = _planar_variant(tmp_path, "fixed", _with_fingers("fixed", 0.83, 0.81, mimic=False))
+    bare = _planar_variant(tmp_path, "bare", lambda u: u)
+    by_lock, by_fixed, by_bare = (_verdict(capsys, toml, motion) for toml in (locked, fixed, bare))
+    for key in ("max_torque_ratio", "life_kh"):
+        assert by_lock[key] == pytest.approx(by_fixed[key], rel=1e-9)
+    assert by_lock["worst_life_kh"] < 0.99 * by_bare["worst_life_kh"]
+
+
+def test_unlisted_fingers_sit_at_zero_clamped_into_their_limits(tmp_path, capsys):
+    motion = write_csv(tmp_path / "m.csv", motion_rows())
+    default = _planar_variant(tmp_path, "default", _with_fingers("prismatic", 0.8, 0.8, mimic=True))
+    fixed = _planar_variant(tmp_path, "fixed", _with_fingers("fixed", 0.8, 0.8, mimic=False))
+    assert _verdict(capsys, default, motion)["life_kh"] == pytest.approx(_verdict(capsys, fixed, motion)["life_kh"],
+                                                                         rel=1e-9)
+
+
+def test_a_continuous_joint_is_one_angle_without_position_limits(tmp_path, capsys):
+    """pinocchio would give a continuous joint (cos, sin); it is read as a revolute joint with
+    limits -inf..inf: the verdict on a motion inside the old limits is the revolute arm's."""
+    motion = write_csv(tmp_path / "m.csv", motion_rows())
+    continuous = _planar_variant(tmp_path, "continuous", lambda u: u.replace(
+        '<joint name="joint_2" type="revolute">', '<joint name="joint_2" type="continuous">').replace(
+        '<limit lower="-2.8" upper="2.8" effort="200" velocity="3.14"/>', '<limit effort="200" velocity="3.14"/>'))
+    robot = RobotModel.from_toml(continuous)
+    assert robot.model.nq == robot.model.nv == 2
+    assert robot.q_lower[1] == -np.inf and robot.q_upper[1] == np.inf
+    revolute = _planar_variant(tmp_path, "revolute", lambda u: u)
+    assert _verdict(capsys, continuous, motion)["life_kh"] == pytest.approx(
+        _verdict(capsys, revolute, motion)["life_kh"], rel=1e-12)
+
+
+@pytest.mark.parametrize("urdf_edit, toml_edit, fragments", [
+    (_with_fingers("prismatic", 0.8, 0.8, mimic=False),
+     lambda t: t + '\n[[joint]]\nname = "finger_a_joint"\n' + t[t.rindex("torque_max_nm"):t.rindex("[joint.reducer]")],
+     ["joint 'finger_a_joint' is prismatic; pathlife drives revolute joints only", "lock it in [locked]"]),
+    (_with_fingers("prismatic", 0.8, 0.8, mimic=False),
+     lambda t: t.replace("[[joint]]", "[locked]\nfinger_a_joint = 0.05\n\n[[joint]]", 1),
+     ["[locked] finger_a_joint = 0.05 is outside the joint's limits [0, 0.04]"]),
+    (lambda u: u, lambda t: t[:t.rindex("[[joint]]")],
+     ["joint(s) joint_2 move the tool frame 'tool0' but have no [[joint]] table"]),
+    (lambda u: u, lambda t: t.replace("[[joint]]", "[locked]\njoint_2 = 0.1\n\n[[joint]]", 1),
+     ["joint(s) joint_2 are both driven ([[joint]]) and [locked]"]),
+])
+def test_a_joint_that_cannot_be_placed_is_named(tmp_path, capsys, urdf_edit, toml_edit, fragments):
+    toml = _planar_variant(tmp_path, "robot", urdf_edit, toml_edit)
+    argv = ["evaluate", "--robot", str(toml), "--motion", str(write_csv(tmp_path / "m.csv", motion_rows()))]
+    run_bad(capsys, tmp_path, argv, str(toml), *fragments)
