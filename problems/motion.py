@@ -48,12 +48,7 @@ def load_motion_csv(csv_path: str | Path, n_joints: int | None = None) -> JointP
     if n_joints is not None and len(joints) != n_joints:
         raise ProblemError(f"{csv_path}: {len(joints)} joint columns (q1..q{len(joints)}) but the robot has "
                            f"{n_joints} joints; give one column per URDF joint, in URDF order")
-    values = frame.apply(pd.to_numeric, errors="coerce").to_numpy(float)
-    unreadable = np.isnan(values) & ~frame.isna().to_numpy()
-    if unreadable.any():
-        row, col = (int(i) for i in np.argwhere(unreadable)[0])
-        raise ProblemError(f"{csv_path}: line {row + 2}, column {columns[col]}: {frame.iat[row, col]!r} is not "
-                           f"a number")
+    values = _finite_numbers(csv_path, frame, columns)
     t, q = values[:, 0], values[:, 1:]
     try:
         path = JointPath.from_samples(t, q)      # NaN/inf, too few samples, non-monotone time
@@ -63,8 +58,36 @@ def load_motion_csv(csv_path: str | Path, n_joints: int | None = None) -> JointP
     if largest_step > 1.0 / MIN_RATE_HZ + 1e-9:
         line = int(np.diff(t).argmax()) + 3
         raise ProblemError(f"{csv_path}: samples {1e3 * largest_step:.1f} ms apart at line {line}; "
-                           f"export at {MIN_RATE_HZ:.0f} Hz or faster")
+                           f"export at {MIN_RATE_HZ:.0f} Hz or faster{_milliseconds_hint(t)}")
     return path
+
+
+def _finite_numbers(csv_path: Path, frame: pd.DataFrame, columns: list[str]) -> np.ndarray:
+    """The CSV's cells as floats; the first that is text, empty, NaN or inf is a ProblemError
+    naming its line and column, the value printed as written (never as np.float64(...))."""
+    values = frame.apply(pd.to_numeric, errors="coerce").to_numpy(float)
+    text = np.isnan(values) & ~frame.isna().to_numpy()
+    if text.any():
+        row, col = (int(i) for i in np.argwhere(text)[0])
+        raise ProblemError(f"{csv_path}: line {row + 2}, column {columns[col]}: {str(frame.iat[row, col])!r} is "
+                           f"not a number")
+    if not np.all(np.isfinite(values)):
+        row, col = (int(i) for i in np.argwhere(~np.isfinite(values))[0])
+        value = values[row, col]   # pandas reads an empty cell as NaN: the two cannot be told apart
+        raise ProblemError(f"{csv_path}: line {row + 2}, column {columns[col]}: "
+                           f"{'an empty or NaN cell' if np.isnan(value) else f'{value:g}'} is not a finite "
+                           f"number; remove or repair that row")
+    return values
+
+
+def _milliseconds_hint(t: np.ndarray) -> str:
+    """A hint when the time column reads as milliseconds: sampled too slowly in s, but at
+    MIN_RATE_HZ or faster, and at least 0.1 s long, once divided by 1000."""
+    t_s = t / 1000.0
+    if float(np.diff(t_s).max()) <= 1.0 / MIN_RATE_HZ + 1e-9 and t_s[-1] - t_s[0] >= 0.1:
+        return (f" (t runs {t[0]:g} to {t[-1]:g}: if that is in ms, give t in s, e.g. divide the column by "
+                f"1000)")
+    return ""
 
 
 #: Defaults of a waypoint move where the CSV does not say (the embedded cases' ramps).
@@ -93,11 +116,7 @@ def load_waypoints_csv(csv_path: str | Path, robot: RobotModel, q_start=None, *,
     if columns[:6] != _WAYPOINT_COLUMNS or columns[6:] not in ([], ["speed_m_s"]):
         raise ProblemError(f"{csv_path}: the header must be {', '.join(_WAYPOINT_COLUMNS)}[, speed_m_s]; got "
                            f"{', '.join(columns)}")
-    values = frame.apply(pd.to_numeric, errors="coerce").to_numpy(float)
-    if not np.all(np.isfinite(values)):
-        row, col = (int(i) for i in np.argwhere(~np.isfinite(values))[0])
-        raise ProblemError(f"{csv_path}: line {row + 2}, column {columns[col]}: {frame.iat[row, col]!r} is not a "
-                           f"finite number")
+    values = _finite_numbers(csv_path, frame, columns)
     if len(values) < 2:
         raise ProblemError(f"{csv_path}: {len(values)} waypoint(s); a move needs at least 2")
     rpy = values[:, 3:6]

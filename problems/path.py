@@ -55,7 +55,7 @@ class JointPath:
             raise ProblemError(f"motion samples: {t.size} samples; give at least {MIN_SAMPLES}")
         if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
             bad = int(np.flatnonzero(~(np.isfinite(t) & np.all(np.isfinite(q), axis=1)))[0])
-            raise ProblemError(f"motion samples: NaN or inf at sample {bad} (t = {t[bad]!r}); "
+            raise ProblemError(f"motion samples: NaN or inf at sample {bad} (t = {float(t[bad]):g}); "
                                f"remove or repair that row")
         steps = np.diff(t)
         if np.any(steps <= 0):

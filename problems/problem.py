@@ -108,11 +108,17 @@ class Problem:
             raise ProblemError(f"cycle time must be a positive number of seconds, got {cycle_time_s!r}")
         if objective not in OBJECTIVES:
             raise ProblemError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+        if not robot.life_joints:
+            raise ProblemError(f"robot '{robot.name}' has no reducer data, so there is no life to optimise: give "
+                               f"at least one [[joint]] a [joint.reducer] table (life_lambda, life_exponent; "
+                               f"models/README.md)")
         life_joints = robot.life_joints if life_joints is None else tuple(life_joints)
         missing = [i for i in life_joints if not 0 <= i < robot.n_joints or robot.reducers[i] is None]
         if missing or not life_joints:
-            raise ProblemError(f"life joints {list(life_joints)}: joints {missing} have no reducer data "
-                               f"(joints with data: {list(robot.life_joints)})")
+            what = f"joints {missing} have no reducer data" if missing else "none given"
+            names = ", ".join(robot.joint_names[i] for i in robot.life_joints)
+            raise ProblemError(f"life joints {list(life_joints)}: {what}; the joints with reducer data are "
+                               f"{list(robot.life_joints)} ({names})")
         if not (math.isfinite(path_speed_cap) and path_speed_cap >= 1.0):
             raise ProblemError(f"path_speed_cap (kappa) must be >= 1 (1 = original speed), got {path_speed_cap!r}")
         self._check_joint_limits(robot, path)

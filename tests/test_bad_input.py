@@ -46,13 +46,14 @@ def _motion_case(tmp_path, rows, header=None):
 def test_nan_in_a_motion(tmp_path, capsys):
     rows = motion_rows()
     rows[40, 2] = np.nan
-    run_bad(capsys, tmp_path, _motion_case(tmp_path, rows), "NaN or inf at sample 40", "m.csv")
+    run_bad(capsys, tmp_path, _motion_case(tmp_path, rows), "m.csv: line 42, column q2: an empty or NaN cell is not a "
+            "finite number")
 
 
 def test_inf_in_a_motion(tmp_path, capsys):
     rows = motion_rows()
     rows[7, 1] = np.inf
-    run_bad(capsys, tmp_path, _motion_case(tmp_path, rows), "NaN or inf at sample 7")
+    run_bad(capsys, tmp_path, _motion_case(tmp_path, rows), "line 9, column q1: inf is not a finite number")
 
 
 def test_time_that_goes_backwards(tmp_path, capsys):
@@ -167,3 +168,44 @@ def test_a_motion_without_a_robot_is_refused(tmp_path, capsys, flag):
     """A joint CSV read against the embedded M-16iB would give a verdict about the wrong arm."""
     csv = write_csv(tmp_path / "m.csv", motion_rows())
     run_bad(capsys, tmp_path, ["evaluate", flag, str(csv)], f"{flag} needs --robot", "m16ib or planar2")
+
+
+def test_a_non_finite_number_prints_plainly(tmp_path, capsys):
+    """Numbers in messages print as the user wrote them, never as np.float64(...): a waypoint
+    CSV's NaN, and the path's own check (reached from the API)."""
+    csv = tmp_path / "w.csv"
+    csv.write_text("x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad\n1.0,0.0,1.0,3.14,0,0\n1.2,nan,1.0,3.14,0,0\n")
+    run_bad(capsys, tmp_path, ["evaluate", "--robot", "m16ib", "--waypoints", str(csv)],
+            "w.csv: line 3, column y_m: an empty or NaN cell is not a finite number")
+    from pathlife.models.errors import ProblemError
+    from pathlife.problems.path import JointPath
+    rows = motion_rows()
+    rows[30, 1] = np.nan
+    with pytest.raises(ProblemError, match=r"at sample 30 \(t = 0\.3\); ") as caught:
+        JointPath.from_samples(rows[:, 0], rows[:, 1:])
+    assert "np." not in str(caught.value)
+
+
+def test_a_time_column_in_milliseconds_gets_a_hint(tmp_path, capsys):
+    """A 1.4 s motion given as t = 0..1400 (ms) reads as samples 10 s apart; the message says
+    what the column probably is."""
+    rows = motion_rows()
+    rows[:, 0] *= 1000.0
+    run_bad(capsys, tmp_path, _motion_case(tmp_path, rows), "export at 50 Hz or faster",
+            "(t runs 0 to 1400: if that is in ms, give t in s, e.g. divide the column by 1000)")
+
+
+def test_a_slow_export_in_seconds_gets_no_unit_hint(tmp_path, capsys):
+    assert main(_motion_case(tmp_path, motion_rows(n=15))) == 2
+    err = capsys.readouterr().err
+    assert "export at 50 Hz or faster" in err and "in ms" not in err
+
+
+def test_a_robot_without_reducer_data_is_told_so(tmp_path, capsys):
+    def no_reducers(text):
+        kept = text.split("[joint.reducer]")
+        return kept[0] + "".join(block[block.index("[[joint]]"):] for block in kept[1:-1])
+    toml = _planar_toml(tmp_path, no_reducers)
+    argv = ["evaluate", "--robot", str(toml), "--motion", str(write_csv(tmp_path / "m.csv", motion_rows()))]
+    run_bad(capsys, tmp_path, argv, "robot 'planar 2-link test arm' has no reducer data, so there is no life to "
+                                    "optimise: give at least one [[joint]] a [joint.reducer] table")
