@@ -11,7 +11,7 @@ job, the same field names as columns, `options` as JSON text):
     [[job]]
     name = "cell3-weld"           # unique; the job's folder is <batch out>/<name> unless `out` is given
     motion = "weld.csv"           # or problem = "m16ib-xz" (a catalog case), or waypoints = "path.csv"
-    robot = "cell3.toml"          # with motion or waypoints (default: the embedded M-16iB)
+    robot = "cell3.toml"          # needed with motion or waypoints (no default robot)
     cycle_time_s = 2.1            # default: the motion's own duration
     objective = "worst"
     options = { interior = 3 }    # back-end options
@@ -131,6 +131,8 @@ def _job(table: dict, jobs_file: Path, out_dir: Path, number: int) -> Job:
         raise JobError(f"{where}: give exactly one of {', '.join(SOURCES)}; got {sources or 'none'}")
     if table.get("robot") and sources[0] == "problem":
         raise JobError(f"{where}: 'robot' goes with 'motion' or 'waypoints' (a catalog problem brings its own robot)")
+    if sources[0] != "problem" and not table.get("robot"):
+        raise JobError(f"{where}: '{sources[0]}' needs 'robot' (the robot's TOML; models/README.md)")
     files = {}
     for key in ("motion", "waypoints", "robot"):
         if table.get(key):

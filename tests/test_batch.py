@@ -157,7 +157,8 @@ def test_the_cli_writes_the_table_and_reports_failures(jobs_file, tmp_path, caps
     ("[[job]]\nname = 'a'\n", "exactly one of problem, motion, waypoints"),
     ("[[job]]\nproblem = 'm16ib-xz'\nspeed = 3\n", "unknown field"),
     ("[[job]]\nname = 'a'\nproblem = 'm16ib-xz'\n[[job]]\nname = 'a'\nproblem = 'm16ib-xz'\n", "unique"),
-    ("[[job]]\nmotion = 'missing.csv'\n", "not found"),
+    ("[[job]]\nmotion = 'missing.csv'\nrobot = 'r.toml'\n", "not found"),
+    ("[[job]]\nmotion = 'm.csv'\n", "'motion' needs 'robot'"),
 ])
 def test_a_bad_jobs_file_names_the_job_and_the_field(tmp_path, text, message):
     path = tmp_path / "jobs.toml"
