@@ -7,7 +7,7 @@ from ..problems.evaluate import Evaluation, joint_label
 
 def robot_record(robot) -> dict:
     """Which robot a verdict is about: its name and where it was loaded from (the TOML's path,
-    or "embedded (NAME)"), so a verdict never leaves the robot to be guessed."""
+    or "embedded NAME"), so a verdict never leaves the robot to be guessed."""
     return {"name": robot.name, "source": robot.source}
 
 

@@ -237,7 +237,7 @@ class RobotModel:
             raise ModelError(f"no embedded robot {name!r}; embedded: {', '.join(EMBEDDED_ROBOTS)}")
         with resources.as_file(resources.files(__package__) / name / f"{name}.toml") as path:
             robot = cls.from_toml(path)
-        robot.source = f"embedded ({name})"
+        robot.source = f"embedded {name}"
         return robot
 
     @classmethod

@@ -118,6 +118,6 @@ def test_every_verdict_names_its_robot(tmp_path, capsys):
                                                             "source": str(UR5_TOML)}
     out = tmp_path / "out"
     assert main(["solve", "--problem", "planar2-swing", "--solver", "convex", "--K", "20", "--out", str(out)]) == 0
-    assert "robot: planar 2-link test arm (embedded (planar2))" in capsys.readouterr().out
+    assert "robot: planar 2-link test arm (embedded planar2)" in capsys.readouterr().out
     robot = json.loads((out / "solution.json").read_text())["robot"]
-    assert robot == {"name": "planar 2-link test arm", "source": "embedded (planar2)"}
+    assert robot == {"name": "planar 2-link test arm", "source": "embedded planar2"}
