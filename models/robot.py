@@ -220,7 +220,8 @@ class RobotModel:
         model = read_urdf(_urdf_path(toml_path, urdf))
         joints = spec.get("joint")
         if not isinstance(joints, list) or not joints:
-            raise ModelError(f"{toml_path}: no [[joint]] tables (one per driven URDF joint, in URDF order)")
+            got = f"; got joint = {joints!r} (write [[joint]], two brackets, once per joint)" if joints else ""
+            raise ModelError(f"{toml_path}: no [[joint]] tables (one per driven URDF joint, in URDF order){got}")
         drives = [_drive_from_table(t, f"{toml_path} [[joint]] #{i + 1}") for i, t in enumerate(joints)]
         locked = schema.table(spec.get("locked", {}), str(toml_path), "[locked]")
         locked = {joint: _number(locked, joint, f"{toml_path} [locked]", "rad, or m for a prismatic joint",

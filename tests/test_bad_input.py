@@ -149,6 +149,8 @@ def _planar_toml(tmp_path, edit) -> Path:
     (lambda t: t + "\n[payload]\nmass_kg = 5.0\ncom = [0.0, 0.0, 0.1]\n",
      ["[payload]: unknown key 'com'; did you mean 'com_m'?"]),
     (lambda t: "robot = 5\n" + t[t.index("[[joint]]"):], ["[robot] must be a table, got 5"]),
+    (lambda t: t[:t.index("[[joint]]")] + "[joint]\nname = 'joint_1'\n",
+     ["no [[joint]] tables", "got joint = {'name': 'joint_1'} (write [[joint]], two brackets"]),
     (lambda t: t + "\n[payload]\nmass_kg = \"5 kg\"\n", ["[payload]: field 'mass_kg' must be a finite number in kg"]),
     (lambda t: t.replace('tool_frame = "tool0"', "tool_frame = 3"), ["[robot]: field 'tool_frame' must be a string"]),
     (lambda t: t + "\n[locked]\njoint_one = 0.0\n", ["joint 'joint_one' is not a movable joint of the URDF; did "
