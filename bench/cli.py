@@ -9,16 +9,16 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..batch.jobs import load_jobs
+from ..batch.run import finished_row, run_batch
 from ..models.errors import PathlifeError
 from ..problems import CATALOG, OBJECTIVES, evaluate, load_problem
 from ..problems.motion import WAYPOINT_BLEND_M
 from ..problems.problem import Problem
 from ..problems.source import problem_from_source
 from ..solvers import DEFAULT_SOLVER, SOLVERS, below_minimum_cycle_time, minimum_cycle_time, solve
-from .execute import Execution
-from ..batch.jobs import load_jobs
-from ..batch.run import finished_row, run_batch
 from . import figures
+from .execute import Execution
 from .outputs import solution_record, write_frame, write_solution_outputs
 from .pareto import pareto_rows
 from .report import evaluation_table, robot_line, robot_record
@@ -32,9 +32,10 @@ def _progress(message: str) -> None:
 
 def _problem(args) -> Problem:
     """The problem the arguments name (problems/source.py)."""
-    return problem_from_source(problem=args.problem, motion=args.motion, waypoints=args.waypoints, robot=args.robot,
-                               q_start=args.q_start, blend_m=args.blend_m,
-                               cycle_time_s=getattr(args, "cycle_time", None), objective=getattr(args, "objective", None))
+    return problem_from_source(problem=args.problem, motion=args.motion, waypoints=args.waypoints,
+                               robot=args.robot, q_start=args.q_start, blend_m=args.blend_m,
+                               cycle_time_s=getattr(args, "cycle_time", None),
+                               objective=getattr(args, "objective", None))
 
 
 def _solver_options(pairs: list[str] | None) -> dict:

@@ -54,8 +54,8 @@ def solution_record(problem, solution, original: Evaluation, optimised: Evaluati
     gain = optimised.worst_life_kh / original.worst_life_kh - 1.0 if solution.success else 0.0
     return {"problem": problem.name, "robot": robot_record(problem.robot), "solver": solution.solver,
             "status": solution.status.value, "message": solution.message, "K": solution.K,
-            "setup_s": solution.setup_s, "solve_s": solution.solve_s, "nit": solution.nit, "original": original.to_dict(), "optimized": optimised.to_dict(),
-            "worst_life_gain": gain}
+            "setup_s": solution.setup_s, "solve_s": solution.solve_s, "nit": solution.nit,
+            "original": original.to_dict(), "optimized": optimised.to_dict(), "worst_life_gain": gain}
 
 
 def write_solution_outputs(out: Path, problem, solution, original: Evaluation, optimised: Evaluation,

@@ -169,7 +169,7 @@ class RobotModel:
             raise ModelError(f"{name or 'robot'}: the model has {model.nq} joints but the drive data "
                              f"lists {len(drives)}; give one [[joint]] table per driven joint")
         urdf_names = [model.names[i] for i in range(1, model.njoints)]
-        for drive, urdf_name in zip(drives, urdf_names):
+        for drive, urdf_name in zip(drives, urdf_names, strict=True):
             if drive.name != urdf_name:
                 raise ModelError(f"{name or 'robot'}: joint '{drive.name}' does not match the URDF's "
                                  f"joint '{urdf_name}' in that position (order must follow the URDF)")
@@ -275,7 +275,7 @@ class RobotModel:
                     raise ModelError(f"{field}: give {self.n_joints} values (one per joint), got {len(values)}")
                 if any(v is not None and not v > 0 for v in values):
                     raise ModelError(f"{field}: every limit must be > 0 (None for no limit), got {list(values)}")
-                drives = [dataclasses.replace(d, **{field: v}) for d, v in zip(drives, values)]
+                drives = [dataclasses.replace(d, **{field: v}) for d, v in zip(drives, values, strict=True)]
         return RobotModel(self.model.copy(), drives, self.tool_frame, self.name, self.source)
 
     # --- dynamics ------------------------------------------------------------------------

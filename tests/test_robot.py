@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from test_bad_input import motion_rows, run_bad, write_csv
 
 from pathlife.bench.cli import main
 from pathlife.models import ModelError, RobotModel
-from test_bad_input import motion_rows, run_bad, write_csv
 
 
 def test_m16ib_gravity_matches_the_model_report(m16ib):
