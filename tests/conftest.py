@@ -85,3 +85,16 @@ def panda(panda_toml) -> RobotModel:
 def panda_motion_csv() -> Path:
     """A 3 s rest-to-rest joint motion of the Panda (t, q1..q7 at 100 Hz), within its limits."""
     return DATA / "panda" / "panda_rest_to_rest.csv"
+
+
+#: The motions each real arm has in tests/data/<arm>/<arm>_<kind>.csv (t, q1..qn at 100 Hz, within
+#: its limits): rest to rest, through a via point (rest at the ends, moving at the via point),
+#: and a segment with moving ends (the middle 1.8 s of the rest-to-rest move).
+MOTION_KINDS = ("rest_to_rest", "via_point", "moving_ends")
+
+
+@pytest.fixture(scope="session")
+def real_arm_motions(example_robot_data) -> dict[str, dict[str, Path]]:
+    """{"ur10" | "panda": {kind: motion CSV}} for the kinds in MOTION_KINDS; the TOMLs are
+    tests/data/<arm>/<arm>.toml (fixtures ur10_toml, panda_toml)."""
+    return {arm: {kind: DATA / arm / f"{arm}_{kind}.csv" for kind in MOTION_KINDS} for arm in ("ur10", "panda")}

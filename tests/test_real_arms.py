@@ -20,10 +20,14 @@ def test_the_panda_drives_its_seven_arm_joints_and_carries_its_locked_hand(panda
     assert np.isclose(mass_kg, sum(inertia.mass for inertia in full.inertias) + 1.0)
 
 
-def test_the_real_arms_rest_to_rest_motions_are_feasible(ur10_toml, ur10_motion_csv, panda_toml, panda_motion_csv,
-                                                         capsys):
-    for toml, csv, n_joints in ((ur10_toml, ur10_motion_csv, 6), (panda_toml, panda_motion_csv, 7)):
-        assert main(["evaluate", "--robot", str(toml), "--motion", str(csv), "--json"]) == 0
-        verdict = json.loads(capsys.readouterr().out)
-        assert verdict["feasible"], (toml, verdict)
-        assert len(verdict["max_torque_ratio"]) == n_joints
+def test_the_real_arms_motions_are_feasible(ur10_toml, panda_toml, real_arm_motions, capsys):
+    """Every motion the tests bring for the real arms is within the limits as given, and the
+    moving-ends segment does move at both ends (what it is there for)."""
+    for arm, toml, n_joints in (("ur10", ur10_toml, 6), ("panda", panda_toml, 7)):
+        for kind, csv in real_arm_motions[arm].items():
+            assert main(["evaluate", "--robot", str(toml), "--motion", str(csv), "--json"]) == 0
+            verdict = json.loads(capsys.readouterr().out)
+            assert verdict["feasible"], (arm, kind, verdict)
+            assert len(verdict["max_torque_ratio"]) == n_joints
+        q = np.loadtxt(real_arm_motions[arm]["moving_ends"], delimiter=",", skiprows=1)[:, 1:]
+        assert np.abs(q[1] - q[0]).max() > 1e-3 and np.abs(q[-1] - q[-2]).max() > 1e-3
