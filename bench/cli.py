@@ -136,6 +136,7 @@ def _cmd_pareto(args) -> int:
     write_frame(out / f"pareto_{problem.name}.csv", frame)
     figures.pareto(rows, problem.original_cycle_time_s, original.worst_life_kh, out / f"pareto_{problem.name}.png",
                    f"{problem.name}: worst-case life vs cycle time ({args.solver}, K = {args.K})")
+    print(robot_line(problem.robot))
     print(frame.to_string(index=False, float_format=lambda x: f"{x:.4f}"))
     print(f"original: T = {problem.original_cycle_time_s:.4f} s, worst life {original.worst_life_kh:.3f} kh")
     print(f"wrote {out}/pareto_{problem.name}.csv and .png")

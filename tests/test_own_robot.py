@@ -116,6 +116,8 @@ def test_every_verdict_names_its_robot(tmp_path, capsys):
     assert main(["evaluate", "--robot", str(UR5_TOML), "--motion", motion, "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["robot"] == {"name": "UR5-like test arm (made-up drives)",
                                                             "source": str(UR5_TOML)}
+    assert main(["tmin", "--robot", str(UR5_TOML), "--motion", motion, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["robot"]["source"] == str(UR5_TOML)
     out = tmp_path / "out"
     assert main(["solve", "--problem", "planar2-swing", "--solver", "convex", "--K", "20", "--out", str(out)]) == 0
     assert "robot: planar 2-link test arm (embedded planar2)" in capsys.readouterr().out
