@@ -47,7 +47,7 @@ def load_motion_csv(csv_path: str | Path, n_joints: int | None = None) -> JointP
                            f"{', '.join(columns)}")
     if n_joints is not None and len(joints) != n_joints:
         raise ProblemError(f"{csv_path}: {len(joints)} joint columns (q1..q{len(joints)}) but the robot has "
-                           f"{n_joints} joints; give one column per URDF joint, in URDF order")
+                           f"{n_joints} joints; give one column per driven joint ([[joint]] table), in URDF order")
     values = _finite_numbers(csv_path, frame, columns)
     t, q = values[:, 0], values[:, 1:]
     try:
