@@ -11,7 +11,7 @@ job, the same field names as columns, `options` as JSON text):
     [[job]]
     name = "cell3-weld"           # unique; the job's folder is <batch out>/<name> unless `out` is given
     motion = "weld.csv"           # or problem = "m16ib-xz" (a catalog case), or waypoints = "path.csv"
-    robot = "cell3.toml"          # needed with motion or waypoints (no default robot)
+    robot = "cell3.toml"          # needed with motion or waypoints: a TOML, or m16ib / planar2
     cycle_time_s = 2.1            # default: the motion's own duration
     objective = "worst"
     options = { interior = 3 }    # back-end options
@@ -33,7 +33,8 @@ from dataclasses import asdict, dataclass, field
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from ..models.errors import PathlifeError
+from ..models.errors import ModelError, PathlifeError
+from ..models.robot import EMBEDDED_ROBOTS, urdf_named_by
 
 SOURCES = ("problem", "motion", "waypoints")
 FIELDS = {"name", "problem", "motion", "waypoints", "robot", "solver", "K", "cycle_time_s", "objective",
@@ -74,11 +75,12 @@ class Job:
         return digest.hexdigest()
 
     def _input_files(self) -> list[Path]:
-        files = [Path(p) for p in (self.motion, self.waypoints, self.robot) if p]
-        if self.robot:  # the URDF the robot TOML names
-            urdf = tomllib.loads(Path(self.robot).read_text()).get("robot", {}).get("urdf")
-            if isinstance(urdf, str) and (Path(self.robot).parent / urdf).is_file():
-                files.append(Path(self.robot).parent / urdf)
+        files = [Path(p) for p in (self.motion, self.waypoints, self.robot) if p and Path(p).is_file()]
+        if self.robot and Path(self.robot).is_file():  # the URDF the robot TOML names (not an embedded robot)
+            try:
+                files.append(urdf_named_by(Path(self.robot)))
+            except ModelError:  # the job's run names what is wrong with the TOML
+                pass
         return files
 
 
@@ -132,11 +134,15 @@ def _job(table: dict, jobs_file: Path, out_dir: Path, number: int) -> Job:
     if table.get("robot") and sources[0] == "problem":
         raise JobError(f"{where}: 'robot' goes with 'motion' or 'waypoints' (a catalog problem brings its own robot)")
     if sources[0] != "problem" and not table.get("robot"):
-        raise JobError(f"{where}: '{sources[0]}' needs 'robot' (the robot's TOML; models/README.md)")
+        raise JobError(f"{where}: '{sources[0]}' needs 'robot' (the robot's TOML, models/README.md, or "
+                       f"{' or '.join(EMBEDDED_ROBOTS)})")
     files = {}
     for key in ("motion", "waypoints", "robot"):
         if table.get(key):
             file = (jobs_file.parent / str(table[key])).resolve()
+            if key == "robot" and table[key] in EMBEDDED_ROBOTS and not file.is_file():
+                files[key] = table[key]
+                continue
             if not file.is_file():
                 raise JobError(f"{where}: {key} file '{table[key]}' not found (looked at {file})")
             files[key] = str(file)

@@ -151,6 +151,18 @@ def _urdf_path(toml_path: Path, urdf: str) -> Path:
     return urdf_path
 
 
+def urdf_named_by(toml_path: Path) -> Path:
+    """The URDF file a robot TOML's [robot] urdf names, resolved as on load (for those that
+    fingerprint a robot's files: a batch job's key)."""
+    try:
+        robot = tomllib.loads(toml_path.read_text()).get("robot")
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ModelError(f"{toml_path}: not a readable robot file ({exc})") from None
+    if not isinstance(robot, dict) or not isinstance(robot.get("urdf"), str):
+        raise ModelError(f"{toml_path}: [robot] urdf (a string) is missing")
+    return _urdf_path(toml_path, robot["urdf"])
+
+
 class RobotModel:
     """A serial robot: pinocchio model (no armature, no friction) plus per-joint drive data.
 

@@ -165,3 +165,25 @@ def test_a_bad_jobs_file_names_the_job_and_the_field(tmp_path, text, message):
     path.write_text(text)
     with pytest.raises(JobError, match=message):
         load_jobs(path, tmp_path)
+
+
+def test_a_job_names_an_embedded_robot_or_a_urdf_through_the_environment(tmp_path, monkeypatch):
+    """robot = "planar2" is the embedded arm (as --robot planar2 is); a TOML whose urdf goes
+    through an environment variable has that URDF in the job's key, so editing it re-runs."""
+    write_jobs(tmp_path, n_good=1)
+    urdf_dir = tmp_path / "descriptions"
+    urdf_dir.mkdir()
+    urdf = urdf_dir / "planar2.urdf"
+    planar = Path(__file__).parents[1] / "models" / "planar2"
+    urdf.write_text((planar / "planar2.urdf").read_text())
+    (tmp_path / "env.toml").write_text((planar / "planar2.toml").read_text().replace(
+        'urdf = "planar2.urdf"', 'urdf = "${ROBOT_DESCRIPTIONS}/planar2.urdf"'))
+    monkeypatch.setenv("ROBOT_DESCRIPTIONS", str(urdf_dir))
+    jobs = tmp_path / "robots.toml"
+    jobs.write_text("[[job]]\nname = 'embedded'\nmotion = 'swing.csv'\nrobot = 'planar2'\n\n"
+                    "[[job]]\nname = 'env'\nmotion = 'swing.csv'\nrobot = 'env.toml'\n")
+    embedded, env = load_jobs(jobs, tmp_path / "out")
+    assert embedded.robot == "planar2" and embedded.key
+    key = env.key
+    urdf.write_text(urdf.read_text().replace('<mass value="10"/>', '<mass value="11"/>'))
+    assert env.key != key
