@@ -212,8 +212,10 @@ class RobotModel:
     # --- loading -------------------------------------------------------------------------
     @classmethod
     def from_toml(cls, toml_path: str | Path) -> RobotModel:
-        """Load a robot from a TOML file that names its URDF (path relative to the TOML); the
-        schema is in models/README.md."""
+        """Load a robot from a TOML file that names its URDF (relative to the TOML, environment
+        variables expanded) and the joints it drives; the URDF's other movable joints are locked
+        (models/urdf.py). Every key is checked against the schema (models/schema.py,
+        models/README.md)."""
         toml_path = Path(toml_path)
         try:
             spec = tomllib.loads(toml_path.read_text())
