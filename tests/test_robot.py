@@ -183,6 +183,10 @@ def test_a_continuous_joint_is_one_angle_without_position_limits(tmp_path, capsy
     revolute = _planar_variant(tmp_path, "revolute", lambda u: u)
     assert _verdict(capsys, continuous, motion)["life_kh"] == pytest.approx(
         _verdict(capsys, revolute, motion)["life_kh"], rel=1e-12)
+    past_the_old_limit = write_csv(tmp_path / "far.csv", motion_rows(q_end=(0.5, 4.0)))
+    assert main(["evaluate", "--robot", str(revolute), "--motion", str(past_the_old_limit)]) == 2
+    assert "joint limits" in capsys.readouterr().err
+    assert main(["evaluate", "--robot", str(continuous), "--motion", str(past_the_old_limit)]) == 0
 
 
 @pytest.mark.parametrize("urdf_edit, toml_edit, fragments", [
