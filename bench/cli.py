@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..batch.jobs import load_jobs
+from ..batch.run import finished_row, run_batch
 from ..models.errors import PathlifeError
 from ..problems import CATALOG, OBJECTIVES, evaluate, load_problem
 from ..problems.motion import WAYPOINT_BLEND_M
@@ -16,13 +18,11 @@ from ..problems.problem import Problem
 from ..problems.ros_trajectory import EXPORT_RATE_HZ, replay_export, timed_trajectory, write_joint_trajectory
 from ..problems.source import problem_from_source
 from ..solvers import DEFAULT_SOLVER, SOLVERS, below_minimum_cycle_time, minimum_cycle_time, solve
-from .execute import Execution
-from ..batch.jobs import load_jobs
-from ..batch.run import finished_row, run_batch
 from . import figures
+from .execute import Execution
 from .outputs import solution_record, write_atomic, write_frame, write_solution_outputs
 from .pareto import pareto_rows
-from .report import evaluation_table
+from .report import evaluation_table, robot_line, robot_record
 from .reports import write_reports
 from .runner import DEFAULT, QUICK, Sweep, run_sweep
 
@@ -33,9 +33,10 @@ def _progress(message: str) -> None:
 
 def _problem(args) -> Problem:
     """The problem the arguments name (problems/source.py)."""
-    return problem_from_source(problem=args.problem, motion=args.motion, waypoints=args.waypoints, robot=args.robot,
-                               q_start=args.q_start, blend_m=args.blend_m,
-                               cycle_time_s=getattr(args, "cycle_time", None), objective=getattr(args, "objective", None))
+    return problem_from_source(problem=args.problem, motion=args.motion, waypoints=args.waypoints,
+                               robot=args.robot, q_start=args.q_start, blend_m=args.blend_m,
+                               cycle_time_s=getattr(args, "cycle_time", None),
+                               objective=getattr(args, "objective", None))
 
 
 def _solver_options(pairs: list[str] | None) -> dict:
@@ -82,8 +83,10 @@ def _cmd_evaluate(args) -> int:
     problem = _problem(args)
     evaluation = evaluate(problem, problem.original_retiming(), rate_hz=args.rate_hz)
     if args.json:
-        print(json.dumps(evaluation.to_dict(), indent=2))
+        print(json.dumps({"problem": problem.name, "robot": robot_record(problem.robot), **evaluation.to_dict()},
+                         indent=2))
     else:
+        print(robot_line(problem.robot))
         print(evaluation_table(evaluation, f"{problem.name}: original trajectory"))
     return 0
 
@@ -93,13 +96,14 @@ def _cmd_tmin(args) -> int:
     fastest = minimum_cycle_time(problem)
     if fastest is None:
         raise PathlifeError(f"{problem.name}: no timing of this path meets the limits")
-    result = {"problem": problem.name, "t_min_s": fastest.cycle_time_s,
+    result = {"problem": problem.name, "robot": robot_record(problem.robot), "t_min_s": fastest.cycle_time_s,
               "original_cycle_time_s": problem.original_cycle_time_s,
               "ratio": fastest.cycle_time_s / problem.original_cycle_time_s,
               "grid_points": fastest.n_grid, "iterations": fastest.iterations, "solve_s": fastest.solve_s}
     if args.json:
         print(json.dumps(result, indent=2))
     else:
+        print(robot_line(problem.robot))
         print(f"{problem.name}: T_min = {fastest.cycle_time_s:.4f} s (toppra, {fastest.n_grid} grid points, "
               f"{fastest.iterations} viscous iterations); original cycle {problem.original_cycle_time_s:.4f} s "
               f"({100 * result['ratio']:.1f} % of it is the least possible)")
@@ -127,6 +131,7 @@ def _cmd_solve(args) -> int:
     if args.json:
         print(json.dumps(result, indent=2))
     else:
+        print(robot_line(problem.robot))
         print(f"{args.solver}: {solution.status.value} in {solution.solve_s:.2f} s "
               f"(setup {solution.setup_s:.2f} s, {solution.nit} iterations) - {solution.message}")
         print(evaluation_table(original, "original"))
@@ -167,6 +172,7 @@ def _cmd_pareto(args) -> int:
     write_frame(out / f"pareto_{problem.name}.csv", frame)
     figures.pareto(rows, problem.original_cycle_time_s, original.worst_life_kh, out / f"pareto_{problem.name}.png",
                    f"{problem.name}: worst-case life vs cycle time ({args.solver}, K = {args.K})")
+    print(robot_line(problem.robot))
     print(frame.to_string(index=False, float_format=lambda x: f"{x:.4f}"))
     print(f"original: T = {problem.original_cycle_time_s:.4f} s, worst life {original.worst_life_kh:.3f} kh")
     print(f"wrote {out}/pareto_{problem.name}.csv and .png")
@@ -252,8 +258,8 @@ def _source_arguments(p: argparse.ArgumentParser) -> None:
                                                      "Hz, or a ROS JointTrajectory .yaml (joints matched by name)")
     p.add_argument("--waypoints", metavar="CSV", help="your own TCP move: columns x_m, y_m, z_m, roll_rad, "
                                                        "pitch_rad, yaw_rad [, speed_m_s]")
-    p.add_argument("--robot", metavar="TOML", help="your own robot for --motion or --waypoints (default: the "
-                                                    "embedded M-16iB); schema in models/README.md")
+    p.add_argument("--robot", metavar="TOML", help="the robot of --motion or --waypoints (needed): a TOML, schema "
+                                                    "in models/README.md, or m16ib / planar2 (embedded)")
     p.add_argument("--q-start", metavar="Q1,Q2,...", help="--waypoints: IK seed at the first waypoint, rad "
                                                           "(default: the middle of the joint ranges)")
     p.add_argument("--blend-m", type=float, default=WAYPOINT_BLEND_M,
