@@ -18,7 +18,8 @@ from ..problems.problem import Problem
 from ..problems.ros_trajectory import EXPORT_RATE_HZ, replay_export, timed_trajectory, write_joint_trajectory
 from ..problems.source import problem_from_source
 from ..solvers import DEFAULT_SOLVER, SOLVERS, below_minimum_cycle_time, minimum_cycle_time, solve
-from . import figures
+from . import figures, robot_cmd
+from .entry import run
 from .execute import Execution
 from .outputs import solution_record, write_atomic, write_frame, write_solution_outputs
 from .pareto import pareto_rows
@@ -355,16 +356,12 @@ def build_parser() -> argparse.ArgumentParser:
     _execution_arguments(p, "run (problem, solver) chains in parallel, one per worker process; default: one "
                             "run at a time")
     p.set_defaults(func=_cmd_bench)
+    robot_cmd.add_parser(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
-        return args.func(args)
-    except PathlifeError as exc:
-        print(f"pathlife: error: {exc}", file=sys.stderr)
-        return 2
+    return run(build_parser(), argv)
 
 
 if __name__ == "__main__":

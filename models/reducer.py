@@ -25,15 +25,27 @@ RATED_SPEED_RAD_S = 15.0 * 2.0 * math.pi / 60.0  # = pi/2
 
 
 @dataclass(frozen=True)
+class Rating:
+    """A datasheet rating point: the reducer lasts life_h hours at speed_rad_s (output) under
+    torque_nm (output)."""
+
+    torque_nm: float
+    speed_rad_s: float
+    life_h: float
+
+
+@dataclass(frozen=True)
 class Reducer:
     """Life data of one reducer.
 
     life_lambda: K N0 T0^c in h * (rad/s) * (N m)^c.  life_exponent: c (10/3 for RV reducers).
+    rating: the datasheet point lambda was computed from (None when lambda was given).
     """
 
     life_lambda: float
     life_exponent: float = 10.0 / 3.0
     model: str = ""
+    rating: Rating | None = None
 
     def __post_init__(self):
         if not (math.isfinite(self.life_lambda) and self.life_lambda > 0):
@@ -46,7 +58,8 @@ class Reducer:
                     rated_speed_rad_s: float = RATED_SPEED_RAD_S, life_exponent: float = 10.0 / 3.0,
                     model: str = "") -> Reducer:
         """lambda = L0 * N0 * T0^c from a datasheet rating (L0 h at N0 rad/s under T0 N m)."""
-        return cls(rated_life_h * rated_speed_rad_s * rated_torque_nm ** life_exponent, life_exponent, model)
+        return cls(rated_life_h * rated_speed_rad_s * rated_torque_nm ** life_exponent, life_exponent, model,
+                   Rating(rated_torque_nm, rated_speed_rad_s, rated_life_h))
 
     def rated_torque_nm(self, rated_life_h: float = RATED_LIFE_H,
                         rated_speed_rad_s: float = RATED_SPEED_RAD_S) -> float:

@@ -77,6 +77,27 @@ def _number(table: dict, key: str, where: str, unit: str, *, positive: bool = Tr
     return float(value)
 
 
+def _reducer_from_table(table: dict, where: str) -> Reducer:
+    """A [joint.reducer]: life_lambda given, or computed from a datasheet rating (rated_torque_nm,
+    rated_speed_rpm at the output, rated_life_h: lambda = life x speed (rad/s) x torque^c), not both."""
+    rating_keys = ("rated_torque_nm", "rated_speed_rpm", "rated_life_h")
+    given = [key for key in rating_keys if key in table]
+    exponent = _number(table, "life_exponent", where, "1 (10/3 for RV reducers)")
+    model = schema.text(table, "model", where, "free text", required=False) or ""
+    if "life_lambda" in table and given:
+        raise ModelError(f"{where}: give life_lambda or the rating ({', '.join(rating_keys)}), not both")
+    if not given:
+        return Reducer(_number(table, "life_lambda", where, "h*(rad/s)*(N m)^c"), exponent, model)
+    missing = [key for key in rating_keys if key not in table]
+    if missing:
+        raise ModelError(f"{where}: a rating needs {', '.join(rating_keys)}; missing {', '.join(missing)} "
+                         f"(or give life_lambda instead)")
+    return Reducer.from_rating(_number(table, "rated_torque_nm", where, "N m at the output"),
+                               _number(table, "rated_life_h", where, "h"),
+                               _number(table, "rated_speed_rpm", where, "rpm at the output") * RPM_TO_RAD_S,
+                               exponent, model)
+
+
 def _drive_from_table(table, where: str) -> JointDrive:
     table = schema.table(table, where, "each [[joint]]")
     name = schema.text(table, "name", where, "the URDF joint name")
@@ -87,10 +108,7 @@ def _drive_from_table(table, where: str) -> JointDrive:
         rt = schema.table(table["reducer"], where, "[joint.reducer]")
         where_reducer = where + " [joint.reducer]"
         schema.known_keys(rt, schema.REDUCER_KEYS, where_reducer)
-        reducer = Reducer(
-            life_lambda=_number(rt, "life_lambda", where_reducer, "h*(rad/s)*(N m)^c"),
-            life_exponent=_number(rt, "life_exponent", where_reducer, "1 (10/3 for RV reducers)"),
-            model=schema.text(rt, "model", where_reducer, "free text", required=False) or "")
+        reducer = _reducer_from_table(rt, where_reducer)
     return JointDrive(
         name=name,
         torque_max_nm=_number(table, "torque_max_nm", where, "N m"),
@@ -170,9 +188,9 @@ class RobotModel:
     """
 
     def __init__(self, model: pin.Model, drives: list[JointDrive], tool_frame: str, name: str = "",
-                 source: str = ""):
+                 source: str = "", locked: dict[str, tuple[float, str]] | None = None):
         """`source` says where the robot came from (its TOML's path, or "embedded ..."): every
-        verdict names it."""
+        verdict names it. `locked`: the URDF joints held still, {name: (position, unit)}."""
         if model.nq != model.nv:
             raise ModelError(f"{name or 'robot'}: the model has {model.nq} position coordinates for {model.nv} "
                              f"joint speeds (a continuous joint read by pinocchio as cos, sin?); load the URDF "
@@ -192,6 +210,7 @@ class RobotModel:
         self.data = model.createData()
         self.name = name
         self.source = source
+        self.locked = dict(locked or {})
         self.drives = tuple(drives)
         self.tool_frame = tool_frame
         self.tool_frame_id = model.getFrameId(tool_frame)
@@ -223,6 +242,7 @@ class RobotModel:
             raise ModelError(f"{toml_path}: robot file not found") from None
         except tomllib.TOMLDecodeError as exc:
             raise ModelError(f"{toml_path}: not valid TOML ({exc})") from None
+        schema.refuse_placeholders(spec, str(toml_path))
         schema.known_keys(spec, schema.TOP_KEYS, f"{toml_path} (top level)")
         if "robot" not in spec:
             raise ModelError(f"{toml_path}: no [robot] table (urdf, tool_frame, name)")
@@ -240,10 +260,10 @@ class RobotModel:
         locked = schema.table(spec.get("locked", {}), str(toml_path), "[locked]")
         locked = {joint: _number(locked, joint, f"{toml_path} [locked]", "rad, or m for a prismatic joint",
                                  positive=False, signed=True) for joint in locked}
-        model = driven_model(model, [d.name for d in drives], locked, tool_frame, str(toml_path))
+        model, locked = driven_model(model, [d.name for d in drives], locked, tool_frame, str(toml_path))
         if "payload" in spec:
             _attach_payload(model, spec["payload"], f"{toml_path} [payload]", tool_frame)
-        return cls(model, drives, tool_frame, name, source=str(toml_path))
+        return cls(model, drives, tool_frame, name, source=str(toml_path), locked=locked)
 
     @classmethod
     def embedded(cls, name: str) -> RobotModel:
@@ -265,7 +285,7 @@ class RobotModel:
         drives = [dataclasses.replace(d, rotor_inertia_kgm2=0.0, coulomb_friction_nm=0.0,
                                       viscous_friction_nm_s_per_rad=0.0) for d in self.drives]
         return RobotModel(self.model.copy(), drives, self.tool_frame, self.name + " (no drive losses)",
-                          self.source)
+                          self.source, self.locked)
 
     @property
     def n_joints(self) -> int:
@@ -290,7 +310,7 @@ class RobotModel:
                 if any(v is not None and not v > 0 for v in values):
                     raise ModelError(f"{field}: every limit must be > 0 (None for no limit), got {list(values)}")
                 drives = [dataclasses.replace(d, **{field: v}) for d, v in zip(drives, values, strict=True)]
-        return RobotModel(self.model.copy(), drives, self.tool_frame, self.name, self.source)
+        return RobotModel(self.model.copy(), drives, self.tool_frame, self.name, self.source, self.locked)
 
     # --- dynamics ------------------------------------------------------------------------
     def rnea(self, q, v, a) -> np.ndarray:

@@ -67,9 +67,10 @@ def _movable_joints(model: pin.Model) -> list[str]:
 
 
 def driven_model(model: pin.Model, driven: list[str], locked: dict[str, float], tool_frame: str,
-                 where: str) -> pin.Model:
+                 where: str) -> tuple[pin.Model, dict[str, tuple[float, str]]]:
     """The model whose joints are exactly `driven` (URDF joint names), every other movable joint
-    locked: at `locked[name]` (rad or m) when given, else at 0 clamped into its limits. Raises a
+    locked: at `locked[name]` (rad or m) when given, else at 0 clamped into its limits; and the
+    locked joints as {name: (position, "m" or "rad")}. Raises a
     ModelError naming the joints it cannot place: unknown names, a joint both driven and locked,
     a joint between the base and the tool frame that is neither, a driven joint that is not
     revolute, a locked position outside the joint's limits."""
@@ -100,6 +101,7 @@ def driven_model(model: pin.Model, driven: list[str], locked: dict[str, float], 
                              f"joints only: lock it in [locked]")
     q_ref = pin.neutral(model)
     to_lock = []
+    positions = {}
     for name in names:
         if name in driven:
             continue
@@ -115,6 +117,7 @@ def driven_model(model: pin.Model, driven: list[str], locked: dict[str, float], 
                              f"[{low:g}, {high:g}]")
         q_ref[joint.idx_q] = position
         to_lock.append(joint_id)
+        positions[name] = (float(position), "m" if joint.shortname() in _PRISMATIC else "rad")
     if not to_lock:
-        return model
-    return pin.buildReducedModel(model, to_lock, q_ref)
+        return model, positions
+    return pin.buildReducedModel(model, to_lock, q_ref), positions
