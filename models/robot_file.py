@@ -189,7 +189,7 @@ def robot_toml(urdf_path: Path, urdf_ref: str, tool_frame: str, payload_kg: floa
         else:
             out.append(f"torque_max_nm = {_value(placeholder(TORQUE_FIELD))}")
         if joint.velocity > 0:
-            out.append(_line(f"reducer_max_rpm = {_value(round(joint.velocity / RPM_TO_RAD_S, 6))}",
+            out.append(_line(f"reducer_max_rpm = {_value(joint.velocity / RPM_TO_RAD_S)}",
                              f"the URDF's velocity limit, {joint.velocity:g} rad/s, in rpm at the joint"))
         out += [f"{key} = {_value(placeholder(meaning))}" for key, meaning in DRIVE_FIELDS.items()]
         out += ["# accel_max_rad_s2 = 10.0                # optional |qdd| limit",
