@@ -14,7 +14,7 @@ import pinocchio as pin
 import pytest
 
 from pathlife.bench.entry import main
-from pathlife.models import RobotModel
+from pathlife.models import ModelError, RobotModel
 from pathlife.models.robot_file import DRIVE_FIELDS, REDUCER_FIELDS
 
 DATA = Path(__file__).parent / "data"
@@ -74,7 +74,6 @@ def test_init_writes_the_urdf_limits_and_placeholders(arm, example_robot_data, c
                                       else {})
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("arm", sorted(ARMS))
 def test_from_a_urdf_and_a_datasheet_to_a_feasible_solve(arm, example_robot_data, tmp_path, capsys):
     """The done-criterion: robot init, the placeholders filled, robot check clean, and a
@@ -88,8 +87,8 @@ def test_from_a_urdf_and_a_datasheet_to_a_feasible_solve(arm, example_robot_data
     motion = DATA / arm / f"{arm}_rest_to_rest.csv"
     assert main(["solve", "--robot", str(robot_toml), "--motion", str(motion), "--K", "50", "--json"]) == 0
     verdict = json.loads(capsys.readouterr().out)
-    assert verdict["optimised"]["feasible"], verdict
-    assert verdict["original"]["feasible"], verdict
+    assert verdict["status"] == "optimal" and verdict["optimized"]["feasible"], verdict
+    assert verdict["original"]["feasible"] and verdict["worst_life_gain"] > 0, verdict
 
 
 @pytest.mark.parametrize("field", [*DRIVE_FIELDS, *REDUCER_FIELDS])
@@ -205,3 +204,14 @@ def test_robot_init_imports_no_solver(example_robot_data, tmp_path):
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "[]"
     assert tomllib.loads((tmp_path / "panda.toml").read_text())["robot"]["tool_frame"] == "panda_hand_tcp"
+
+
+@pytest.mark.parametrize(("edit", "message"), [
+    (lambda text: text.replace("life_exponent = 3.0", "life_exponent = 3.0\nlife_lambda = 1e9", 1), "not both"),
+    (lambda text: re.sub(r"^rated_life_h = .*\n", "", text, count=1, flags=re.M), "missing rated_life_h"),
+])
+def test_a_reducer_is_given_by_lambda_or_by_a_whole_rating(edit, message, example_robot_data, tmp_path, capsys):
+    robot_toml = _filled_ur10(tmp_path, capsys)
+    robot_toml.write_text(edit(robot_toml.read_text()))
+    with pytest.raises(ModelError, match=f"'shoulder_pan_joint'.*{message}"):
+        RobotModel.from_toml(robot_toml)
