@@ -1,10 +1,10 @@
-import importlib.metadata
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from pathlife.models import RobotModel
+from pathlife.models import ModelError, RobotModel
+from pathlife.models.robot_file import robot_data_urdfs
 from pathlife.problems import load_problem
 
 #: tests/data: robot TOMLs and motions the tests bring.
@@ -30,13 +30,9 @@ def rng():
 def _example_robot_data_dir() -> Path | None:
     """The robots/ folder of the installed example-robot-data package (a test extra), or None."""
     try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
+        return robot_data_urdfs()[0]
+    except ModelError:
         return None
-    for file in dist.files or ():
-        if str(file).endswith("robots/ur_description/urdf/ur10_robot.urdf"):
-            return Path(dist.locate_file(file)).parents[2]
-    return None
 
 
 @pytest.fixture(scope="session")
