@@ -4,9 +4,9 @@ and the gravity torque at a pose against each torque limit, so a wrong unit show
 Flags (each names the joint and what to look at):
 - gravity ratio |g(q)| / torque_max_nm > 1 at the pose checked: the drive cannot even hold the arm
   there (a limit in kN m, masses in the wrong unit, or a pose the arm never takes);
-- torque_max_nm below SMALL_TORQUE_FRACTION of the robot's weight x its chain length: that product
-  bounds every gravity torque of the arm (each body's moment arm about any joint is at most the
-  chain length, base to tool), so a limit a thousand times smaller than it is likely in kN m;
+- torque_max_nm below SMALL_TORQUE_FRACTION of the moving mass's weight x the chain length: that
+  product is the scale of the arm's gravity torques (a body's moment arm about a joint is about
+  the chain length, joint 1 to tool, at most), so a limit a thousand times smaller is likely in kN m;
 - torque_max_nm above LARGE_TORQUE_FACTOR times that bound: likely in N mm or mN m.
 """
 
@@ -63,16 +63,21 @@ def home_pose(robot: RobotModel, q_rad=None) -> np.ndarray:
     return q
 
 
+def moving_mass_kg(robot: RobotModel) -> float:
+    """The mass the driven joints carry: every body but the base's (the links, the locked parts
+    merged into them, the payload); what is merged into the base never loads a drive."""
+    return float(sum(inertia.mass for inertia in robot.model.inertias[1:]))
+
+
 def gravity_bound_nm(robot: RobotModel, q: np.ndarray) -> float:
-    """Weight of the whole robot (payload included) x its chain length at q: the sum of the
-    distances base -> joint 1 -> ... -> tool frame, a bound on every moment arm [N m]."""
+    """The moving mass's weight x the chain length at q (the distances joint 1 -> joint 2 ->
+    ... -> tool frame, a bound on the moment arms of the arm's bodies) [N m]."""
     pin.forwardKinematics(robot.model, robot.data, q)
     pin.updateFramePlacements(robot.model, robot.data)
     points = [robot.data.oMi[j].translation for j in range(1, robot.model.njoints)]
     points.append(robot.data.oMf[robot.tool_frame_id].translation)
-    length_m = float(np.linalg.norm(points[0]) + sum(np.linalg.norm(b - a) for a, b in pairwise(points)))
-    mass_kg = sum(inertia.mass for inertia in robot.model.inertias)
-    return mass_kg * float(np.linalg.norm(robot.model.gravity.linear)) * length_m
+    length_m = float(sum(np.linalg.norm(b - a) for a, b in pairwise(points)))
+    return moving_mass_kg(robot) * float(np.linalg.norm(robot.model.gravity.linear)) * length_m
 
 
 def _reducer(drive) -> dict | None:
@@ -97,13 +102,13 @@ def check(robot: RobotModel, q_rad=None) -> Check:
         ratio = abs(float(gravity[i])) / drive.torque_max_nm
         limit = drive.torque_max_nm
         if ratio > 1.0:
-            flags.append(f"{drive.name}: gravity alone needs {abs(gravity[i]):.4g} N m at q = home, {ratio:.3g}x "
-                         f"torque_max_nm = {limit:g}: a limit in kN m, or URDF masses in the wrong unit?")
+            flags.append(f"{drive.name}: gravity alone needs {abs(gravity[i]):.4g} N m at the pose checked, "
+                         f"{ratio:.3g}x torque_max_nm = {limit:g}: a limit in kN m, or URDF masses in the wrong unit?")
         if limit < SMALL_TORQUE_FRACTION * bound_nm:
-            flags.append(f"{drive.name}: torque_max_nm = {limit:g} is below {SMALL_TORQUE_FRACTION:g}x the robot's "
+            flags.append(f"{drive.name}: torque_max_nm = {limit:g} is below {SMALL_TORQUE_FRACTION:g}x the moving "
                          f"weight x chain length ({bound_nm:.4g} N m): a limit in kN m?")
         if limit > LARGE_TORQUE_FACTOR * bound_nm:
-            flags.append(f"{drive.name}: torque_max_nm = {limit:g} is {limit / bound_nm:.3g}x the robot's weight x "
+            flags.append(f"{drive.name}: torque_max_nm = {limit:g} is {limit / bound_nm:.3g}x the moving weight x "
                          f"chain length ({bound_nm:.4g} N m), more than any gravity torque: a limit in N mm?")
         joints.append({"name": drive.name, "torque_max_nm": limit, "speed_max_rad_s": drive.speed_max_rad_s,
                        "q_min_rad": float(robot.q_lower[i]), "q_max_rad": float(robot.q_upper[i]),
@@ -114,7 +119,7 @@ def check(robot: RobotModel, q_rad=None) -> Check:
                        "reducer": _reducer(drive), "q_home_rad": float(q[i]), "gravity_nm": float(gravity[i]),
                        "gravity_ratio": ratio})
     record = {"robot": robot.name, "source": robot.source, "tool_frame": robot.tool_frame,
-              "mass_kg": sum(inertia.mass for inertia in robot.model.inertias),
+              "moving_mass_kg": moving_mass_kg(robot),
               "weight_x_chain_length_nm": bound_nm, "joints": joints,
               "locked": [{"name": name, "position": position, "unit": unit}
                          for name, (position, unit) in robot.locked.items()],
@@ -134,7 +139,8 @@ def payload_record(toml_path: Path, tool_frame: str) -> dict | None:
 def report_text(record: dict) -> str:
     """The record as the terminal shows it."""
     lines = [f"robot: {record['robot']} ({record['source']})", f"tool frame: {record['tool_frame']}",
-             f"mass: {record['mass_kg']:.4g} kg (links, locked parts and payload)"]
+             f"moving mass: {record['moving_mass_kg']:.4g} kg (what the driven joints carry: links, locked "
+             f"parts on them, payload)"]
     payload = record.get("payload")
     lines.append("payload: none" if payload is None else
                  f"payload: {payload['mass_kg']:g} kg, COM {payload['com_m']} m in '{payload['frame']}', "

@@ -150,7 +150,7 @@ def _filled_ur10(tmp_path, capsys, torque_max_nm: dict[str, float] | None = None
 
 def test_check_flags_a_torque_limit_in_kn_m(example_robot_data, tmp_path, capsys):
     """shoulder_lift's 330 N m written as 0.33 (kN m): gravity at the home pose (the arm
-    stretched out) needs more than that limit, and it is out of scale with the robot's weight."""
+    stretched out) needs more than that limit, and it is out of scale with the arm's moving weight."""
     robot_toml = _filled_ur10(tmp_path, capsys, {"shoulder_lift_joint": 0.33})
     assert main(["robot", "check", str(robot_toml)]) == 1
     flags = [line for line in capsys.readouterr().out.splitlines() if line.startswith("FLAG")]
