@@ -1,6 +1,7 @@
 """`pathlife robot init` and `pathlife robot check` (issue 22 item 1): from a URDF and a reducer
 datasheet to a feasible solve, every placeholder refused while unfilled, the check's flags."""
 
+import importlib.metadata
 import json
 import math
 import os
@@ -215,3 +216,11 @@ def test_a_reducer_is_given_by_lambda_or_by_a_whole_rating(edit, message, exampl
     robot_toml.write_text(edit(robot_toml.read_text()))
     with pytest.raises(ModelError, match=f"'shoulder_pan_joint'.*{message}"):
         RobotModel.from_toml(robot_toml)
+
+
+def test_from_without_the_package_says_how_to_install_it(monkeypatch, capsys):
+    def not_installed(name):
+        raise importlib.metadata.PackageNotFoundError(name)
+    monkeypatch.setattr(importlib.metadata, "distribution", not_installed)
+    assert main(["robot", "init", "--from", "ur10", "--tool", "tool0"]) == 2
+    assert 'needs the example-robot-data package: pip install "pathlife[robots]"' in capsys.readouterr().err
