@@ -236,12 +236,7 @@ class RobotModel:
         (models/urdf.py). Every key is checked against the schema (models/schema.py,
         models/README.md)."""
         toml_path = Path(toml_path)
-        try:
-            spec = tomllib.loads(toml_path.read_text())
-        except FileNotFoundError:
-            raise ModelError(f"{toml_path}: robot file not found") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ModelError(f"{toml_path}: not valid TOML ({exc})") from None
+        spec = schema.read(toml_path)
         schema.refuse_placeholders(spec, str(toml_path))
         schema.known_keys(spec, schema.TOP_KEYS, f"{toml_path} (top level)")
         if "robot" not in spec:

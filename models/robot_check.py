@@ -13,7 +13,6 @@ Flags (each names the joint and what to look at):
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from itertools import pairwise
 from pathlib import Path
@@ -39,12 +38,7 @@ class Check:
 
 def unfilled(toml_path: Path) -> list[dict]:
     """The placeholders still in a robot TOML: [{"table", "field", "note"}] (models/schema.py)."""
-    try:
-        spec = tomllib.loads(Path(toml_path).read_text())
-    except FileNotFoundError:
-        raise ModelError(f"{toml_path}: robot file not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelError(f"{toml_path}: not valid TOML ({exc})") from None
+    spec = schema.read(toml_path)
     return [{"table": table, "field": key, "note": note} for table, key, note in schema.placeholders(spec)]
 
 
@@ -129,7 +123,7 @@ def check(robot: RobotModel, q_rad=None) -> Check:
 
 def payload_record(toml_path: Path, tool_frame: str) -> dict | None:
     """The TOML's [payload] as the loader reads it (defaults filled in), or None."""
-    payload = tomllib.loads(Path(toml_path).read_text()).get("payload")
+    payload = schema.read(toml_path).get("payload")
     if payload is None:
         return None
     return {"mass_kg": payload["mass_kg"], "com_m": payload.get("com_m", [0.0, 0.0, 0.0]),

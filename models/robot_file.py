@@ -91,7 +91,10 @@ def _kind(model: pin.Model, joint_id: int) -> str:
 
 def _mimics(urdf_path: Path) -> dict[str, tuple[str, float, float]]:
     """{mimic joint: (primary joint, multiplier, offset)}, from pinocchio's mimic-aware model."""
-    model = pin.buildModelFromUrdf(str(urdf_path), mimic=True)
+    try:
+        model = pin.buildModelFromUrdf(str(urdf_path), mimic=True)
+    except (RuntimeError, ValueError) as exc:
+        raise ModelError(f"{urdf_path}: pinocchio could not read its mimic joints ({exc})") from None
     primary_at = {model.joints[j].idx_q: model.names[j] for j in range(1, model.njoints)
                   if "Mimic" not in model.joints[j].shortname()}
     found = {}

@@ -15,6 +15,8 @@ text (which says where the value is found), instead of a generic "must be a numb
 from __future__ import annotations
 
 import difflib
+import tomllib
+from pathlib import Path
 
 from .errors import ModelError
 
@@ -27,6 +29,16 @@ JOINT_KEYS = ("name", "torque_max_nm", "motor_max_rpm", "gear_ratio", "reducer_m
 REDUCER_KEYS = ("model", "life_lambda", "life_exponent", "rated_torque_nm", "rated_speed_rpm", "rated_life_h")
 #: The start of a value still to fill in (a string, so no number check can take it for one).
 PLACEHOLDER = "FILL:"
+
+
+def read(toml_path: Path) -> dict:
+    """A robot TOML parsed; a missing or malformed file is a ModelError naming it."""
+    try:
+        return tomllib.loads(Path(toml_path).read_text())
+    except FileNotFoundError:
+        raise ModelError(f"{toml_path}: robot file not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelError(f"{toml_path}: not valid TOML ({exc})") from None
 
 
 def nearest(name: str, known) -> str:
