@@ -16,18 +16,15 @@ Keeping a as a variable (instead of a = (b_{i+1} - b_i) / (2 ds) substituted int
 avoids 1/ds coefficients that made Clarabel stall from K = 500. Rows that no timing within
 the path-speed cap can push to a limit are left out, and a damage term whose torque cannot
 change is a constant: a near-empty (1e-12) row made Clarabel fail at K = 200.
-|tau|^c: cone="soc" (default) uses cvxpy's exact SOC tower for the rational c = 10/3 (five
-cones a point); cone="power" uses 3-D power cones, |tau| <= u^(1/c) 1^(1-1/c). Through cvxpy,
-Clarabel fails with power cones on the larger grids of the embedded cases, with or without
-its equilibration, where the SOC form solves (docs/solvers.md).
+The conic program is assembled directly as Clarabel's sparse data (solvers/_conic.py):
+|tau|^c by one 3-D power cone per damage point with the quadrature weight folded in, SOCs for
+r <= sqrt(b) and the interval times. The damage rows are built once in set-up; each SCP step
+and refinement round rebuilds only the limit rows (sparse assembly, no canonicalisation).
+ConicModel.as_cvxpy states the same model in cvxpy, the readable form a test holds it to.
 Viscous friction adds fv f' sqrt(b) to tau_drv: on the side of a limit where that term is
 concave it is replaced by its tangent at the last iterate (an upper bound of sqrt), on the
 other side by r (a lower bound): a conservative restriction, re-solved until the objective
 stops falling (sequential convex programming; the iterations are reported as nit).
-The cycle time is a cvxpy Parameter (DPP): a new cycle time re-solves without
-re-canonicalisation. The tangent points are constants and the model is rebuilt at each SCP
-step: as Parameters they make cvxpy's compile far slower than a rebuild, because
-re-ordering the parameter tensor for the cones grows with rows x parameters.
 After the SCP settles, every interval is checked densely (SGrid.worst_violations); an
 interval that breaks a limit between its check points gets its worst point added as a new
 check point and the SCP resumes (at most refine_rounds times).
@@ -36,24 +33,15 @@ check point and the SCP resumes (at most refine_rounds times).
 
 from __future__ import annotations
 
-import warnings
-
-import cvxpy as cp
 import numpy as np
 import scipy.sparse as sp
 
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ..problems.s_grid import CheckPoints, SGrid
+from ._conic import ConicModel, DamageRows, clarabel_settings
 from .base import Backend, IterationRecord, RawResult, Status
 from .time_optimal import minimum_cycle_time
-
-_CVXPY_STATUS = {
-    cp.OPTIMAL: Status.OPTIMAL,
-    cp.OPTIMAL_INACCURATE: Status.OPTIMAL_INACCURATE,
-    cp.INFEASIBLE: Status.INFEASIBLE,
-    cp.INFEASIBLE_INACCURATE: Status.INFEASIBLE,
-}
 
 
 #: A torque that cannot change by more than this share of its scale, over every timing the
@@ -80,13 +68,20 @@ class _Rows:
     def a_map(self, scale: np.ndarray) -> sp.csr_matrix:
         return sp.csr_matrix((scale, (self._r, self.i)), shape=(self.i.size, self.n_nodes - 1))
 
+    def core(self, beta: sp.csr_matrix, alpha: sp.csr_matrix | None = None,
+             root: sp.csr_matrix | None = None) -> sp.csr_matrix:
+        """The rows over ConicModel's core variables [beta, alpha, root] (absent blocks zero)."""
+        n, N = self.i.size, self.n_nodes
+        return sp.hstack([beta, alpha if alpha is not None else sp.csr_matrix((n, N - 1)),
+                          root if root is not None else sp.csr_matrix((n, N))], format="csr")
+
 
 class ConvexClarabel(Backend):
     name = "convex"
-    description = "convex s-grid reference (cvxpy + Clarabel; SCP for viscous friction)"
+    description = "convex s-grid reference (Clarabel, power cones; SCP for viscous friction)"
     transcription = "s grid"
     imposes_jerk_limits = False
-    default_options = {"interior": 3, "cone": "soc", "scp_max_iter": 30, "scp_tol": 1e-6,
+    default_options = {"interior": 3, "scp_max_iter": 30, "scp_tol": 1e-6,
                        "refine_rounds": 6, "time_margin": 1e-7, "clarabel": None, "verbose": False}
 
     def __init__(self, problem: Problem, K: int, **options):
@@ -96,7 +91,9 @@ class ConvexClarabel(Backend):
         self.checks = self._setup_checks = self.grid.regular_points()
         self._b_tangent = self.grid.original_b()
         self.static_violation = self._static_violation()
-        self._build()
+        self._set_cycle(problem.cycle_time_s)
+        self._damage = self._damage_rows()
+        self._settings = clarabel_settings(self.options["clarabel"], self.options["verbose"])
 
     def _static_violation(self) -> str:
         """A torque limit broken at some point whatever the timing (rows that do not move)."""
@@ -111,34 +108,56 @@ class ConvexClarabel(Backend):
         return (f"{grid.channel_names[j]} exceeds its limit at s = {s:.4f} whatever the timing "
                 f"(static load {ch.g[r, j]:.1f} N m, limit {grid.limits[j]:.1f} N m)")
 
-    def _build(self) -> None:
-        """The cvxpy problem over the grid's nodes, the current check points and the current
-        SCP tangent point; the cycle time is a Parameter (DPP)."""
-        grid, robot, ch, b_ref = self.grid, self.problem.robot, self.checks, self.b_ref
+    def _damage_rows(self) -> tuple[DamageRows, ...]:
+        """Each life joint's damage terms at the grid's regular points, scaled by its peak
+        |tau_out| on the original timing and by the original's worst damage d_ref (set here).
+        A point where the joint stands still takes no damage; one whose torque cannot change
+        by more than NEGLIGIBLE over the box is a constant."""
+        grid, robot, b_ref = self.grid, self.problem.robot, self.b_ref
         N = grid.n_nodes
-        # scaled variables: beta = b / b_ref, alpha = a / b_ref, root <= sqrt(beta)
-        beta = cp.Variable(N, nonneg=True, name="b_scaled")
-        alpha = cp.Variable(N - 1, name="a_scaled")
-        root = cp.Variable(N, nonneg=True, name="sqrt_b_scaled")
-        self._beta = beta
-        self._cycle = cp.Parameter(nonneg=True, name="cycle_time_scaled")
+        beta_max = (self.problem.path_speed_max ** 2) / b_ref
+        alpha_max = beta_max / (2.0 * grid.ds)
+        b0 = grid.original_b()
+        tau0 = grid.tau_out(b0)
+        self.d_ref = float(grid.damage(b0).max())
+        n_int, P = N - 1, grid.n_points
+        regular = _Rows(N, np.repeat(np.arange(n_int), P), np.tile(grid.theta, n_int))
+        rows_of_joints = []
+        for j in self.problem.life_joints:
+            reducer = robot.reducers[j]
+            tau_ref = float(np.abs(tau0[:, :, j]).max()) or robot.torque_max_nm[j]
+            weight = (grid.ds * grid.quadrature[None, :] * np.abs(grid.dq_ds[:, :, j])
+                      * tau_ref ** reducer.life_exponent / reducer.life_lambda / self.d_ref).ravel()
+            m = grid.m_out[:, :, j].ravel() * b_ref / tau_ref
+            c = grid.c_out[:, :, j].ravel() * b_ref / tau_ref
+            g = grid.G[:, :, j].ravel() / tau_ref
+            swing = np.abs(m) * alpha_max + np.abs(c) * beta_max
+            moving = swing > NEGLIGIBLE * np.maximum(np.abs(g), 1.0)
+            r = np.flatnonzero((weight > 0) & moving)
+            fixed = (weight > 0) & ~moving
+            constant = float(np.sum(weight[fixed] * np.abs(g[fixed]) ** reducer.life_exponent))
+            rows = _Rows(N, regular.i[r], regular.theta[r])
+            rows_of_joints.append(DamageRows(rows.core(beta=rows.b_map(c[r]), alpha=rows.a_map(m[r])), g[r],
+                                             weight[r], float(reducer.life_exponent), constant))
+        return tuple(rows_of_joints)
+
+    def conic_model(self) -> ConicModel:
+        """The scaled conic model on the current check points and SCP tangent point."""
+        grid, ch, b_ref = self.grid, self.checks, self.b_ref
+        N = grid.n_nodes
+        at_checks = _Rows(N, ch.interval, ch.theta)
         # tangent of sqrt at each check point's b_p / b_ref of the SCP iterate (floored: finite slope)
         b_bar = self._b_tangent
         x = np.maximum(((1.0 - ch.theta) * b_bar[ch.interval] + ch.theta * b_bar[ch.interval + 1]) / b_ref, 1e-6)
         tan_offset, tan_slope = 0.5 * np.sqrt(x), 0.5 / np.sqrt(x)
-        cons = [beta[1:] - beta[:-1] == 2.0 * grid.ds * alpha,
-                root <= cp.sqrt(beta),
-                cp.sum(cp.multiply(2.0 * grid.ds, cp.inv_pos(root[:-1] + root[1:]))) <= self._cycle]
-
-        at_checks = _Rows(N, ch.interval, ch.theta)
-        b_rows = at_checks.b_map() @ beta
-        root_rows = at_checks.b_map() @ root                 # <= sqrt(b_p / b_ref) by concavity
-        tangent = tan_offset + cp.multiply(tan_slope, b_rows)  # >= sqrt(b_p / b_ref)
         # speed limits and path-speed cap, on the points where they bind at all
         bound = ch.b_max / b_ref
-        finite = np.isfinite(bound)
-        cons.append(at_checks.b_map()[finite] @ beta <= bound[finite])
-        # drive-torque (and acceleration) limits, each scaled by its limit; rows that do not move are left out
+        finite = np.flatnonzero(np.isfinite(bound))
+        speed = _Rows(N, ch.interval[finite], ch.theta[finite])
+        rows, bounds = [speed.core(beta=speed.b_map())], [bound[finite]]
+        # drive-torque (and acceleration) limits, each scaled by its limit; rows that do not move are
+        # left out. Upper side: sqrt(b_p) by the tangent (above it) where fv f' > 0, by the root rows
+        # (below it) where fv f' < 0; the lower side the other way round.
         beta_max = (self.problem.path_speed_max ** 2) / b_ref   # the cap bounds every b ...
         alpha_max = beta_max / (2.0 * grid.ds)                  # ... and so every a
         for j, lim in enumerate(grid.limits):
@@ -150,54 +169,21 @@ class ConvexClarabel(Backend):
             r = np.flatnonzero(swing >= slack)
             if r.size == 0:
                 continue
-            rows = _Rows(N, ch.interval[r], ch.theta[r])
-            affine = rows.a_map(m[r]) @ alpha + rows.b_map(c[r]) @ beta + ch.g[r, j] / lim
+            sub = _Rows(N, ch.interval[r], ch.theta[r])
             v_pos, v_neg = np.maximum(v[r], 0.0), np.minimum(v[r], 0.0)
-            cons.append(affine + ch.coulomb_hi[r, j] / lim + cp.multiply(v_pos, tangent[r])
-                        + cp.multiply(v_neg, root_rows[r]) <= 1.0)
-            cons.append(affine + ch.coulomb_lo[r, j] / lim + cp.multiply(v_pos, root_rows[r])
-                        + cp.multiply(v_neg, tangent[r]) >= -1.0)
-        # damage epigraphs through power cones, one per life joint and regular point
-        b0 = grid.original_b()
-        tau0 = grid.tau_out(b0)
-        self.d_ref = float(grid.damage(b0).max())
-        n_int, P = N - 1, grid.n_points
-        regular = _Rows(N, np.repeat(np.arange(n_int), P), np.tile(grid.theta, n_int))
-        t = cp.Variable(name="worst_damage_scaled")
-        for j in self.problem.life_joints:
-            reducer = robot.reducers[j]
-            tau_ref = float(np.abs(tau0[:, :, j]).max()) or robot.torque_max_nm[j]
-            weight = (grid.ds * grid.quadrature[None, :] * np.abs(grid.dq_ds[:, :, j])
-                      * tau_ref ** reducer.life_exponent / reducer.life_lambda / self.d_ref).ravel()
-            m = grid.m_out[:, :, j].ravel() * b_ref / tau_ref
-            c = grid.c_out[:, :, j].ravel() * b_ref / tau_ref
-            g = grid.G[:, :, j].ravel() / tau_ref
-            swing = np.abs(m) * alpha_max + np.abs(c) * beta_max
-            moving = swing > NEGLIGIBLE * np.maximum(np.abs(g), 1.0)
-            # a point where the joint stands still takes no damage; one whose torque cannot change
-            # by more than NEGLIGIBLE over the box adds a constant
-            r = np.flatnonzero((weight > 0) & moving)
-            fixed = (weight > 0) & ~moving
-            constant = float(np.sum(weight[fixed] * np.abs(g[fixed]) ** reducer.life_exponent))
-            rows = _Rows(N, regular.i[r], regular.theta[r])
-            tau_scaled = rows.a_map(m[r]) @ alpha + rows.b_map(c[r]) @ beta + g[r]
-            if self.options["cone"] == "power":
-                u = cp.Variable(r.size, nonneg=True, name=f"u_{j}")
-                cons.append(cp.constraints.PowCone3D(u, np.ones(r.size), tau_scaled, 1.0 / reducer.life_exponent))
-            else:  # cvxpy's exact SOC tower for a rational exponent (10/3: five cones a point)
-                u = cp.power(cp.abs(tau_scaled), reducer.life_exponent)
-            cons.append(weight[r] @ u + constant <= t)
-        self._problem = cp.Problem(cp.Minimize(t), cons)
-        if not self._problem.is_dcp(dpp=True):  # a programming error, not a user error
-            raise AssertionError("convex back-end: the cvxpy problem is not DPP")
-        self._set_cycle(self.problem.cycle_time_s)
-        with warnings.catch_warnings():  # 10/3 is rational: cvxpy's SOC tower is exact (error 0)
-            warnings.filterwarnings("ignore", message="Power atom with exponent")
-            self._problem.get_problem_data(cp.CLARABEL)  # canonicalise now (setup, on the first build)
+            g = ch.g[r, j] / lim
+            rows.append(sub.core(beta=sub.b_map(c[r] + v_pos * tan_slope[r]), alpha=sub.a_map(m[r]),
+                                 root=sub.b_map(v_neg)))
+            bounds.append(1.0 - g - ch.coulomb_hi[r, j] / lim - v_pos * tan_offset[r])
+            rows.append(-sub.core(beta=sub.b_map(c[r] + v_neg * tan_slope[r]), alpha=sub.a_map(m[r]),
+                                  root=sub.b_map(v_pos)))
+            bounds.append(1.0 + g + ch.coulomb_lo[r, j] / lim + v_neg * tan_offset[r])
+        return ConicModel(N, grid.ds, self._cycle, sp.vstack(rows, format="csr"), np.concatenate(bounds),
+                          self._damage)
 
     def _set_cycle(self, cycle_time_s: float) -> None:
         margin = 1.0 - self.options["time_margin"]
-        self._cycle.value = cycle_time_s * margin / self.problem.original_cycle_time_s
+        self._cycle = cycle_time_s * margin / self.problem.original_cycle_time_s
 
     def _start_b(self, x0: Retiming | None) -> np.ndarray:
         """The first SCP tangent point. From x0 if given; else the original timing when the cycle
@@ -224,9 +210,8 @@ class ConvexClarabel(Backend):
         Each solve starts on the set-up's check points (the model is rebuilt after a refined solve)."""
         if self.static_violation:
             return RawResult(Status.INFEASIBLE, None, message=self.static_violation)
-        if self.checks is not self._setup_checks:
-            self.checks = self._setup_checks
-            self._build()
+        self.checks = self._setup_checks
+        self._clarabel_s = 0.0  # Clarabel's own time over this solve's conic solves
         b = self._start_b(x0)
         history: list[IterationRecord] = []
         nit, rounds = 0, 0
@@ -245,15 +230,14 @@ class ConvexClarabel(Backend):
                                          f"rounds (worst ratio {worst_ratio:.5f}); raise K or refine_rounds",
                                  extras={"last_retiming": self.grid.retiming(b)})
             self.checks = CheckPoints.concatenate([self.checks, self.grid.check_points(bad, theta)])
-            self._b_tangent = b
-            self._build()
             rounds += 1
         return RawResult(
-            status, self.grid.retiming(b), objective=float(self._problem.value) * self.d_ref, nit=nit,
+            status, self.grid.retiming(b), objective=history[-1].objective * self.d_ref, nit=nit,
             message=f"{message}; {rounds} refinement round(s), {len(self.checks)} check points, "
                     f"worst dense limit ratio {worst_ratio:.5f}",
             history=tuple(history),
             extras={"b": b, "grid_damage": self.grid.damage(b), "refine_rounds": rounds,
+                    "clarabel_solve_s": self._clarabel_s,
                     "check_points": len(self.checks), "dense_limit_ratio": worst_ratio})
 
     def _scp(self, b_tangent: np.ndarray, history: list) -> tuple[Status, np.ndarray, int, str]:
@@ -261,24 +245,17 @@ class ConvexClarabel(Backend):
         feasible and the objective never rises; stop when it changes by less than scp_tol."""
         previous = np.inf
         for it in range(1, self.options["scp_max_iter"] + 1):
-            if not np.array_equal(b_tangent, self._b_tangent):
-                self._b_tangent = b_tangent
-                self._build()
-            try:
-                with warnings.catch_warnings():  # an inaccurate solve is reported by its status
-                    warnings.simplefilter("ignore", UserWarning)
-                    self._problem.solve(solver=cp.CLARABEL, verbose=self.options["verbose"],
-                                        **(self.options["clarabel"] or {}))
-            except cp.error.SolverError as exc:
-                return Status.ERROR, b_tangent, it, f"Clarabel failed: {exc}"
-            status = _CVXPY_STATUS.get(self._problem.status, Status.ERROR)
+            self._b_tangent = b_tangent
+            solution = self.conic_model().solve(self._settings)
+            self._clarabel_s += solution.solve_time_s
+            status = solution.status
             if not status.success:
                 message = (f"no timing meets the limits within the cycle time {self.problem.cycle_time_s:.4f} s"
-                           if status is Status.INFEASIBLE else f"Clarabel status '{self._problem.status}'")
+                           if status is Status.INFEASIBLE else f"Clarabel status '{solution.clarabel_status}'")
                 return status, b_tangent, it, message
-            value = float(self._problem.value)
+            value = solution.objective
             history.append(IterationRecord(value, 0.0))
-            b_tangent = np.maximum(self._beta.value, 0.0) * self.b_ref
+            b_tangent = np.maximum(solution.beta, 0.0) * self.b_ref
             if not np.any(self.grid.viscous) or abs(previous - value) <= self.options["scp_tol"] * abs(value):
                 return status, b_tangent, it, f"SCP converged in {it} iteration(s)"
             previous = value

@@ -1,6 +1,7 @@
 """The convex reference (s grid, cvxpy + Clarabel)."""
 
 import dataclasses
+import warnings
 
 import numpy as np
 import pytest
@@ -9,7 +10,8 @@ from pathlife.models import RobotModel
 from pathlife.models.errors import ProblemError
 from pathlife.problems import Problem, evaluate, load_problem
 from pathlife.problems.s_grid import SGrid
-from pathlife.solvers import Status, solve
+from pathlife.solvers import SolverOptionError, Status, solve
+from pathlife.solvers.convex_clarabel import ConvexClarabel
 
 
 @pytest.fixture(scope="module")
@@ -84,11 +86,27 @@ def test_a_load_beyond_the_torque_limit_is_infeasible_whatever_the_timing(planar
     assert solution.status is Status.INFEASIBLE
 
 
-def test_native_power_cones_give_the_same_optimum(planar, planar_solution):
-    power = solve(planar, "convex", K=60, cone="power", clarabel={"equilibrate_enable": False})
-    assert power.success, power.message
-    soc_life = evaluate(planar, planar_solution.retiming).worst_life_kh
-    assert evaluate(planar, power.retiming).worst_life_kh == pytest.approx(soc_life, rel=1e-5)
+@pytest.mark.parametrize("case", ["planar2-swing", "m16ib-xz"])
+def test_the_direct_conic_model_reaches_cvxpys_optimum(case):
+    """The model assembled directly for Clarabel (weight-folded power cones) and the same rows
+    stated in cvxpy (its SOC forms and its exact SOC tower for |tau|^(10/3)) have the same
+    optimum: objective within 1e-6 relative (measured 1e-9 and below), b within 1e-4 of its
+    largest value (measured 2e-5; where the optimum is flat b is not unique to more)."""
+    backend = ConvexClarabel(load_problem(case), 20)
+    model = backend.conic_model()
+    direct = model.solve(backend._settings)
+    statement, beta = model.as_cvxpy()
+    with warnings.catch_warnings():  # 10/3 is rational: cvxpy's SOC tower is exact
+        warnings.filterwarnings("ignore", message="Power atom with exponent")
+        statement.solve(solver="CLARABEL")
+    assert direct.status is Status.OPTIMAL and statement.status == "optimal"
+    assert direct.objective == pytest.approx(statement.value, rel=1e-6)
+    assert np.abs(direct.beta - beta.value).max() <= 1e-4 * np.abs(beta.value).max()
+
+
+def test_an_unknown_clarabel_setting_is_a_clear_error(planar):
+    with pytest.raises(SolverOptionError, match="no setting 'tol_gap'"):
+        solve(planar, "convex", K=10, clarabel={"tol_gap": 1e-9})
 
 
 def test_s_grid_refuses_bad_sizes(planar):

@@ -1,0 +1,226 @@
+"""The convex back-end's conic program, assembled directly as Clarabel's sparse data.
+
+solvers/convex_clarabel.py builds the scaled rows (presolve, tangents, damage weights) into a
+ConicModel; this module turns it into Clarabel's standard form A x + s = h, s in the cones,
+and states the same model once more in cvxpy (as_cvxpy), as the readable form it is tested
+against. All quantities are scaled (b and a by 1 / b_ref, time by T_original, damage by d_ref).
+
+Variables x = [beta (N), alpha (N-1), root (N), t, y (N-1), v (one per damage point)]; the
+first 3N - 1 ("core": beta, alpha, root) are the ones the linear and damage rows act on.
+    minimise t subject to
+    zero         beta_{i+1} - beta_i - 2 ds alpha_i = 0
+    nonnegative  beta >= 0, root >= 0, the linear rows L core <= l (limits, speed caps),
+                 sum_i y_i <= cycle, sum_{r in joint j} v_r + constant_j <= t
+    SOC(3)       ||(beta_i - 1, 2 root_i)|| <= beta_i + 1      i.e. root_i^2 <= beta_i
+    SOC(3)       ||(y_i - z_i, 2 sqrt(2 ds))|| <= y_i + z_i,  z_i = root_i + root_{i+1},
+                 i.e. y_i z_i >= 2 ds: y_i bounds the interval's time 2 ds / (sd_i + sd_{i+1})
+    power(1/c)   (v_r, 1, w_r^(1/c) tau_r): |w_r^(1/c) tau_r| <= v_r^(1/c) 1^(1-1/c),
+                 i.e. v_r >= w_r |tau_r|^c, with tau_r = T_r core + g_r the scaled torque
+Folding the quadrature weight w_r into the cone keeps one cone per damage point and no
+extra linear row per point.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import clarabel
+import numpy as np
+import scipy.sparse as sp
+
+from .base import SolverOptionError, Status
+
+#: Clarabel's statuses in the back-ends' vocabulary; the rest (iteration or time limit,
+#: numerical trouble) are errors.
+_STATUS = {
+    "Solved": Status.OPTIMAL,
+    "AlmostSolved": Status.OPTIMAL_INACCURATE,
+    "PrimalInfeasible": Status.INFEASIBLE,
+    "AlmostPrimalInfeasible": Status.INFEASIBLE,
+}
+#: Which of two answers to keep, best first.
+_RANK = [Status.OPTIMAL, Status.OPTIMAL_INACCURATE, Status.INFEASIBLE, Status.ERROR]
+
+
+@dataclass(frozen=True)
+class DamageRows:
+    """One life joint's damage terms: sum_r weight_r |torque_map_r core + offset_r|^exponent
+    + constant (scaled by d_ref), torque_map (rows, 3N - 1) over the core variables."""
+
+    torque_map: sp.csr_matrix
+    offset: np.ndarray
+    weight: np.ndarray
+    exponent: float
+    constant: float
+
+
+@dataclass(frozen=True)
+class ConicModel:
+    """The scaled convex program on n_nodes nodes: linear rows limit_rows core <= limit_bound,
+    the cycle-time budget `cycle` and the damage rows of every life joint."""
+
+    n_nodes: int
+    ds: float
+    cycle: float
+    limit_rows: sp.csr_matrix
+    limit_bound: np.ndarray
+    damage: tuple[DamageRows, ...]
+
+    @property
+    def n_core(self) -> int:
+        return 3 * self.n_nodes - 1
+
+    # --- Clarabel's standard form --------------------------------------------------------
+    def clarabel_data(self):
+        """(P, q, A, h, cones) of Clarabel's DefaultSolver for this model."""
+        N, ds = self.n_nodes, self.ds
+        n_v = sum(d.offset.size for d in self.damage)
+        i_beta, i_alpha, i_root = 0, N, 2 * N - 1
+        i_t, i_y, i_v = 3 * N - 1, 3 * N, 4 * N - 1
+        n_x = i_v + n_v
+        nodes, ints = np.arange(N), np.arange(N - 1)
+        blocks, rhs = [], []
+
+        def block(rows, cols, vals, n_rows, h):
+            blocks.append(sp.csr_matrix((vals, (rows, cols)), shape=(n_rows, n_x)))
+            rhs.append(np.broadcast_to(np.asarray(h, dtype=float), (n_rows,)))
+
+        def padded(core_rows: sp.csr_matrix) -> sp.csr_matrix:
+            return sp.hstack([core_rows, sp.csr_matrix((core_rows.shape[0], n_x - self.n_core))], format="csr")
+
+        # zero cone: beta_{i+1} - beta_i - 2 ds alpha_i = 0
+        block(np.concatenate([ints, ints, ints]), np.concatenate([i_beta + ints + 1, i_beta + ints, i_alpha + ints]),
+              np.concatenate([np.ones(N - 1), -np.ones(N - 1), np.full(N - 1, -2.0 * ds)]), N - 1, 0.0)
+        n_zero = N - 1
+        # nonnegative cone: -beta <= 0, -root <= 0, the linear rows, the time budget, the damage sums
+        block(nodes, i_beta + nodes, -np.ones(N), N, 0.0)
+        block(nodes, i_root + nodes, -np.ones(N), N, 0.0)
+        blocks.append(padded(self.limit_rows))
+        rhs.append(self.limit_bound)
+        block(np.zeros(N - 1, dtype=int), i_y + ints, np.ones(N - 1), 1, self.cycle)
+        start = i_v
+        for j, d in enumerate(self.damage):
+            k = d.offset.size
+            block(np.zeros(k + 1, dtype=int), np.concatenate([start + np.arange(k), [i_t]]),
+                  np.concatenate([np.ones(k), [-1.0]]), 1, -d.constant)
+            start += k
+        n_nonneg = 2 * N + self.limit_rows.shape[0] + 1 + len(self.damage)
+        # SOC(3) per node: s = (beta_i + 1, beta_i - 1, 2 root_i)
+        r3 = 3 * nodes
+        block(np.concatenate([r3, r3 + 1, r3 + 2]), np.concatenate([i_beta + nodes, i_beta + nodes, i_root + nodes]),
+              np.concatenate([-np.ones(N), -np.ones(N), np.full(N, -2.0)]), 3 * N, np.tile([1.0, -1.0, 0.0], N))
+        # SOC(3) per interval: s = (y_i + z_i, y_i - z_i, 2 sqrt(2 ds)), z_i = root_i + root_{i+1}
+        r3 = 3 * ints
+        rows = np.concatenate([r3, r3, r3, r3 + 1, r3 + 1, r3 + 1])
+        cols = np.tile(np.concatenate([i_y + ints, i_root + ints, i_root + ints + 1]), 2)
+        vals = np.concatenate([-np.ones(3 * (N - 1)), -np.ones(N - 1), np.ones(2 * (N - 1))])
+        block(rows, cols, vals, 3 * (N - 1), np.tile([0.0, 0.0, 2.0 * np.sqrt(2.0 * ds)], N - 1))
+        # power cones per damage point: s = (v_r, 1, w_r^(1/c) tau_r)
+        start, cones_pow = i_v, []
+        for d in self.damage:
+            k = d.offset.size
+            root_w = d.weight ** (1.0 / d.exponent)
+            torque = sp.diags(-root_w) @ padded(d.torque_map)   # third rows: -w^(1/c) T core
+            v_rows = sp.csr_matrix((-np.ones(k), (np.arange(k), start + np.arange(k))), shape=(k, n_x))
+            one_rows = sp.csr_matrix((k, n_x))
+            # interleave (v, 1, tau) per point: stack the three, then permute rows
+            stacked = sp.vstack([v_rows, one_rows, torque], format="csr")
+            order = np.arange(3 * k).reshape(3, k).T.ravel()
+            blocks.append(stacked[order])
+            rhs.append(np.column_stack([np.zeros(k), np.ones(k), root_w * d.offset]).ravel())
+            cones_pow += [clarabel.PowerConeT(1.0 / d.exponent)] * k
+            start += k
+        A = sp.vstack(blocks, format="csc")
+        h = np.concatenate(rhs)
+        cones = ([clarabel.ZeroConeT(n_zero), clarabel.NonnegativeConeT(n_nonneg)]
+                 + [clarabel.SecondOrderConeT(3)] * (2 * N - 1) + cones_pow)
+        q = np.zeros(n_x)
+        q[i_t] = 1.0
+        return sp.csc_matrix((n_x, n_x)), q, A, h, cones
+
+    def solve(self, tries: tuple[clarabel.DefaultSettings, ...]) -> ConicSolution:
+        """Clarabel on this model with the first settings of `tries`; while it ends short of
+        Solved, again with the next ones (the best-ranked answer is returned, the total time
+        and iterations counted)."""
+        P, q, A, h, cones = self.clarabel_data()
+        best, seconds, iterations = None, 0.0, 0
+        for settings in tries:
+            solution = clarabel.DefaultSolver(P, q, A, h, cones, settings).solve()
+            seconds, iterations = seconds + solution.solve_time, iterations + solution.iterations
+            answer = ConicSolution(self, str(solution.status), np.asarray(solution.x), seconds, iterations)
+            if best is None or _RANK.index(answer.status) < _RANK.index(best.status):
+                best = answer
+            if best.status is Status.OPTIMAL:
+                break
+        return dataclasses.replace(best, solve_time_s=seconds, iterations=iterations)
+
+    # --- the same model in cvxpy (the readable statement; tests/test_convex.py) ---------------
+    def as_cvxpy(self):
+        """(cvxpy Problem, beta Variable) of the same model, cvxpy's own canonicalisation
+        (SOC for sqrt and 1/x, its exact SOC tower for |tau|^c with rational c)."""
+        import cvxpy as cp
+
+        N, ds = self.n_nodes, self.ds
+        beta = cp.Variable(N, nonneg=True, name="b_scaled")
+        alpha = cp.Variable(N - 1, name="a_scaled")
+        root = cp.Variable(N, nonneg=True, name="sqrt_b_scaled")
+        t = cp.Variable(name="worst_damage_scaled")
+        core = cp.hstack([beta, alpha, root])
+        cons = [beta[1:] - beta[:-1] == 2.0 * ds * alpha,
+                root <= cp.sqrt(beta),
+                cp.sum(2.0 * ds * cp.inv_pos(root[:-1] + root[1:])) <= self.cycle,
+                self.limit_rows @ core <= self.limit_bound]
+        for d in self.damage:
+            cons.append(d.weight @ cp.power(cp.abs(d.torque_map @ core + d.offset), d.exponent) + d.constant <= t)
+        return cp.Problem(cp.Minimize(t), cons), beta
+
+
+@dataclass(frozen=True)
+class ConicSolution:
+    """Clarabel's answer on a ConicModel: its status name, x, its own solve time [s] and iterations."""
+
+    model: ConicModel
+    clarabel_status: str
+    x: np.ndarray
+    solve_time_s: float
+    iterations: int
+
+    @property
+    def status(self) -> Status:
+        return _STATUS.get(self.clarabel_status, Status.ERROR)
+
+    @property
+    def beta(self) -> np.ndarray:
+        return self.x[:self.model.n_nodes]
+
+    @property
+    def objective(self) -> float:
+        """The scaled worst damage t."""
+        return float(self.x[self.model.n_core])
+
+
+#: Clarabel's tries on each model, in order (each with the back-end's `clarabel` option on top).
+#: The model is scaled by hand, and without Clarabel's equilibration it takes fewer iterations;
+#: where that ends short of Solved (seen at some grid sizes, AlmostSolved), Clarabel's own
+#: equilibration is tried, which on its own stalls (InsufficientProgress) at other sizes.
+TRIES = ({"equilibrate_enable": False}, {})
+
+
+def clarabel_settings(options: dict | None, verbose: bool) -> tuple[clarabel.DefaultSettings, ...]:
+    """Clarabel's settings for each of TRIES with the back-end's `clarabel` option (setting
+    name: value) applied on top; a setting the option fixes is tried once."""
+    options = dict(options or {})
+    tries = []
+    for base in TRIES:
+        merged = {**base, **options}
+        if merged in [t[1] for t in tries]:
+            continue
+        settings = clarabel.DefaultSettings()
+        settings.verbose = bool(verbose)
+        for name, value in merged.items():
+            if not hasattr(settings, name):
+                raise SolverOptionError(f"convex: Clarabel has no setting {name!r} (option clarabel)")
+            setattr(settings, name, value)
+        tries.append((settings, merged))
+    return tuple(t[0] for t in tries)
