@@ -19,8 +19,13 @@ is reported as extras["duality_gap"]. The level discretisation adds a grid gap o
 the optional refinement (a second pass on refine_levels levels, default M / 4, in a band of
 +- refine_band coarse level spacings around the first solution) shrinks.
 Transitions are tabulated once per grid (in setup for the first pass) in a band of reachable
-levels; the DP passes then only add w.D + mu T. Inner loops are numba (@njit, cache=True,
-parallel over intervals where it pays).
+levels; the DP passes then only add w.D + mu T. Inner loops are numba (@njit, cache=True).
+Threads: only the tabulation (_band, _tabulate: every transition's check points, a few calls
+per solve) runs parallel over intervals, one thread region per call. The sweeps are serial:
+a parallel sweep needs a region per node (the backward recursion orders the nodes), and
+under a second busy process each region waits for a descheduled thread, which made a solve
+many times slower than on one thread. A sweep reads, per (node, level), only the admissible
+band's entries, and w.D summed once per joint weights (_weighted).
 """
 
 from __future__ import annotations
@@ -110,25 +115,40 @@ def _tabulate(levels, ds, lo, width, starts, theta, coef_a, coef_b, g, visc, c_h
     return time, damage
 
 
-@numba.njit(cache=True, parallel=True)
-def _sweep(time, damage, lo, w_joint, mu):
-    """Backward DP: value[j, m] = min over the band of w.D + mu T + value[j + 1, m'].
-    Returns the optimal level sequence, its time and its per-joint damage."""
-    n_int, M, width = time.shape
+@numba.njit(cache=True)
+def _weighted(damage, count, w_joint, out):
+    """out[j, m, w] = w.D of every admissible-band transition (w < count[j, m]), float32 as
+    the damage it sums; computed once per joint weights, so the sweeps of the time-price
+    search read one number per transition instead of one per life joint. Serial: one pass
+    costs about a sweep, too little for a thread region to pay when the cores are shared."""
+    n_int, M = count.shape
     L = w_joint.size
+    for j in range(n_int):
+        for m in range(M):
+            for w in range(count[j, m]):
+                total = 0.0
+                for k in range(L):
+                    total += w_joint[k] * damage[j, m, w, k]
+                out[j, m, w] = total
+
+
+@numba.njit(cache=True)
+def _sweep(time, weighted, damage, lo, count, mu):
+    """Backward DP: value[j, m] = min over the band of w.D + mu T + value[j + 1, m'], with
+    w.D from _weighted and the band of (j, m) its first count[j, m] entries (the rest are
+    inadmissible). Returns the optimal level sequence, its time and its per-joint damage.
+    Serial: node j needs node j + 1 done, so a parallel sweep opens one thread region per
+    node, whose start-up and barrier cost more than the node's work, and far more when
+    another process holds a core (every node waits for the slowest thread)."""
+    n_int, M, width = time.shape
+    L = damage.shape[3]
     value = np.zeros((n_int + 1, M))
     choice = np.full((n_int, M), -1, dtype=np.int64)
     for j in range(n_int - 1, -1, -1):
-        for m in numba.prange(M):
+        for m in range(M):
             best = np.inf
-            for w in range(width):
-                t = time[j, m, w]
-                if t == np.inf:
-                    continue
-                mp = lo[j, m] + w
-                cost = mu * t + value[j + 1, mp]
-                for k in range(L):
-                    cost += w_joint[k] * damage[j, m, w, k]
+            for w in range(count[j, m]):  # inadmissible: time inf, so cost inf (mu > 0)
+                cost = mu * time[j, m, w] + value[j + 1, lo[j, m] + w] + weighted[j, m, w]
                 if cost < best:
                     best = cost
                     choice[j, m] = w
@@ -225,20 +245,27 @@ class GriddedDP(Backend):
         args = (f["theta"], f["m"], f["c"], f["g"], f["viscous"], f["coulomb_hi"], f["coulomb_lo"],
                 f["b_max"], grid.limits)
         lo, hi = _band(levels, grid.ds, starts, *args)
-        width = int(max(1, (hi - lo + 1).max()))
+        count = np.maximum(hi - lo + 1, 0)   # admissible band of each (j, m); 0: none
+        width = int(max(1, count.max()))
         lo = np.minimum(lo, levels.shape[1] - 1)
         time, damage = _tabulate(levels, grid.ds, lo, width, starts, *args, *self._damage_data)
-        return lo, time, damage
+        return lo, time, damage, count
 
     # --- the Lagrangian outer loop ------------------------------------------------------------
     def _optimise(self, tables, cycle_s: float, weights: np.ndarray, mu: float, iterations: int, first_step: float):
         """(best levels path or None, upper bound, lower bound, passes, mu, weights), starting
         from joint weights `weights` and time price `mu`."""
-        lo, time, damage = tables
+        lo, time, damage, count = tables
+        weighted = np.empty(time.shape, dtype=np.float32)
         best_path, upper, lower, passes = None, np.inf, -np.inf, 0
+
+        def sweep(price):
+            return _sweep(time, weighted, damage, lo, count, price)
+
         for it in range(iterations):
+            _weighted(damage, count, weights, weighted)
             # bracket the least time price whose optimum meets the cycle time
-            path, t, d = _sweep(time, damage, lo, weights, mu)
+            path, t, d = sweep(mu)
             passes += 1
             if path[0] < 0:
                 return None, np.inf, np.inf, passes, mu, weights
@@ -247,13 +274,13 @@ class GriddedDP(Backend):
                 mu_lo, mu_hi = mu_hi, mu_hi * 4.0
                 if mu_hi > 1e12:
                     return None, np.inf, np.inf, passes, mu, weights
-                path, t, d = _sweep(time, damage, lo, weights, mu_hi)
+                path, t, d = sweep(mu_hi)
                 passes += 1
             feasible = (path, t, d)
             if mu_lo == mu_hi:  # mu already feasible: walk down to find a bracket
                 while mu_lo > 1e-12:
                     mu_lo /= 4.0
-                    p2, t2, d2 = _sweep(time, damage, lo, weights, mu_lo)
+                    p2, t2, d2 = sweep(mu_lo)
                     passes += 1
                     if t2 > cycle_s:
                         break
@@ -262,7 +289,7 @@ class GriddedDP(Backend):
                     mu_lo = 0.0
             while mu_hi > mu_lo * (1.0 + self.options["mu_rtol"]) and mu_lo > 0.0:
                 mid = np.sqrt(mu_lo * mu_hi)
-                p2, t2, d2 = _sweep(time, damage, lo, weights, mid)
+                p2, t2, d2 = sweep(mid)
                 passes += 1
                 if t2 <= cycle_s:
                     feasible, mu_hi = (p2, t2, d2), mid

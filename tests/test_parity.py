@@ -53,7 +53,7 @@ def test_dp_admissibility_is_the_grids_limit_check(dp):
 
 def test_dp_tabulated_damage_is_the_grids_damage(dp):
     """The damage the DP tabulates along a level path, summed, is SGrid.damage of that path."""
-    lo, time, damage = dp._tables
+    lo, time, damage, _ = dp._tables
     rng = np.random.default_rng(11)
     checked = 0
     for _ in range(200):

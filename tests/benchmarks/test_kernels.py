@@ -9,7 +9,7 @@ import pytest
 
 from pathlife.problems import ProjectedDynamics, evaluate, load_problem
 from pathlife.solvers import solve
-from pathlife.solvers.dp_numba import GriddedDP, _sweep
+from pathlife.solvers.dp_numba import GriddedDP, _sweep, _weighted
 
 
 @pytest.fixture(scope="module")
@@ -58,9 +58,11 @@ def test_dp_solve_planar_30x30(benchmark, planar):
 @pytest.mark.benchmark(group="dp")
 def test_dp_sweep_kernel_100x100(benchmark, xz):
     backend = GriddedDP(xz, 100, **{**GriddedDP.default_options, "levels": 100})
-    lo, time, damage = backend._tables
+    lo, time, damage, count = backend._tables
     weights = np.full(damage.shape[3], 1.0 / damage.shape[3])
-    path, total_time, total_damage = benchmark(_sweep, time, damage, lo, weights, 1.0)
+    weighted = np.empty(time.shape, dtype=np.float32)
+    _weighted(damage, count, weights, weighted)
+    path, total_time, total_damage = benchmark(_sweep, time, weighted, damage, lo, count, 1.0)
     assert path[0] >= 0 and np.isfinite(total_time)
 
 
