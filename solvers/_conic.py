@@ -200,11 +200,11 @@ class ConicSolution:
         return float(self.x[self.model.n_core])
 
 
-#: Clarabel's tries on each model, in order (each with the back-end's `clarabel` option on top).
-#: The model is scaled by hand, and without Clarabel's equilibration it takes fewer iterations;
-#: where that ends short of Solved (seen at some grid sizes, AlmostSolved), Clarabel's own
-#: equilibration is tried, which on its own stalls (InsufficientProgress) at other sizes.
-TRIES = ({"equilibrate_enable": False}, {})
+#: Clarabel's tries on each model, in order (each with the back-end's `clarabel` option on top):
+#: its defaults, and where they end short of Solved (seen: InsufficientProgress on some grid
+#: sizes of m16ib-xz), once more without its equilibration (the model is scaled by hand), which
+#: solves those but on its own ends AlmostSolved on other sizes.
+TRIES = ({}, {"equilibrate_enable": False})
 
 
 def clarabel_settings(options: dict | None, verbose: bool) -> tuple[clarabel.DefaultSettings, ...]:

@@ -4,11 +4,13 @@ In the normal test run (--benchmark-disable) each runs once as a test; CI also r
 folder with benchmarks enabled and writes the JSON beside the reports. No speed is asserted.
 """
 
+import clarabel
 import numpy as np
 import pytest
 
 from pathlife.problems import ProjectedDynamics, evaluate, load_problem
 from pathlife.solvers import solve
+from pathlife.solvers.convex_clarabel import ConvexClarabel
 from pathlife.solvers.dp_numba import GriddedDP, _sweep, _weighted
 
 
@@ -45,6 +47,32 @@ def test_evaluator_1khz(benchmark, xz):
 def test_convex_solve_planar_k20(benchmark, planar):
     solution = benchmark.pedantic(solve, args=(planar, "convex"), kwargs={"K": 20}, rounds=3, iterations=1)
     assert solution.success
+
+
+@pytest.fixture(scope="module")
+def convex_xz_k100(xz):
+    """The convex back-end on m16ib-xz at K = 100, set up and solved once."""
+    backend = ConvexClarabel(xz, 100)
+    assert backend.solve().status.success
+    return backend
+
+
+@pytest.mark.benchmark(group="convex")
+def test_convex_solve_m16ib_xz_k100(benchmark, convex_xz_k100):
+    """The back-end's solve (SCP steps, refinement rounds, dense checks), set-up apart."""
+    raw = benchmark.pedantic(convex_xz_k100.solve, rounds=3, iterations=1)
+    assert raw.status.success
+
+
+@pytest.mark.benchmark(group="convex")
+def test_clarabel_alone_on_the_final_conic_data_m16ib_xz_k100(benchmark, convex_xz_k100):
+    """Clarabel alone on the back-end's final model (its floor per conic solve)."""
+    model = convex_xz_k100.conic_model()
+    P, q, A, h, cones = model.clarabel_data()
+    settings = convex_xz_k100._settings[0]
+    solution = benchmark.pedantic(lambda: clarabel.DefaultSolver(P, q, A, h, cones, settings).solve(), rounds=3,
+                                  iterations=1)
+    assert str(solution.status) in ("Solved", "AlmostSolved")
 
 
 @pytest.mark.benchmark(group="dp")
