@@ -1,5 +1,6 @@
 """The gridded DP back-end (numba), checked against the convex reference."""
 
+import numpy as np
 import pytest
 
 from pathlife.problems import evaluate, load_problem
@@ -77,3 +78,28 @@ def test_a_success_worse_than_the_original_at_1khz_is_not_a_success(xz):
     assert solution.status is Status.ERROR and "below the original timing's" in solution.message
     original = evaluate(xz, xz.original_retiming())
     assert evaluate(xz, solution.retiming).worst_life_kh == original.worst_life_kh
+
+
+def test_the_sweep_is_the_dynamic_programme_over_the_whole_table(planar):
+    """The numba sweep (serial, reading only each band's first count entries and w.D summed
+    once) gives the optimal value of a plain numpy backward recursion over the full table,
+    and every entry past a band's count is inadmissible."""
+    from pathlife.solvers.dp_numba import GriddedDP, _sweep, _weighted
+
+    dp = GriddedDP(planar, 20, levels=15)
+    lo, time, damage, count = dp._tables
+    width = time.shape[2]
+    assert all(np.isinf(time[j, m, count[j, m]:]).all() for j in range(time.shape[0]) for m in range(time.shape[1]))
+    weights = np.linspace(1.0, 2.0, damage.shape[3]) / np.linspace(1.0, 2.0, damage.shape[3]).sum()
+    mu = 2.0
+    weighted = np.empty(time.shape, dtype=np.float32)
+    _weighted(damage, count, weights, weighted)
+    path, total_time, total_damage = _sweep(time, weighted, damage, lo, count, mu)
+    n_int, M = lo.shape
+    value = np.zeros(M)
+    for j in range(n_int - 1, -1, -1):
+        nxt = lo[j][:, None] + np.arange(width)[None, :]
+        ahead = np.where(nxt < M, value[np.minimum(nxt, M - 1)], np.inf)
+        value = np.min(mu * time[j].astype(float) + damage[j].astype(float) @ weights + ahead, axis=1)
+    assert path[0] >= 0
+    assert mu * total_time + weights @ total_damage == pytest.approx(value.min(), rel=1e-6)
