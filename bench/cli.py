@@ -10,6 +10,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..models.errors import PathlifeError
+from ..models.sizes import check_evaluation_size
 from ..problems import CATALOG, OBJECTIVES, evaluate, load_problem
 from ..problems.motion import WAYPOINT_BLEND_M
 from ..problems.problem import Problem
@@ -19,7 +20,7 @@ from .execute import Execution
 from ..batch.jobs import load_jobs
 from ..batch.run import finished_row, run_batch
 from . import figures
-from .outputs import solution_record, write_frame, write_solution_outputs
+from .outputs import check_output_folder, solution_record, write_frame, write_solution_outputs
 from .pareto import pareto_rows
 from .report import evaluation_table
 from .reports import write_reports
@@ -67,6 +68,8 @@ def _cmd_solvers(args) -> int:
 
 def _cmd_evaluate(args) -> int:
     problem = _problem(args)
+    check_evaluation_size(problem.robot.n_joints, max(problem.cycle_time_s, problem.original_cycle_time_s),
+                          args.rate_hz)
     evaluation = evaluate(problem, problem.original_retiming(), rate_hz=args.rate_hz)
     if args.json:
         print(json.dumps(evaluation.to_dict(), indent=2))
@@ -94,6 +97,8 @@ def _cmd_tmin(args) -> int:
 
 
 def _cmd_solve(args) -> int:
+    if args.out:
+        check_output_folder(args.out)
     problem = _problem(args)
     options = _solver_options(args.option)
     if args.interior is not None:

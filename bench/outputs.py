@@ -5,27 +5,59 @@ from __future__ import annotations
 
 import json
 import os
+import secrets
 import tempfile
 from pathlib import Path
 
 import pandas as pd
 
+from ..models.errors import PathlifeError
 from ..problems.evaluate import Evaluation
 
 
+#: Marks the temporary files write_atomic makes (".<name>.partial-<random><suffix>"), so
+#: what a killed writer left behind can be found and removed (partial_files).
+PARTIAL_MARK = ".partial-"
+
+
 def write_atomic(path: Path, writer) -> Path:
-    """Call writer(tmp_path), then rename tmp_path to path."""
+    """Call writer(tmp_path), then rename tmp_path to path. The temporary file is created
+    with mode 0666 less the umask, as open() would (mkstemp's 0600 would survive the rename);
+    it keeps path's suffix, since writers such as savefig choose the format by it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
+    tmp = path.parent / f".{path.name}{PARTIAL_MARK}{secrets.token_hex(6)}{path.suffix}"
+    os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
     try:
-        writer(Path(tmp))
+        writer(tmp)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
     return path
+
+
+def partial_files(folder: Path) -> list[Path]:
+    """The temporary files an interrupted write_atomic left in folder."""
+    return sorted(Path(folder).glob(f".*{PARTIAL_MARK}*"))
+
+
+def check_output_folder(folder: str | Path, flag: str = "--out") -> None:
+    """Raise PathlifeError unless `folder` can be created or written: not an existing file,
+    and its nearest existing ancestor accepts a new file (probed by creating and removing one,
+    since os.access says yes to root for a read-only folder on a read-only mount). Run before
+    a solve, so that no work is lost to an output folder that cannot be written."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise PathlifeError(f"{flag} {folder}: exists and is not a folder; give a folder path")
+    existing = next(p for p in (folder, *folder.parents) if p.exists())
+    if not existing.is_dir():
+        raise PathlifeError(f"{flag} {folder}: {existing} is a file, so the folder cannot be made there")
+    try:
+        tempfile.TemporaryFile(dir=existing).close()
+    except OSError as exc:
+        raise PathlifeError(f"{flag} {folder}: cannot write in {existing} ({exc.strerror}); give a writable "
+                            f"folder") from None
 
 
 def write_json(path: Path, data) -> Path:

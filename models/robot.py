@@ -23,6 +23,7 @@ import pinocchio as pin
 
 from .errors import IKError, ModelError
 from .reducer import Reducer
+from .sizes import checked_file, read_capped_text
 
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 #: Robots shipped with pathlife: the paper's FANUC M-16iB and a 2-link planar test arm.
@@ -170,7 +171,7 @@ class RobotModel:
         schema is in models/README.md."""
         toml_path = Path(toml_path)
         try:
-            spec = tomllib.loads(toml_path.read_text())
+            spec = tomllib.loads(read_capped_text(toml_path, "robot file", "robot TOML"))
         except FileNotFoundError:
             raise ModelError(f"{toml_path}: robot file not found") from None
         except tomllib.TOMLDecodeError as exc:
@@ -180,10 +181,10 @@ class RobotModel:
             if not isinstance(robot.get(key), str):
                 raise ModelError(f"{toml_path}: [robot] needs '{key}' (a string)")
         urdf_path = toml_path.parent / robot["urdf"]
-        if not urdf_path.is_file():
+        if not urdf_path.exists():
             raise ModelError(f"{toml_path}: [robot] urdf = '{robot['urdf']}' not found at {urdf_path}")
         try:
-            model = pin.buildModelFromUrdf(str(urdf_path))
+            model = pin.buildModelFromUrdf(str(checked_file(urdf_path, "URDF", "URDF")))
         except (RuntimeError, ValueError) as exc:
             raise ModelError(f"{urdf_path}: pinocchio could not read the URDF ({exc})") from None
         joints = spec.get("joint")

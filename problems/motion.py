@@ -17,6 +17,7 @@ import pinocchio as pin
 
 from ..models.errors import ProblemError
 from ..models.robot import RobotModel
+from ..models.sizes import checked_file
 from .cartesian import LinearMove, linear_move_path
 from .path import JointPath
 
@@ -28,7 +29,7 @@ def _read_csv(csv_path: Path, what: str) -> tuple[pd.DataFrame, list[str]]:
     """The frame of a user's CSV and its stripped column names; a missing or unreadable file is
     a ProblemError naming it."""
     try:
-        frame = pd.read_csv(csv_path)
+        frame = pd.read_csv(checked_file(csv_path, f"{what} file", "CSV"))
     except FileNotFoundError:
         raise ProblemError(f"{csv_path}: {what} file not found") from None
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:

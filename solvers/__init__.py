@@ -12,11 +12,12 @@ import time
 import numpy as np
 
 from ..models.errors import ProblemError
+from ..models.sizes import check_solve_size
 from ..problems.evaluate import Evaluation, evaluate
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from .base import (Backend, IterationRecord, RawResult, Solution, SolverNotFound, SolverOptionError,
-                   Status)
+                   Status, option_problems)
 from .convex_clarabel import ConvexClarabel
 from .dp_numba import GriddedDP
 from .ipopt_casadi import IpoptCasadi
@@ -68,8 +69,9 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
     """Solve `problem` with back-end `solver` on a grid of size K.
 
     A cycle time below toppra's T_min returns INFEASIBLE before any back-end is set up.
-    Unknown options, and jerk limits for a back-end that cannot impose them, raise
-    SolverOptionError; a bad K raises ProblemError. Setup (transcription,
+    Unknown options, values outside an option's rule (Backend.option_rules), and jerk limits for a back-end that cannot impose them, raise
+    SolverOptionError; a bad K raises ProblemError, a request larger than the memory
+    available SizeError (models/sizes.py), both before any allocation. Setup (transcription,
     canonicalisation, JIT) is timed apart from the solve. A success the common evaluator
     objects to (a limit broken at 1 kHz, or a worse life than the original timing's at a cycle
     time it fits) becomes ERROR. On any non-success status the retiming is the original timing.
@@ -79,6 +81,9 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
     if unknown:
         raise SolverOptionError(f"solver {solver!r} has no option(s) {unknown}; "
                                 f"its options: {sorted(cls.default_options) or 'none'}")
+    refused = option_problems(cls.option_rules, options)
+    if refused:
+        raise SolverOptionError(f"solver {solver!r}: option {'; '.join(refused)}")
     if problem.objective not in cls.objectives:
         able = [name for name, c in SOLVERS.items() if problem.objective in c.objectives]
         raise SolverOptionError(f"solver {solver!r} optimises objective {' or '.join(repr(o) for o in cls.objectives)} "
@@ -90,6 +95,8 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
                                 f"{', '.join(n for n, c in SOLVERS.items() if c.imposes_jerk_limits)}")
     if isinstance(K, bool) or not isinstance(K, (int, np.integer)) or K < 2:
         raise ProblemError(f"the grid size must be an integer K >= 2, got {K!r}")
+    check_solve_size(solver, problem.robot.n_joints, int(K), {**cls.default_options, **options},
+                     max(problem.cycle_time_s, problem.original_cycle_time_s))
     too_fast = below_minimum_cycle_time(problem)
     if too_fast:
         return Solution(solver=solver, K=int(K), status=Status.INFEASIBLE, retiming=problem.original_retiming(),

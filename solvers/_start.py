@@ -30,10 +30,18 @@ import numpy as np
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ._sqp import TimeGridNLP
-from .base import Backend, RawResult, SolverOptionError
+from .base import Backend, RawResult, Rule, SolverOptionError
 from .dp_numba import GriddedDP
 
 STARTS = ("original", "dp")
+#: The time grid's check points per step: 0 (knots only, the paper) or odd (TimeGridNLP).
+TIME_GRID_INTERIOR = Rule("int", low=0, odd=True)
+#: The options the two SQPs share (their own defaults differ).
+TIME_GRID_SQP_RULES = {"interior": TIME_GRID_INTERIOR, "form": Rule("str", choices=("paper", "epigraph")),
+                       "maxiter": Rule("int", low=1), "tol_step": Rule("float", low=0),
+                       "tol_violation": Rule("float", low=0), "tol_objective": Rule("float", low=0),
+                       "refine_rounds": Rule("int", low=0), "rest_restarts": Rule("int", low=0),
+                       "start": Rule("str", choices=STARTS)}
 #: The DP start's s grid: coarse on purpose, it only has to put the SQP in the right basin.
 DP_START_NODES = 50
 DP_START_LEVELS = 50

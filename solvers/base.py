@@ -9,6 +9,8 @@ Infeasible and not-converged are statuses, never exceptions; bad input raises.
 from __future__ import annotations
 
 import enum
+import math
+import re
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -42,6 +44,66 @@ class SolverNotFound(PathlifeError, KeyError):
 
 class SolverOptionError(PathlifeError):
     """An unknown option, or an option value a back-end cannot use."""
+
+
+#: Keys of a nested option table (IPOPT's or Clarabel's own settings) that name a file or a
+#: library to load: refused, since a back-end writes nothing outside the job's folder and
+#: loads no code a job file names (IPOPT's output_file, option_file_name, hsllib, ...).
+_FILE_KEY = re.compile(r"file|lib|path|dir", re.IGNORECASE)
+
+
+@dataclass(frozen=True)
+class Rule:
+    """What values one back-end option accepts: its kind ("int", "float", "bool", "str" or
+    "table", a dict of a library's own settings), an inclusive range [low, high] for numbers,
+    the allowed words for text, `odd` for point counts that need a midpoint (0 too when low is
+    0: the time grid's knot-only transcription), and `none` when
+    None (the back-end's own choice) is allowed. Declared next to each back-end's defaults;
+    solve() checks every option against it before setting a back-end up."""
+
+    kind: str
+    low: float | None = None
+    high: float | None = None
+    choices: tuple[str, ...] = ()
+    odd: bool = False
+    none: bool = False
+
+    def problem(self, value) -> str:
+        """Why `value` is not acceptable ('' if it is)."""
+        if value is None:
+            return "" if self.none else f"needs a value, not None ({self.describe()})"
+        if self.kind == "bool":
+            return "" if isinstance(value, bool) else f"must be true or false, got {value!r}"
+        if self.kind == "table":
+            if not isinstance(value, dict):
+                return f"must be a table of settings, got {value!r}"
+            named = sorted(str(k) for k in value if _FILE_KEY.search(str(k)))
+            return (f"may not set {named}: a setting that names a file or library is refused "
+                    f"(pathlife writes only into the output folder)") if named else ""
+        if self.kind == "str":
+            if not isinstance(value, str) or (self.choices and value not in self.choices):
+                return f"must be one of {list(self.choices)}, got {value!r}"
+            return ""
+        whole = isinstance(value, int) and not isinstance(value, bool)
+        number = whole or (isinstance(value, float) and math.isfinite(value))
+        if (self.kind == "int" and not whole) or not number:
+            return f"must be {self.describe()}, got {value!r}"
+        if (self.low is not None and value < self.low) or (self.high is not None and value > self.high) \
+                or (self.odd and value % 2 == 0 and not value == self.low == 0):
+            return f"must be {self.describe()}, got {value!r}"
+        return ""
+
+    def describe(self) -> str:
+        odd = ("0 or an odd integer" if self.low == 0 else "an odd integer") if self.odd else "an integer"
+        noun = {"int": odd, "float": "a finite number"}.get(self.kind, self.kind)
+        bounds = [f">= {self.low:g}" if self.low is not None else "", f"<= {self.high:g}" if self.high is not None else ""]
+        return " ".join([noun] + [b for b in bounds if b]) + (" or None" if self.none else "")
+
+
+def option_problems(rules: dict[str, Rule], options: dict) -> list[str]:
+    """One message per option in `options` that its rule refuses ("name: why")."""
+    return [f"{name} {why}" for name, value in options.items()
+            if name in rules and (why := rules[name].problem(value))]
 
 
 @dataclass(frozen=True)
@@ -122,6 +184,8 @@ class Backend(ABC):
     #: The problem objectives the back-end optimises (Problem.objective); solve() refuses others.
     objectives: ClassVar[tuple[str, ...]] = ("worst",)
     default_options: ClassVar[dict[str, Any]] = {}
+    #: The rule of every option in default_options (what values it accepts).
+    option_rules: ClassVar[dict[str, Rule]] = {}
 
     @classmethod
     def availability(cls) -> tuple[bool, str]:

@@ -45,7 +45,7 @@ import scipy.sparse as sp
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ..problems.s_grid import CheckPoints, SGrid
-from .base import Backend, IterationRecord, RawResult, Status
+from .base import Backend, IterationRecord, RawResult, Rule, Status
 from .time_optimal import minimum_cycle_time
 
 _CVXPY_STATUS = {
@@ -88,6 +88,10 @@ class ConvexClarabel(Backend):
     imposes_jerk_limits = False
     default_options = {"interior": 3, "cone": "soc", "scp_max_iter": 30, "scp_tol": 1e-6,
                        "refine_rounds": 6, "time_margin": 1e-7, "clarabel": None, "verbose": False}
+    option_rules = {"interior": Rule("int", low=1, odd=True), "cone": Rule("str", choices=("soc", "power")),
+                    "scp_max_iter": Rule("int", low=1), "scp_tol": Rule("float", low=0), "refine_rounds": Rule("int", low=0),
+                    "time_margin": Rule("float", low=0, high=0.5), "clarabel": Rule("table", none=True),
+                    "verbose": Rule("bool")}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)

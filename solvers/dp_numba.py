@@ -31,7 +31,7 @@ import numpy as np
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ..problems.s_grid import CheckPoints, SGrid
-from .base import Backend, IterationRecord, RawResult, SolverOptionError, Status
+from .base import Backend, IterationRecord, RawResult, Rule, SolverOptionError, Status
 
 
 # --- numba kernels --------------------------------------------------------------------------
@@ -170,6 +170,9 @@ class GriddedDP(Backend):
     imposes_jerk_limits = False
     default_options = {"levels": 100, "refine": True, "refine_band": 3.0, "refine_levels": None,
                        "weight_iters": 16, "mu_rtol": 1e-3, "verify_rounds": 4}
+    option_rules = {"levels": Rule("int", low=3), "refine": Rule("bool"), "refine_band": Rule("float", low=0),
+                    "refine_levels": Rule("int", low=3, none=True), "weight_iters": Rule("int", low=1),
+                    "mu_rtol": Rule("float", low=0), "verify_rounds": Rule("int", low=0)}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)

@@ -45,7 +45,8 @@ import scipy.sparse as sp
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ._sqp import TimeGridNLP, add_time_points, verified, worse
-from .base import Backend, RawResult, SolverOptionError, Status
+from ._start import TIME_GRID_INTERIOR
+from .base import Backend, RawResult, Rule, SolverOptionError, Status
 
 _IPOPT_STATUS = {
     "Solve_Succeeded": Status.OPTIMAL,
@@ -79,6 +80,11 @@ class IpoptCasadi(Backend):
     objectives = ("worst", "sum")
     default_options = {"interior": 3, "maxiter": 3000, "tol": 1e-8, "acceptable_tol": 1e-6,
                        "mu_strategy": "monotone", "feasibility_tol": 1e-6, "refine_rounds": 8, "ipopt": {}, "expand": False}
+    option_rules = {"interior": TIME_GRID_INTERIOR, "maxiter": Rule("int", low=1), "tol": Rule("float", low=0),
+                    "acceptable_tol": Rule("float", low=0),
+                    "mu_strategy": Rule("str", choices=("monotone", "adaptive")),
+                    "feasibility_tol": Rule("float", low=0), "refine_rounds": Rule("int", low=0),
+                    "ipopt": Rule("table"), "expand": Rule("bool")}
 
     @classmethod
     def availability(cls) -> tuple[bool, str]:

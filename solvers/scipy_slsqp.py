@@ -14,8 +14,8 @@ from scipy.optimize import minimize
 
 from ..problems.problem import Problem
 from ._sqp import TimeGridNLP, restarted_without_rests, worse
-from ._start import StartedBackend
-from .base import IterationRecord, RawResult, Status
+from ._start import STARTS, TIME_GRID_INTERIOR, StartedBackend
+from .base import IterationRecord, RawResult, Rule, Status
 
 
 class ScipySLSQP(StartedBackend):
@@ -28,6 +28,9 @@ class ScipySLSQP(StartedBackend):
     #: over 26 min before it was stopped, so larger budgets are the caller's choice.
     default_options = {"interior": 3, "maxiter": 500, "ftol": 1e-10, "feasibility_tol": 1e-6, "refine_rounds": 8,
                        "rest_restarts": 3, "start": "original"}
+    option_rules = {"interior": TIME_GRID_INTERIOR, "maxiter": Rule("int", low=1), "ftol": Rule("float", low=0),
+                    "feasibility_tol": Rule("float", low=0), "refine_rounds": Rule("int", low=0),
+                    "rest_restarts": Rule("int", low=0), "start": Rule("str", choices=STARTS)}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)

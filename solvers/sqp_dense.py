@@ -23,7 +23,7 @@ import numpy as np
 
 from ..problems.problem import Problem
 from ._sqp import LoopOptions, TimeGridNLP, block_diagonal, positive_definite, restarted_without_rests, sqp_loop
-from ._start import StartedBackend
+from ._start import TIME_GRID_SQP_RULES, StartedBackend
 from .base import RawResult
 
 
@@ -93,6 +93,7 @@ class DenseSQP(StartedBackend):
     default_options = {"interior": 3, "form": "paper", "maxiter": 500, "tol_step": 1e-6,
                        "tol_violation": 1e-7, "tol_objective": 1e-9, "refine_rounds": 4,
                        "rest_restarts": 3, "start": "original"}
+    option_rules = TIME_GRID_SQP_RULES
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)

@@ -16,8 +16,8 @@ import numpy as np
 
 from ..problems.problem import Problem
 from ._sqp import LoopOptions, TimeGridNLP, block_diagonal, positive_definite, restarted_without_rests, sqp_loop
-from ._start import StartedBackend
-from .base import RawResult
+from ._start import TIME_GRID_SQP_RULES, StartedBackend
+from .base import RawResult, Rule
 
 
 #: The eigenvalue floor of the blocks. The Hessian reduced to the dynamics' null space has
@@ -40,6 +40,7 @@ class SparseSQP(StartedBackend):
     default_options = {"interior": 3, "form": "paper", "maxiter": 300, "tol_step": 1e-6,
                        "tol_violation": 1e-7, "tol_objective": 1e-6, "hessian_floor": HESSIAN_FLOOR, "refine_rounds": 8,
                        "rest_restarts": 3, "start": "dp"}
+    option_rules = {**TIME_GRID_SQP_RULES, "hessian_floor": Rule("float", low=0)}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
