@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 from pathlib import Path
 
@@ -18,7 +19,7 @@ from ..problems.source import problem_from_source
 from ..solvers import DEFAULT_SOLVER, SOLVERS, below_minimum_cycle_time, minimum_cycle_time, solve
 from .execute import Execution
 from ..batch.jobs import load_jobs
-from ..batch.run import finished_row, run_batch
+from ..batch.run import TABLE_FILE, batch_lock, finished_row, run_batch
 from . import figures
 from .outputs import check_output_folder, solution_record, write_frame, write_solution_outputs
 from .pareto import pareto_rows
@@ -180,7 +181,8 @@ def _execution(args) -> Execution | None:
     """The execution the arguments ask for; None (here, one at a time) when they ask for none."""
     if args.workers is None and args.scheduler is None:
         return None
-    return Execution(workers=args.workers, scheduler=args.scheduler)
+    return Execution(workers=args.workers, scheduler=args.scheduler,
+                     worker_timeout_s=getattr(args, "worker_timeout", Execution.worker_timeout_s))
 
 
 def _execution_arguments(p: argparse.ArgumentParser, default: str = "default: the number of cores") -> None:
@@ -190,27 +192,38 @@ def _execution_arguments(p: argparse.ArgumentParser, default: str = "default: th
 
 
 def _cmd_batch(args) -> int:
-    jobs = load_jobs(args.jobs, args.out)
-    execution = _execution(args) or Execution()   # a batch defaults to one worker per core
-    _progress(f"batch of {len(jobs)} jobs on {execution.describe()}")
-    from tqdm import tqdm
-    bar = tqdm(total=len(jobs), desc="batch", unit="job", file=sys.stderr)
+    out = Path(args.out)
+    check_output_folder(out)
+    jobs = load_jobs(args.jobs, out)
+    execution = _execution(args) or Execution(worker_timeout_s=args.worker_timeout)
+    with batch_lock(out):
+        skipped = 0 if args.force else sum(finished_row(job) is not None for job in jobs)
+        _progress(f"batch of {len(jobs)} jobs ({skipped} already finished) on "
+                  + (execution.describe() if skipped < len(jobs) else "no worker: nothing to run"))
+        from tqdm import tqdm
+        bar = tqdm(total=len(jobs), initial=skipped, desc="batch", unit="job", file=sys.stderr)
 
-    def progress(state):
-        bar.set_postfix_str(f"done {state['done']} failed {state['failed']} remaining {state['remaining']} "
-                            f"(last: {state['job']})")
-        bar.update(1)
-    skipped = sum(finished_row(job) is not None for job in jobs)
-    bar.update(skipped)
-    result = run_batch(jobs, execution, progress)
-    bar.close()
-    table_path = Path(args.out) / "batch_results.csv"
-    write_frame(table_path, result.table)
+        def progress(state):
+            bar.set_postfix_str(f"done {state['done']} failed {state['failed']} remaining {state['remaining']} "
+                                f"(last: {state['job']})")
+            bar.update(1)
+        table_path = out / TABLE_FILE
+        result = run_batch(jobs, execution, progress, table_path=table_path, force=args.force)
+        bar.close()
+    finished = len(jobs) - len(result.failures) - len(result.not_run)
+    if result.signum:
+        print(f"pathlife: stopped by {signal.Signals(result.signum).name}: {finished} of {len(jobs)} jobs finished "
+              f"(table in {table_path}); run the same command again to resume", file=sys.stderr)
+        return 128 + result.signum
     print(f"{len(jobs)} jobs: {result.ran} ran, {result.skipped} already finished (skipped), "
           f"{len(result.failures)} failed; {result.wall_s:.1f} s on {execution.describe()}")
-    print(f"wrote {table_path} ({len(result.table)} rows)")
+    print(f"wrote {table_path} ({len(result.table)} rows, {finished} finished)")
     for name, message in result.failures:
         print(f"FAILED {name}: {message}")
+    if result.invisible:
+        print(f"WARNING: {len(result.invisible)} job(s) finished on a worker but their results are not visible in "
+              f"{out} here ({', '.join(result.invisible[:5])}): skipping finished jobs needs the output folder on a "
+              f"file system the workers share; a re-run will redo them")
     return 0 if result.complete else 1
 
 
@@ -288,10 +301,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("batch", help="re-plan many motions: a TOML or CSV of jobs, in parallel",
                        description="Run every job of a jobs file (batch/jobs.py documents the fields) on local "
                                    "worker processes or a Dask cluster; finished jobs are skipped on a re-run, "
-                                   "failed ones retried. One row per job in OUT/batch_results.csv; each job's "
-                                   "outputs in its folder. Exit code 1 if a job failed.")
+                                   "failed ones retried. One row per job in OUT/batch_results.csv (rewritten after "
+                                   "every job); each job's outputs in its folder. Exit code 1 if a job failed, 2 for bad input, 130 / "
+                                   "143 when stopped by SIGINT / SIGTERM (a re-run resumes).")
     p.add_argument("jobs", metavar="JOBS", help="a .toml ([[job]] tables) or .csv (one row per job) jobs file")
     p.add_argument("--out", default="batch", metavar="DIR", help="the table and the job folders (default batch/)")
+    p.add_argument("--force", action="store_true", help="run every job again, finished or not")
+    p.add_argument("--worker-timeout", type=float, default=Execution.worker_timeout_s, metavar="SECONDS",
+                   help="--scheduler: end the batch when the cluster has had no worker this long (default "
+                        f"{Execution.worker_timeout_s:g})")
     _execution_arguments(p)
     p.set_defaults(func=_cmd_batch)
 

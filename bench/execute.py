@@ -5,7 +5,10 @@ dask.distributed do that.
     for index, outcome in Execution(workers=2).map_unordered(fn, items): ...
 
 `outcome` is fn(items[index]) or the exception it raised (or the pool's, when a worker process
-died). Every worker process runs one job at a time with cores // workers threads for numba
+died). A `Stop` passed to map_unordered (set from a signal handler) ends the map early: queued
+jobs are cancelled, running ones get GRACE_S to finish, then local workers are killed (Dask
+cannot stop a running task: it finishes on its worker). On Dask, a cluster without a worker
+for worker_timeout_s ends the map with a NoWorkers outcome for every pending job. Every worker process runs one job at a time with cores // workers threads for numba
 and BLAS, so jobs on different workers do not compete for cores (and CPU times stay honest).
 """
 
@@ -13,16 +16,48 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import socket
+import threading
+import time
 from collections import Counter
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
+from urllib.parse import urlsplit
 
 from ..models.errors import PathlifeError
 
 THREAD_VARIABLES = ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+#: How long running jobs may take to finish after a stop before their workers are killed [s].
+GRACE_S = 3.0
+#: How often the waits wake to look at the stop request and the cluster [s].
+POLL_S = 0.2
+#: The schemes of a Dask scheduler address pathlife connects to.
+DASK_SCHEMES = ("tcp", "tls")
+#: How long connecting to a scheduler may take before it is called unreachable [s].
+CONNECT_TIMEOUT_S = 5.0
+
+
+class Stop(threading.Event):
+    """A request to end a map early; `signum` is the signal that asked for it (0: none)."""
+
+    signum: int = 0
+
+    def request(self, signum: int) -> None:
+        self.signum = signum
+        self.set()
+
+
+class NoWorkers(PathlifeError):
+    """The Dask cluster had no worker for longer than the execution's worker timeout."""
+
+
+def _ignore_interrupts() -> None:
+    """Worker processes leave Ctrl-C (sent to the whole process group) to the parent, which
+    stops the batch in order; SIGTERM still ends them."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 @contextmanager
@@ -58,14 +93,21 @@ def worker_identity() -> dict:
 @dataclass(frozen=True)
 class Execution:
     """workers: local processes (default: the number of cores); scheduler: the address of a
-    running Dask scheduler, e.g. tcp://10.0.0.5:8786 (then workers is ignored)."""
+    running Dask scheduler, e.g. tcp://10.0.0.5:8786 (then workers is ignored);
+    worker_timeout_s: how long a Dask batch waits with no worker in the cluster."""
 
     workers: int | None = None
     scheduler: str | None = None
+    worker_timeout_s: float = 60.0
 
     def __post_init__(self):
-        if self.workers is not None and (not isinstance(self.workers, int) or self.workers < 1):
+        if self.workers is not None and (isinstance(self.workers, bool) or not isinstance(self.workers, int)
+                                         or self.workers < 1):
             raise PathlifeError(f"--workers must be a whole number >= 1, got {self.workers!r}")
+        if not (isinstance(self.worker_timeout_s, (int, float)) and self.worker_timeout_s > 0):
+            raise PathlifeError(f"--worker-timeout must be a positive number of seconds, got {self.worker_timeout_s!r}")
+        if self.scheduler is not None:
+            _check_scheduler_address(self.scheduler)
 
     @property
     def n_workers(self) -> int:
@@ -80,42 +122,110 @@ class Execution:
     def threads_per_worker(self) -> int:
         return max(1, (os.cpu_count() or 1) // self.n_workers)
 
-    def map_unordered(self, fn: Callable, items: Sequence) -> Iterator[tuple[int, object]]:
-        """(index, fn(items[index]) or the exception) as each job finishes."""
+    def map_unordered(self, fn: Callable, items: Sequence, stop: Stop | None = None) -> Iterator[tuple[int, object]]:
+        """(index, fn(items[index]) or the exception) as each job finishes; items never started
+        because of `stop` are not yielded."""
+        stop = stop or Stop()
+        if not items:
+            return
         if self.scheduler:
-            yield from self._dask(fn, items)
+            yield from self._dask(fn, items, stop)
         else:
-            yield from self._local(fn, items)
+            yield from self._local(fn, items, stop)
 
-    def _local(self, fn, items):
+    def _local(self, fn, items, stop: Stop):
         context = multiprocessing.get_context("spawn")   # no fork of a process that holds numba threads
-        with ProcessPoolExecutor(max_workers=self.n_workers, mp_context=context) as pool:
+        before = set(multiprocessing.active_children())
+        pool = ProcessPoolExecutor(max_workers=self.n_workers, mp_context=context, initializer=_ignore_interrupts)
+        try:
             with _child_thread_limits(self.threads_per_worker):   # the pool spawns its workers on submit
                 futures = {pool.submit(fn, item): index for index, item in enumerate(items)}
-            for future in as_completed(futures):
-                try:
-                    yield futures[future], future.result()
-                except Exception as exc:  # noqa: BLE001 - the job's own error, or BrokenProcessPool
-                    yield futures[future], exc
+            workers = set(multiprocessing.active_children()) - before
+            pending = set(futures)
+            while pending and not stop.is_set():
+                done, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
+                yield from ((futures[f], _outcome(f)) for f in done)
+            if pending:                              # stopped: cancel the queue, give the running a grace
+                pool.shutdown(wait=False, cancel_futures=True)
+                running = {f for f in pending if not f.cancelled()}
+                done, _ = wait(running, timeout=GRACE_S)
+                yield from ((futures[f], _outcome(f)) for f in done)
+                for process in workers:
+                    process.terminate()
+                for process in workers:
+                    process.join(timeout=2.0)
+                    if process.is_alive():
+                        process.kill()
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
 
-    def _dask(self, fn, items):
+    def _dask(self, fn, items, stop: Stop):
         try:
-            from distributed import Client, as_completed as dask_completed
+            from distributed import Client, wait as dask_wait
         except ImportError:
             raise PathlifeError("--scheduler needs the 'distributed' package: pip install 'pathlife[dask]'") from None
         try:
-            client = Client(self.scheduler, timeout="10s")
-        except (OSError, TimeoutError) as exc:
-            raise PathlifeError(f"cannot reach the Dask scheduler at {self.scheduler}: {exc}") from None
+            client = Client(self.scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise PathlifeError(f"--scheduler {self.scheduler}: no Dask scheduler answered there within "
+                                f"{CONNECT_TIMEOUT_S:g} s ({type(exc).__name__}: {exc})") from None
         with client:
+            self._wait_for_a_worker(client)
             hosts = client.run(socket.gethostname)           # worker address -> host
-            if not hosts:
-                raise PathlifeError(f"the Dask cluster at {self.scheduler} has no workers")
-            per_host = Counter(hosts.values())
-            client.run(_share_dask_worker_cores, dict(per_host))
+            client.run(_share_dask_worker_cores, dict(Counter(hosts.values())))
             futures = {client.submit(fn, item, pure=False): index for index, item in enumerate(items)}
-            for future in dask_completed(futures):
+            pending, alone_since = set(futures), None
+            while pending and not stop.is_set():
                 try:
-                    yield futures[future], future.result()
-                except Exception as exc:  # noqa: BLE001 - the job's own error, or a worker lost too often
-                    yield futures[future], exc
+                    done, pending = dask_wait(list(pending), timeout=POLL_S, return_when="FIRST_COMPLETED")
+                    pending = set(pending)
+                except TimeoutError:
+                    done = set()
+                yield from ((futures[f], _outcome(f)) for f in done)
+                if pending and not client.scheduler_info()["workers"]:
+                    alone_since = alone_since or time.monotonic()
+                    if time.monotonic() - alone_since > self.worker_timeout_s:
+                        finished = len(futures) - len(pending)
+                        lost = NoWorkers(f"the Dask cluster at {self.scheduler} has had no worker for "
+                                         f"{self.worker_timeout_s:g} s ({finished} of {len(futures)} jobs finished); "
+                                         f"start workers and run the batch again to finish it")
+                        client.cancel(list(pending))
+                        yield from ((futures[f], lost) for f in pending)
+                        return
+                else:
+                    alone_since = None
+            if pending:
+                client.cancel(list(pending))
+
+    def _wait_for_a_worker(self, client) -> None:
+        try:
+            client.wait_for_workers(1, timeout=self.worker_timeout_s)
+        except TimeoutError:
+            raise NoWorkers(f"the Dask cluster at {self.scheduler} has no worker (waited "
+                            f"{self.worker_timeout_s:g} s); start workers or use local ones (--workers)") from None
+
+
+def _outcome(future):
+    """A finished future's result, or the exception it ended with."""
+    try:
+        return future.result()
+    except Exception as exc:  # noqa: BLE001 - the job's own error, BrokenProcessPool, KilledWorker
+        return exc
+
+
+def _check_scheduler_address(address: str) -> None:
+    """Refuse at once what cannot be a Dask scheduler address: empty, a scheme other than
+    DASK_SCHEMES, no host or port. (A server there that is not a Dask scheduler is found when
+    connecting, within CONNECT_TIMEOUT_S.)"""
+    if not isinstance(address, str) or not address.strip():
+        raise PathlifeError("--scheduler is empty; give the scheduler's address, e.g. tcp://10.0.0.5:8786")
+    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+    if parts.scheme not in DASK_SCHEMES:
+        raise PathlifeError(f"--scheduler {address!r}: the scheme must be one of {', '.join(DASK_SCHEMES)} "
+                            f"(e.g. tcp://10.0.0.5:8786), got {parts.scheme!r}")
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if not parts.hostname or port is None:
+        raise PathlifeError(f"--scheduler {address!r}: give a host and a port, e.g. tcp://10.0.0.5:8786")

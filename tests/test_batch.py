@@ -63,6 +63,10 @@ def _results(table: pd.DataFrame) -> pd.DataFrame:
     return table[RESULT_COLUMNS].reset_index(drop=True)
 
 
+def _finished(result) -> pd.DataFrame:
+    return _results(result.finished)
+
+
 @pytest.fixture(scope="module")
 def one_worker(jobs_file, tmp_path_factory):
     return _run(jobs_file, tmp_path_factory.mktemp("one"), Execution(workers=1))
@@ -71,14 +75,16 @@ def one_worker(jobs_file, tmp_path_factory):
 def test_a_bad_job_fails_alone_with_its_message(one_worker):
     assert [name for name, _ in one_worker.failures] == ["broken"]
     assert "NaN" in one_worker.failures[0][1]
-    assert one_worker.ran == 20 and len(one_worker.table) == 20
-    assert one_worker.table["success"].all() and one_worker.table["feasible"].all()
+    assert one_worker.ran == 20 and len(one_worker.finished) == 20 and len(one_worker.table) == 21
+    assert one_worker.finished["success"].all() and one_worker.finished["feasible"].all()
+    broken = one_worker.table.set_index("job").loc["broken"]
+    assert broken["status"] == "failed" and "NaN" in broken["message"]
 
 
 def test_two_local_workers_give_the_same_table(jobs_file, one_worker, tmp_path):
     two = _run(jobs_file, tmp_path, Execution(workers=2))
-    pd.testing.assert_frame_equal(_results(two.table), _results(one_worker.table), check_exact=False, rtol=1e-9)
-    assert two.table["pid"].nunique() == 2
+    pd.testing.assert_frame_equal(_finished(two), _finished(one_worker), check_exact=False, rtol=1e-9)
+    assert two.finished["pid"].nunique() == 2
 
 
 def test_a_dask_cluster_gives_the_same_table(jobs_file, one_worker, tmp_path):
@@ -86,7 +92,7 @@ def test_a_dask_cluster_gives_the_same_table(jobs_file, one_worker, tmp_path):
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address=None) as cluster:
         dask = _run(jobs_file, tmp_path, Execution(scheduler=cluster.scheduler_address))
-    pd.testing.assert_frame_equal(_results(dask.table), _results(one_worker.table), check_exact=False, rtol=1e-9)
+    pd.testing.assert_frame_equal(_finished(dask), _finished(one_worker), check_exact=False, rtol=1e-9)
     assert [name for name, _ in dask.failures] == ["broken"]
 
 
@@ -140,17 +146,20 @@ def test_killing_a_worker_mid_batch_loses_no_job_and_does_none_twice(tmp_path):
         result = json.loads((Path(job.out) / RESULT_FILE).read_text())
         if job.name in finished:
             assert result["run_id"] == finished[job.name]      # not done twice
-    assert len(second.table) == 12
+    assert len(second.finished) == 12 and len(second.table) == 13
 
 
 def test_the_cli_writes_the_table_and_reports_failures(jobs_file, tmp_path, capsys):
     jobs = tmp_path / "two.csv"
-    jobs.write_text("name,problem,solver,K\nfast,planar2-swing,convex,10\nslowpoke,planar2-swing,nope,10\n")
+    jobs.write_text("name,problem,solver,K,cycle_time_s\nfast,planar2-swing,convex,10,\n"
+                    "slowpoke,planar2-swing,convex,10,0.3\n")
     assert main(["batch", str(jobs), "--out", str(tmp_path / "out"), "--workers", "1"]) == 1
     out = capsys.readouterr().out
-    assert "FAILED slowpoke: unknown solver 'nope'" in out
+    assert "FAILED slowpoke: cycle time 0.3000 s is below the minimum T_min" in out
     table = pd.read_csv(tmp_path / "out" / "batch_results.csv")
-    assert table["job"].tolist() == ["fast"]
+    assert table["job"].tolist() == ["fast", "slowpoke"]
+    assert table["status"].tolist() == ["optimal", "failed"] and "T_min" in table["message"][1]
+    assert not (tmp_path / "out" / "slowpoke").exists()        # a failed job leaves no empty folder
 
 
 @pytest.mark.parametrize("text, message", [
