@@ -164,12 +164,7 @@ class Execution:
             from distributed import Client, wait as dask_wait
         except ImportError:
             raise PathlifeError("--scheduler needs the 'distributed' package: pip install 'pathlife[dask]'") from None
-        try:
-            client = Client(self.scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise PathlifeError(f"--scheduler {self.scheduler}: no Dask scheduler answered there within "
-                                f"{CONNECT_TIMEOUT_S:g} s ({type(exc).__name__}: {exc})") from None
-        with client:
+        with _connected(Client, self.scheduler) as client:
             self._wait_for_a_worker(client)
             hosts = client.run(socket.gethostname)           # worker address -> host
             client.run(_share_dask_worker_cores, dict(Counter(hosts.values())))
@@ -203,6 +198,32 @@ class Execution:
         except TimeoutError:
             raise NoWorkers(f"the Dask cluster at {self.scheduler} has no worker (waited "
                             f"{self.worker_timeout_s:g} s); start workers or use local ones (--workers)") from None
+
+
+@contextmanager
+def _connected(client_class, address: str):
+    """A Dask client of the scheduler at address, made in a daemon thread that is given up
+    after CONNECT_TIMEOUT_S: the client's own timeout does not cover a server that accepts the
+    connection but never speaks Dask's protocol (a dashboard or any HTTP port), where the
+    handshake waits for ever; a daemon thread left waiting does not hold up the exit."""
+    made: dict = {}
+
+    def connect():
+        try:
+            made["client"] = client_class(address, timeout=f"{CONNECT_TIMEOUT_S}s")
+        except Exception as exc:  # noqa: BLE001 - reported below, whatever it is
+            made["error"] = exc
+    thread = threading.Thread(target=connect, name="dask-connect", daemon=True)
+    thread.start()
+    thread.join(CONNECT_TIMEOUT_S + 1.0)
+    if "client" not in made:
+        why = made.get("error")
+        why = f"{type(why).__name__}: {why}" if why else "no answer in the Dask protocol"
+        raise PathlifeError(f"--scheduler {address}: no Dask scheduler answered there within "
+                            f"{CONNECT_TIMEOUT_S:g} s ({why}); check the address and port (the scheduler's, "
+                            f"not its dashboard's)")
+    with made["client"] as client:
+        yield client
 
 
 def _outcome(future):

@@ -177,6 +177,8 @@ class RobotModel:
         except tomllib.TOMLDecodeError as exc:
             raise ModelError(f"{toml_path}: not valid TOML ({exc})") from None
         robot = spec.get("robot", {})
+        if not isinstance(robot, dict):
+            raise ModelError(f"{toml_path}: 'robot' must be a table ([robot] with urdf and tool_frame), got {robot!r}")
         for key in ("urdf", "tool_frame"):
             if not isinstance(robot.get(key), str):
                 raise ModelError(f"{toml_path}: [robot] needs '{key}' (a string)")
@@ -188,7 +190,7 @@ class RobotModel:
         except (RuntimeError, ValueError) as exc:
             raise ModelError(f"{urdf_path}: pinocchio could not read the URDF ({exc})") from None
         joints = spec.get("joint")
-        if not isinstance(joints, list) or not joints:
+        if not isinstance(joints, list) or not joints or not all(isinstance(t, dict) for t in joints):
             raise ModelError(f"{toml_path}: no [[joint]] tables (one per URDF joint, in URDF order)")
         drives = [_drive_from_table(t, f"{toml_path} [[joint]] #{i + 1}") for i, t in enumerate(joints)]
         if "payload" in spec:
