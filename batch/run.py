@@ -104,6 +104,13 @@ def discard_outputs(folder: Path) -> None:
         path.unlink(missing_ok=True)
 
 
+def _clean_up_after(job: Job) -> None:
+    """What a job that did not finish left: its outputs, its running marker, its empty folder."""
+    out = Path(job.out)
+    discard_outputs(out)
+    _remove_if_empty(out)
+
+
 def _remove_if_empty(folder: Path) -> None:
     try:
         folder.rmdir()           # only succeeds when empty
@@ -249,9 +256,7 @@ def run_batch(jobs: list[Job], execution: Execution, progress: Callable[[dict], 
                 message = _failure_message(outcome)
                 failures.append((job.name, message))
                 rows[index] = {"job": job.name, "status": FAILED, "message": message}
-                discard_outputs(Path(job.out))           # a worker that died could not clean up
-                (Path(job.out) / RUNNING_FILE).unlink(missing_ok=True)
-                _remove_if_empty(Path(job.out))
+                _clean_up_after(job)                     # a worker that died could not
             else:
                 rows[index] = outcome
                 done += 1
@@ -269,6 +274,8 @@ def run_batch(jobs: list[Job], execution: Execution, progress: Callable[[dict], 
         for i in todo:
             if rows[i]["status"] == NOT_RUN:
                 rows[i]["message"] = "stopped before it finished; a re-run runs it"
+                if not execution.scheduler:              # its local worker is gone (a Dask task may run on)
+                    _clean_up_after(jobs[i])
         write_table()
     order = {job.name: i for i, job in enumerate(jobs)}
     failures.sort(key=lambda item: order[item[0]])
