@@ -43,7 +43,7 @@ import json
 import math
 import re
 import tomllib
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields, replace
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
@@ -91,7 +91,7 @@ class Job:
 
     def settings(self) -> dict:
         """What the result depends on besides the input files' contents and the code."""
-        return {k: v for k, v in asdict(self).items() if k not in ("name", "out", "key")}
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("name", "out", "key")}
 
 
 @functools.cache
@@ -149,8 +149,8 @@ def load_jobs(path: str | Path, out_dir: str | Path) -> list[Job]:
     else:
         raise JobError(f"{path}: a jobs file is .toml or .csv")
     out_dir = Path(out_dir).resolve()
-    digests: dict[Path, str] = {}
-    jobs = [_job({**defaults, **table}, path, out_dir, i + 1, digests) for i, table in enumerate(tables)]
+    seen = _Seen()
+    jobs = [_job({**defaults, **table}, path, out_dir, i + 1, seen) for i, table in enumerate(tables)]
     _check_unique(jobs, path, out_dir)
     return jobs
 
@@ -187,13 +187,29 @@ def _safe_folder(value, key: str, where: str) -> str:
     return "/".join(parts)
 
 
-def _digest(file: Path, digests: dict[Path, str]) -> str:
-    if file not in digests:
-        digests[file] = hashlib.sha256(file.read_bytes()).hexdigest()
-    return digests[file]
+class _Seen:
+    """What loading one jobs file has read: input paths resolved and checked, each file's
+    digest, each robot's files; jobs share a few inputs, each is read once."""
+
+    def __init__(self):
+        self.paths: dict[tuple[Path, str], Path | None] = {}
+        self.digests: dict[Path, str] = {}
+        self.robot_files: dict[Path, list[Path]] = {}
+
+    def path(self, folder: Path, value: str) -> Path | None:
+        """folder / value resolved, or None when it is not a file."""
+        if (folder, value) not in self.paths:
+            file = (folder / value).resolve()
+            self.paths[folder, value] = file if file.is_file() else None
+        return self.paths[folder, value]
+
+    def digest(self, file: Path) -> str:
+        if file not in self.digests:
+            self.digests[file] = hashlib.sha256(file.read_bytes()).hexdigest()
+        return self.digests[file]
 
 
-def _job(table: dict, jobs_file: Path, out_dir: Path, number: int, digests: dict[Path, str]) -> Job:
+def _job(table: dict, jobs_file: Path, out_dir: Path, number: int, seen: _Seen) -> Job:
     where = f"{jobs_file} job #{number}"
     unknown = sorted(set(table) - FIELDS)
     if unknown:
@@ -211,9 +227,10 @@ def _job(table: dict, jobs_file: Path, out_dir: Path, number: int, digests: dict
     for key in ("motion", "waypoints", "robot"):
         value = _text(table, key, where)
         if value:
-            file = (jobs_file.parent / value).resolve()
-            if not file.is_file():
-                raise JobError(f"{where}: {key} file '{value}' not found (looked at {file})")
+            file = seen.path(jobs_file.parent, value)
+            if file is None:
+                raise JobError(f"{where}: {key} file '{value}' not found (looked at "
+                               f"{(jobs_file.parent / value).resolve()})")
             files[key] = str(file)
     solver = _text(table, "solver", where) or "convex"
     options = _options(table.get("options", {}), solver, where)
@@ -230,11 +247,11 @@ def _job(table: dict, jobs_file: Path, out_dir: Path, number: int, digests: dict
               objective=_text(table, "objective", where), options=options, figures=figures,
               q_start=_q_start(table.get("q_start"), where), blend_m=blend, **files)
     digest = hashlib.sha256(json.dumps(job.settings(), sort_keys=True).encode())
-    for file in _input_files(job, where):
+    for file in _input_files(job, where, seen):
         digest.update(file.name.encode())
-        digest.update(_digest(file, digests).encode())
+        digest.update(seen.digest(file).encode())
     digest.update(code_fingerprint().encode())
-    return Job(**{**asdict(job), "key": digest.hexdigest()})
+    return replace(job, key=digest.hexdigest())
 
 
 def _options(options, solver: str, where: str) -> dict:
@@ -299,14 +316,18 @@ def _q_start(value, where: str) -> str | None:
     return ",".join(repr(float(v)) for v in value)
 
 
-def _input_files(job: Job, where: str) -> list[Path]:
+def _input_files(job: Job, where: str, seen: _Seen) -> list[Path]:
     """The files a job reads: its motion or waypoints, its robot TOML and the URDF that names."""
-    files = [Path(p) for p in (job.motion, job.waypoints, job.robot) if p]
+    files = [Path(p) for p in (job.motion, job.waypoints) if p]
     if job.robot:
-        try:
-            urdf = tomllib.loads(read_capped_text(job.robot, "robot file", "robot TOML")).get("robot", {}).get("urdf")
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError, AttributeError):
-            raise JobError(f"{where}: robot file {job.robot} is not a valid robot TOML ([robot] urdf = ...)") from None
-        if isinstance(urdf, str) and (Path(job.robot).parent / urdf).is_file():
-            files.append(Path(job.robot).parent / urdf)
+        robot = Path(job.robot)
+        if robot not in seen.robot_files:
+            try:
+                spec = tomllib.loads(read_capped_text(robot, "robot file", "robot TOML"))
+                urdf = spec.get("robot", {}).get("urdf")
+            except (tomllib.TOMLDecodeError, UnicodeDecodeError, AttributeError):
+                raise JobError(f"{where}: robot file {robot} is not a valid robot TOML ([robot] urdf = ...)") from None
+            urdf_file = seen.path(robot.parent, urdf) if isinstance(urdf, str) else None
+            seen.robot_files[robot] = [robot] + ([urdf_file] if urdf_file else [])
+        files += seen.robot_files[robot]
     return files
