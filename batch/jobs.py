@@ -257,7 +257,7 @@ def _job(table: dict, jobs_file: Path, out_dir: Path, number: int, seen: _Seen) 
 def _options(options, solver: str, where: str) -> dict:
     """The job's back-end options, parsed (JSON text in a CSV) and checked against the back-end's
     option rules now, so that a bad value stops the batch before any job runs."""
-    from ..solvers import SOLVERS, option_problems
+    from ..solvers import check_options
     if isinstance(options, str):
         try:
             options = json.loads(options)
@@ -265,16 +265,10 @@ def _options(options, solver: str, where: str) -> dict:
             raise JobError(f"{where}: 'options' must be a JSON object, got {options!r}") from None
     if not isinstance(options, dict):
         raise JobError(f"{where}: 'options' must be a table of back-end options, got {options!r}")
-    if solver not in SOLVERS:
-        raise JobError(f"{where}: unknown solver {solver!r}; the registry has: {', '.join(SOLVERS)}")
-    backend = SOLVERS[solver]
-    unknown = sorted(set(options) - set(backend.default_options))
-    if unknown:
-        raise JobError(f"{where}: solver {solver!r} has no option(s) {unknown}; its options: "
-                       f"{sorted(backend.default_options)}")
-    refused = option_problems(backend.option_rules, options)
-    if refused:
-        raise JobError(f"{where}: solver {solver!r}: option {'; '.join(refused)}")
+    try:
+        check_options(solver, options)
+    except PathlifeError as exc:
+        raise JobError(f"{where}: {exc}") from None
     return options
 
 

@@ -50,6 +50,21 @@ def _backend(solver: str) -> type[Backend]:
     return cls
 
 
+def check_options(solver: str, options: dict) -> type[Backend]:
+    """The back-end class of `solver` if it is available and every option is one of its own,
+    with a value its rule accepts (Backend.option_rules); else SolverNotFound or
+    SolverOptionError (a batch checks its jobs with this before running any)."""
+    cls = _backend(solver)
+    unknown = sorted(set(options) - set(cls.default_options))
+    if unknown:
+        raise SolverOptionError(f"solver {solver!r} has no option(s) {unknown}; "
+                                f"its options: {sorted(cls.default_options) or 'none'}")
+    refused = option_problems(cls.option_rules, options)
+    if refused:
+        raise SolverOptionError(f"solver {solver!r}: option {'; '.join(refused)}")
+    return cls
+
+
 def below_minimum_cycle_time(problem: Problem) -> str:
     """Why no back-end can meet the problem's cycle time ('' if it may): checked with toppra's
     T_min before any solve, whenever the cycle time is shorter than the original's."""
@@ -76,14 +91,7 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
     objects to (a limit broken at 1 kHz, or a worse life than the original timing's at a cycle
     time it fits) becomes ERROR. On any non-success status the retiming is the original timing.
     """
-    cls = _backend(solver)
-    unknown = sorted(set(options) - set(cls.default_options))
-    if unknown:
-        raise SolverOptionError(f"solver {solver!r} has no option(s) {unknown}; "
-                                f"its options: {sorted(cls.default_options) or 'none'}")
-    refused = option_problems(cls.option_rules, options)
-    if refused:
-        raise SolverOptionError(f"solver {solver!r}: option {'; '.join(refused)}")
+    cls = check_options(solver, options)
     if problem.objective not in cls.objectives:
         able = [name for name, c in SOLVERS.items() if problem.objective in c.objectives]
         raise SolverOptionError(f"solver {solver!r} optimises objective {' or '.join(repr(o) for o in cls.objectives)} "
@@ -139,6 +147,6 @@ def _objection(problem: Problem, judged: Evaluation, original: Evaluation) -> st
     return ""
 
 
-__all__ = ["DEFAULT_SOLVER", "SOLVERS", "Backend", "below_minimum_cycle_time", "IterationRecord", "RawResult", "Solution",
+__all__ = ["DEFAULT_SOLVER", "SOLVERS", "Backend", "below_minimum_cycle_time", "check_options", "IterationRecord", "RawResult", "Solution",
            "SolverNotFound", "SolverOptionError", "Status", "TimeOptimal", "available_solvers",
            "minimum_cycle_time", "solve"]

@@ -32,7 +32,8 @@ WORKER_TIMEOUT_S = 5
 
 @pytest.fixture
 def cluster(tmp_path):
-    """(scheduler address, {pid: worker process}); everything started here is killed after."""
+    """(scheduler address, {pid: worker process}, every process started); all of them, the
+    batches a test adds included, are killed after."""
     scheduler_file = tmp_path / "scheduler.json"
     processes = [subprocess.Popen([DASK, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
                                    "--scheduler-file", str(scheduler_file)],
@@ -48,7 +49,7 @@ def cluster(tmp_path):
                                        "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             processes.append(worker)
             workers[worker.pid] = worker
-        yield address, workers
+        yield address, workers, processes
     finally:
         for process in processes:
             if process.poll() is None:
@@ -56,10 +57,12 @@ def cluster(tmp_path):
             process.wait(timeout=30)
 
 
-def _start_batch(jobs_file, out, address):
+def _start_batch(jobs_file, out, cluster):
+    address, _, processes = cluster
     command = [sys.executable, "-m", "pathlife.bench.cli", "batch", str(jobs_file), "--out", str(out),
                "--scheduler", address, "--worker-timeout", str(WORKER_TIMEOUT_S)]
-    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    processes.append(subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+    return processes[-1]
 
 
 def _running_pid(out: Path, after_a_result: bool = True):
@@ -85,17 +88,13 @@ def _wait(condition, timeout_s, batch):
 
 
 def test_a_worker_killed_mid_batch_loses_no_job(tmp_path, cluster):
-    address, workers = cluster
+    _, workers, _ = cluster
     jobs_file = write_jobs(tmp_path, n_good=8)
     out = tmp_path / "out"
-    batch = _start_batch(jobs_file, out, address)
-    try:
-        victim = _wait(lambda: _running_pid(out), 300, batch)
-        workers[victim].send_signal(signal.SIGKILL)
-        stdout, stderr = batch.communicate(timeout=600)
-    finally:
-        if batch.poll() is None:
-            batch.kill()
+    batch = _start_batch(jobs_file, out, cluster)
+    victim = _wait(lambda: _running_pid(out), 300, batch)
+    workers[victim].send_signal(signal.SIGKILL)
+    stdout, stderr = batch.communicate(timeout=600)
     assert batch.returncode == 1, stderr                 # 1: the broken job
     table = pd.read_csv(out / TABLE_FILE).set_index("job")
     assert (table.drop(index="broken")["status"] == "optimal").all() and table.loc["broken", "status"] == "failed"
@@ -103,19 +102,15 @@ def test_a_worker_killed_mid_batch_loses_no_job(tmp_path, cluster):
 
 
 def test_all_workers_killed_ends_with_the_timeout_message(tmp_path, cluster):
-    address, workers = cluster
+    _, workers, _ = cluster
     jobs_file = write_jobs(tmp_path, n_good=8)
     out = tmp_path / "out"
-    batch = _start_batch(jobs_file, out, address)
-    try:
-        _wait(lambda: _running_pid(out), 300, batch)
-        for worker in workers.values():
-            worker.send_signal(signal.SIGKILL)
-        killed = time.monotonic()
-        stdout, stderr = batch.communicate(timeout=WORKER_TIMEOUT_S + 60)
-    finally:
-        if batch.poll() is None:
-            batch.kill()
+    batch = _start_batch(jobs_file, out, cluster)
+    _wait(lambda: _running_pid(out), 300, batch)
+    for worker in workers.values():
+        worker.send_signal(signal.SIGKILL)
+    killed = time.monotonic()
+    stdout, stderr = batch.communicate(timeout=WORKER_TIMEOUT_S + 60)
     assert time.monotonic() - killed < WORKER_TIMEOUT_S + 30
     assert batch.returncode == 1
     assert f"has had no worker for {WORKER_TIMEOUT_S} s" in stdout and "run the batch again to finish it" in stdout
