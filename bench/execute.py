@@ -38,6 +38,9 @@ POLL_S = 0.2
 DASK_SCHEMES = ("tcp", "tls")
 #: How long connecting to a scheduler may take before it is called unreachable [s].
 CONNECT_TIMEOUT_S = 5.0
+#: How long fetching a finished Dask task's result may take before the task counts as pending
+#: again (its worker died holding the result, and the scheduler runs it again) [s].
+FETCH_TIMEOUT_S = 5.0
 
 
 class Stop(threading.Event):
@@ -176,7 +179,15 @@ class Execution:
                     pending = set(pending)
                 except TimeoutError:
                     done = set()
-                yield from ((futures[f], _outcome(f)) for f in done)
+                for future in done:
+                    try:   # a finished task whose worker died before its result was fetched runs again
+                        outcome = future.result(timeout=FETCH_TIMEOUT_S)
+                    except TimeoutError:
+                        pending.add(future)
+                        continue
+                    except Exception as exc:  # noqa: BLE001 - the job's own error, or KilledWorker
+                        outcome = exc
+                    yield futures[future], outcome
                 if pending and not client.scheduler_info()["workers"]:
                     alone_since = alone_since or time.monotonic()
                     if time.monotonic() - alone_since > self.worker_timeout_s:

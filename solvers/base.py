@@ -67,6 +67,7 @@ class Rule:
     choices: tuple[str, ...] = ()
     odd: bool = False
     none: bool = False
+    table_of: str = "settings"        # what a table holds, for the message
 
     def problem(self, value) -> str:
         """Why `value` is not acceptable ('' if it is)."""
@@ -76,7 +77,7 @@ class Rule:
             return "" if isinstance(value, bool) else f"must be true or false, got {value!r}"
         if self.kind == "table":
             if not isinstance(value, dict):
-                return f"must be a table of settings, got {value!r}"
+                return f"must be a dict of {self.table_of}, got {value!r}"
             named = sorted(str(k) for k in value if _FILE_KEY.search(str(k)))
             return (f"may not set {named}: a setting that names a file or library is refused "
                     f"(pathlife writes only into the output folder)") if named else ""

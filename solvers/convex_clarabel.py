@@ -90,7 +90,7 @@ class ConvexClarabel(Backend):
                        "refine_rounds": 6, "time_margin": 1e-7, "clarabel": None, "verbose": False}
     option_rules = {"interior": Rule("int", low=1, odd=True), "cone": Rule("str", choices=("soc", "power")),
                     "scp_max_iter": Rule("int", low=1), "scp_tol": Rule("float", low=0), "refine_rounds": Rule("int", low=0),
-                    "time_margin": Rule("float", low=0, high=0.5), "clarabel": Rule("table", none=True),
+                    "time_margin": Rule("float", low=0, high=0.5), "clarabel": Rule("table", none=True, table_of="Clarabel settings"),
                     "verbose": Rule("bool")}
 
     def __init__(self, problem: Problem, K: int, **options):

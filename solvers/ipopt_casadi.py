@@ -84,7 +84,7 @@ class IpoptCasadi(Backend):
                     "acceptable_tol": Rule("float", low=0),
                     "mu_strategy": Rule("str", choices=("monotone", "adaptive")),
                     "feasibility_tol": Rule("float", low=0), "refine_rounds": Rule("int", low=0),
-                    "ipopt": Rule("table"), "expand": Rule("bool")}
+                    "ipopt": Rule("table", table_of="IPOPT options"), "expand": Rule("bool")}
 
     @classmethod
     def availability(cls) -> tuple[bool, str]:
