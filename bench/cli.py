@@ -336,6 +336,9 @@ def main(argv: list[str] | None = None) -> int:
     except PathlifeError as exc:
         print(f"pathlife: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:    # Ctrl-C outside a batch's own handling (which exits 130 itself)
+        print("pathlife: interrupted", file=sys.stderr)
+        return 128 + signal.SIGINT
 
 
 if __name__ == "__main__":

@@ -35,14 +35,16 @@ FILE_CAPS_BYTES = {"robot TOML": 1 << 20, "URDF": 64 << 20, "CSV": 512 << 20, "j
 #: temporaries in float64, for the original and the re-timed evaluation kept side by side.
 EVALUATOR_BYTES_PER_SAMPLE_JOINT = 8 * 32
 #: Bytes per s-grid check point and joint: the grid's coefficient arrays (about 12 float64)
-#: and, for the convex model, CVXPY's canonicalised rows, several hundred bytes each.
-S_GRID_BYTES_PER_POINT_JOINT = {"convex": 8 * 512, "dp": 8 * 16}
+#: and, for the convex model, CVXPY's canonicalised problem and Clarabel's factorisation
+#: (rounded up from the growth of a convex solve's peak memory with K).
+S_GRID_BYTES_PER_POINT_JOINT = {"convex": 32 << 10, "dp": 8 * 16}
 #: Bytes per DP transition (interval x level x next level): its time (float32) and one
 #: damage (float32) per life joint, counted as if every joint had a reducer.
 DP_BYTES_PER_TRANSITION_JOINT = 4
 #: Bytes per time-grid check point and joint for the sparse back-ends (Jacobian nonzeros,
-#: the QP's or IPOPT's factorisation fill, CasADi's expression graph).
-TIME_GRID_BYTES_PER_POINT_JOINT = 8 * 512
+#: the QP's or IPOPT's factorisation fill, CasADi's expression graph): not measured apart,
+#: taken as the convex model's.
+TIME_GRID_BYTES_PER_POINT_JOINT = S_GRID_BYTES_PER_POINT_JOINT["convex"]
 #: The dense back-ends keep the Jacobian (rows x variables) and a Hessian (variables^2) dense.
 DENSE_TIME_GRID = ("sqp-dense", "slsqp")
 #: Variables per time-grid step (s, sd, sdd, dt of the transcription) for the dense estimate.
