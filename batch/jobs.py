@@ -11,7 +11,7 @@ job, the same field names as columns, `options` as JSON text):
     [[job]]
     name = "cell3-weld"           # unique; letters, digits, '.', '_', '-' (the job's folder name)
     motion = "weld.csv"           # or problem = "m16ib-xz" (a catalog case), or waypoints = "path.csv"
-    robot = "cell3.toml"          # with motion or waypoints (default: the embedded M-16iB)
+    robot = "cell3.toml"          # needed with motion or waypoints: a TOML, or m16ib / planar2
     cycle_time_s = 2.1            # default: the motion's own duration
     objective = "worst"
     options = { interior = 3 }    # back-end options, checked against the back-end's rules
@@ -47,8 +47,9 @@ from dataclasses import dataclass, field, fields, replace
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from ..models.errors import PathlifeError
-from ..models.sizes import read_capped_text
+from ..models.errors import ModelError, PathlifeError
+from ..models.robot import EMBEDDED_ROBOTS, urdf_named_by
+from ..models.sizes import checked_file, read_capped_text
 
 SOURCES = ("problem", "motion", "waypoints")
 FIELDS = {"name", "problem", "motion", "waypoints", "robot", "solver", "K", "cycle_time_s", "objective",
@@ -138,7 +139,8 @@ def load_jobs(path: str | Path, out_dir: str | Path) -> list[Job]:
             raise JobError(f"{path}: no [[job]] tables (each job is a [[job]] table)")
     elif path.suffix.lower() == ".csv":
         try:
-            tables = [{k: v for k, v in row.items() if v not in (None, "")} for row in csv.DictReader(io.StringIO(text))]
+            rows = csv.DictReader(io.StringIO(text))
+            tables = [{k: v for k, v in row.items() if v not in (None, "")} for row in rows]
         except csv.Error as exc:
             raise JobError(f"{path}: not a readable CSV ({exc})") from None
         defaults = {}
@@ -162,7 +164,7 @@ def _check_unique(jobs: list[Job], path: Path, out_dir: Path) -> None:
     if repeated:
         raise JobError(f"{path}: job names must be unique; repeated: {', '.join(repeated)}")
     folders = sorted((Path(job.out).relative_to(out_dir).parts, job.name) for job in jobs)
-    for (first, a), (second, b) in zip(folders, folders[1:]):
+    for (first, a), (second, b) in zip(folders, folders[1:], strict=False):
         if second[:len(first)] == first:
             raise JobError(f"{path}: jobs '{a}' and '{b}' would write into one folder ({'/'.join(second)}); "
                            f"give each job its own 'out'")
@@ -221,12 +223,17 @@ def _job(table: dict, jobs_file: Path, out_dir: Path, number: int, seen: _Seen) 
         raise JobError(f"{where}: give exactly one of {', '.join(SOURCES)}; got {sources or 'none'}")
     if table.get("robot") and sources[0] == "problem":
         raise JobError(f"{where}: 'robot' goes with 'motion' or 'waypoints' (a catalog problem brings its own robot)")
+    if sources[0] != "problem" and not table.get("robot"):
+        raise JobError(f"{where}: '{sources[0]}' needs 'robot' (the robot's TOML, models/README.md, or "
+                       f"{' or '.join(EMBEDDED_ROBOTS)})")
     if sources[0] != "waypoints" and ("q_start" in table or "blend_m" in table):
         raise JobError(f"{where}: 'q_start' and 'blend_m' go with 'waypoints' (they seed and shape its IK)")
     files = {}
     for key in ("motion", "waypoints", "robot"):
         value = _text(table, key, where)
-        if value:
+        if key == "robot" and value in EMBEDDED_ROBOTS and seen.path(jobs_file.parent, value) is None:
+            files[key] = value          # an embedded robot: its files are in the code fingerprint
+        elif value:
             file = seen.path(jobs_file.parent, value)
             if file is None:
                 raise JobError(f"{where}: {key} file '{value}' not found (looked at "
@@ -247,7 +254,7 @@ def _job(table: dict, jobs_file: Path, out_dir: Path, number: int, seen: _Seen) 
               objective=_text(table, "objective", where), options=options, figures=figures,
               q_start=_q_start(table.get("q_start"), where), blend_m=blend, **files)
     digest = hashlib.sha256(json.dumps(job.settings(), sort_keys=True).encode())
-    for file in _input_files(job, where, seen):
+    for file in _input_files(job, seen):
         digest.update(file.name.encode())
         digest.update(seen.digest(file).encode())
     digest.update(code_fingerprint().encode())
@@ -310,18 +317,17 @@ def _q_start(value, where: str) -> str | None:
     return ",".join(repr(float(v)) for v in value)
 
 
-def _input_files(job: Job, where: str, seen: _Seen) -> list[Path]:
-    """The files a job reads: its motion or waypoints, its robot TOML and the URDF that names."""
+def _input_files(job: Job, seen: _Seen) -> list[Path]:
+    """The files a job reads: its motion or waypoints, its robot TOML and the URDF that names
+    (an embedded robot's are part of the code)."""
     files = [Path(p) for p in (job.motion, job.waypoints) if p]
-    if job.robot:
+    if job.robot and job.robot not in EMBEDDED_ROBOTS:
         robot = Path(job.robot)
         if robot not in seen.robot_files:
             try:
-                spec = tomllib.loads(read_capped_text(robot, "robot file", "robot TOML"))
-                urdf = spec.get("robot", {}).get("urdf")
-            except (tomllib.TOMLDecodeError, UnicodeDecodeError, AttributeError):
-                raise JobError(f"{where}: robot file {robot} is not a valid robot TOML ([robot] urdf = ...)") from None
-            urdf_file = seen.path(robot.parent, urdf) if isinstance(urdf, str) else None
-            seen.robot_files[robot] = [robot] + ([urdf_file] if urdf_file else [])
+                urdf = urdf_named_by(checked_file(robot, "robot file", "robot TOML"))
+            except (ModelError, UnicodeDecodeError):   # the job's run names what is wrong with it
+                urdf = None
+            seen.robot_files[robot] = [robot] + ([urdf] if urdf is not None and urdf.is_file() else [])
         files += seen.robot_files[robot]
     return files

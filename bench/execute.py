@@ -8,7 +8,8 @@ dask.distributed do that.
 died). A `Stop` passed to map_unordered (set from a signal handler) ends the map early: queued
 jobs are cancelled, running ones get GRACE_S to finish, then local workers are killed (Dask
 cannot stop a running task: it finishes on its worker). On Dask, a cluster without a worker
-for worker_timeout_s ends the map with a NoWorkers outcome for every pending job. Every worker process runs one job at a time with cores // workers threads for numba
+for worker_timeout_s ends the map with a NoWorkers outcome for every pending job. Every worker
+process runs one job at a time with cores // workers threads for numba
 and BLAS, so jobs on different workers do not compete for cores (and CPU times stay honest).
 """
 
@@ -22,8 +23,8 @@ import threading
 import time
 from collections import Counter
 from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from contextlib import contextmanager
 from dataclasses import dataclass
 from urllib.parse import urlsplit
 
@@ -164,7 +165,8 @@ class Execution:
 
     def _dask(self, fn, items, stop: Stop):
         try:
-            from distributed import Client, wait as dask_wait
+            from distributed import Client
+            from distributed import wait as dask_wait
         except ImportError:
             raise PathlifeError("--scheduler needs the 'distributed' package: pip install 'pathlife[dask]'") from None
         with _connected(Client, self.scheduler) as client:

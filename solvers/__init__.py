@@ -1,4 +1,4 @@
-"""Interchangeable back-ends behind one signature (DESIGN.md section 6).
+"""Interchangeable back-ends behind one signature (docs/design.md, the solver interface).
 
     solve(problem, solver="convex", K=100, x0=None, **options) -> Solution
 
@@ -16,8 +16,16 @@ from ..models.sizes import check_solve_size
 from ..problems.evaluate import Evaluation, evaluate
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
-from .base import (Backend, IterationRecord, RawResult, Solution, SolverNotFound, SolverOptionError,
-                   Status, option_problems)
+from .base import (
+    Backend,
+    IterationRecord,
+    RawResult,
+    Solution,
+    SolverNotFound,
+    SolverOptionError,
+    Status,
+    option_problems,
+)
 from .convex_clarabel import ConvexClarabel
 from .dp_numba import GriddedDP
 from .ipopt_casadi import IpoptCasadi
@@ -29,9 +37,9 @@ from .time_optimal import TimeOptimal, minimum_cycle_time
 SOLVERS: dict[str, type[Backend]] = {cls.name: cls for cls in (GriddedDP, SparseSQP, DenseSQP, ScipySLSQP,
                                                                 IpoptCasadi, ConvexClarabel)}
 
-#: DESIGN.md names sqp-sparse as the default. The convex reference stays the default: it is the
-#: global optimum of the s-grid problem, faster on m16ib-xz (1.7 s at K = 100 against the sparse
-#: SQP's 3.1, full bench), while the point the sparse SQP reaches depends on its start and on K.
+#: The convex reference is the default: it is the global optimum of the s-grid problem and
+#: needs no start, while the point the sparse SQP reaches depends on its start and on K
+#: (reports/table3.md compares their times).
 DEFAULT_SOLVER = "convex"
 
 
@@ -84,9 +92,10 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
     """Solve `problem` with back-end `solver` on a grid of size K.
 
     A cycle time below toppra's T_min returns INFEASIBLE before any back-end is set up.
-    Unknown options, values outside an option's rule (Backend.option_rules), and jerk limits for a back-end that cannot impose them, raise
-    SolverOptionError; a bad K raises ProblemError, a request larger than the memory
-    available SizeError (models/sizes.py), both before any allocation. Setup (transcription,
+    Unknown options, values outside an option's rule (Backend.option_rules), and jerk limits
+    for a back-end that cannot impose them, raise SolverOptionError; a bad K raises
+    ProblemError, a request larger than the memory available SizeError (models/sizes.py),
+    both before any allocation. Setup (transcription,
     canonicalisation, JIT) is timed apart from the solve. A success the common evaluator
     objects to (a limit broken at 1 kHz, or a worse life than the original timing's at a cycle
     time it fits) becomes ERROR. On any non-success status the retiming is the original timing.
@@ -147,6 +156,7 @@ def _objection(problem: Problem, judged: Evaluation, original: Evaluation) -> st
     return ""
 
 
-__all__ = ["DEFAULT_SOLVER", "SOLVERS", "Backend", "below_minimum_cycle_time", "check_options", "IterationRecord", "RawResult", "Solution",
+__all__ = ["DEFAULT_SOLVER", "SOLVERS", "Backend", "below_minimum_cycle_time", "check_options", "IterationRecord",
+           "RawResult", "Solution",
            "SolverNotFound", "SolverOptionError", "Status", "TimeOptimal", "available_solvers",
            "minimum_cycle_time", "solve"]

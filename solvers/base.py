@@ -1,4 +1,4 @@
-"""The solver interface shared by every back-end (DESIGN.md section 6).
+"""The solver interface shared by every back-end (docs/design.md, the solver interface).
 
 A back-end is a class with a registry name, its default options, a constructor that does
 the setup (timed apart: transcription, JIT warm-up, canonicalisation) and a `solve` that
@@ -97,7 +97,8 @@ class Rule:
     def describe(self) -> str:
         odd = ("0 or an odd integer" if self.low == 0 else "an odd integer") if self.odd else "an integer"
         noun = {"int": odd, "float": "a finite number"}.get(self.kind, self.kind)
-        bounds = [f">= {self.low:g}" if self.low is not None else "", f"<= {self.high:g}" if self.high is not None else ""]
+        bounds = [f">= {self.low:g}" if self.low is not None else "",
+                  f"<= {self.high:g}" if self.high is not None else ""]
         return " ".join([noun] + [b for b in bounds if b]) + (" or None" if self.none else "")
 
 

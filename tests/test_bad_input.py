@@ -46,13 +46,14 @@ def _motion_case(tmp_path, rows, header=None):
 def test_nan_in_a_motion(tmp_path, capsys):
     rows = motion_rows()
     rows[40, 2] = np.nan
-    run_bad(capsys, tmp_path, _motion_case(tmp_path, rows), "NaN or inf at sample 40", "m.csv")
+    run_bad(capsys, tmp_path, _motion_case(tmp_path, rows), "m.csv: line 42, column q2: an empty or NaN cell is not a "
+            "finite number")
 
 
 def test_inf_in_a_motion(tmp_path, capsys):
     rows = motion_rows()
     rows[7, 1] = np.inf
-    run_bad(capsys, tmp_path, _motion_case(tmp_path, rows), "NaN or inf at sample 7")
+    run_bad(capsys, tmp_path, _motion_case(tmp_path, rows), "line 9, column q1: inf is not a finite number")
 
 
 def test_time_that_goes_backwards(tmp_path, capsys):
@@ -123,5 +124,90 @@ def test_a_motion_that_never_moves(tmp_path, capsys):
 
 
 def test_a_motion_file_that_is_not_there(tmp_path, capsys):
-    run_bad(capsys, tmp_path, ["solve", "--motion", str(tmp_path / "missing.csv"), "--K", "20"],
+    run_bad(capsys, tmp_path, ["solve", "--robot", str(PLANAR_TOML), "--motion", str(tmp_path / "missing.csv"),
+                               "--K", "20"],
             "missing.csv: motion file not found")
+
+
+def _planar_toml(tmp_path, edit) -> Path:
+    """The 2-link arm's TOML, its URDF by absolute path, changed by edit(text) -> text."""
+    text = PLANAR_TOML.read_text().replace('urdf = "planar2.urdf"', f'urdf = "{PLANAR_TOML.with_name("planar2.urdf")}"')
+    path = tmp_path / "robot.toml"
+    path.write_text(edit(text))
+    return path
+
+
+@pytest.mark.parametrize("edit, fragments", [
+    (lambda t: t + "\n[payloads]\nmass_kg = 5.0\n",
+     ["(top level): unknown key 'payloads'; did you mean 'payload'?"]),
+    (lambda t: t.replace("gear_ratio = 100.0", "gear_ratio = 100.0\nreducer_max_rmp = 20.0", 1),
+     ["[[joint]] #1 ('joint_1'): unknown key 'reducer_max_rmp'; did you mean 'reducer_max_rpm'?"]),
+    (lambda t: t.replace("life_lambda = 1.7035e12", "life_lamda = 1.7035e12", 1),
+     ["[[joint]] #1 ('joint_1') [joint.reducer]: unknown key 'life_lamda'; did you mean 'life_lambda'?"]),
+    (lambda t: t.replace('tool_frame = "tool0"', 'tool_frame = "tool0"\ntoolframe = "tool0"'),
+     ["[robot]: unknown key 'toolframe'; did you mean 'tool_frame'?"]),
+    (lambda t: t + "\n[payload]\nmass_kg = 5.0\ncom = [0.0, 0.0, 0.1]\n",
+     ["[payload]: unknown key 'com'; did you mean 'com_m'?"]),
+    (lambda t: "robot = 5\n" + t[t.index("[[joint]]"):], ["[robot] must be a table, got 5"]),
+    (lambda t: t[:t.index("[[joint]]")] + "[joint]\nname = 'joint_1'\n",
+     ["no [[joint]] tables", "got joint = {'name': 'joint_1'} (write [[joint]], two brackets"]),
+    (lambda t: t + "\n[payload]\nmass_kg = \"5 kg\"\n", ["[payload]: field 'mass_kg' must be a finite number in kg"]),
+    (lambda t: t.replace('tool_frame = "tool0"', "tool_frame = 3"), ["[robot]: field 'tool_frame' must be a string"]),
+    (lambda t: t + "\n[locked]\njoint_one = 0.0\n", ["joint 'joint_one' is not a movable joint of the URDF; did "
+                                                    "you mean 'joint_"]),
+])
+def test_a_robot_file_is_read_whole_or_refused(tmp_path, capsys, edit, fragments):
+    """A misspelled table or key would otherwise be read as absent and change the answer (a
+    payload that vanishes); a wrong type is named with its unit. Exit 2, one line naming the
+    file, the table, the key and the nearest known key."""
+    toml = _planar_toml(tmp_path, edit)
+    argv = ["evaluate", "--robot", str(toml), "--motion", str(write_csv(tmp_path / "m.csv", motion_rows()))]
+    run_bad(capsys, tmp_path, argv, str(toml), *fragments)
+
+
+@pytest.mark.parametrize("flag", ["--motion", "--waypoints"])
+def test_a_motion_without_a_robot_is_refused(tmp_path, capsys, flag):
+    """A joint CSV read against the embedded M-16iB would give a verdict about the wrong arm."""
+    csv = write_csv(tmp_path / "m.csv", motion_rows())
+    run_bad(capsys, tmp_path, ["evaluate", flag, str(csv)], f"{flag} needs --robot", "m16ib or planar2")
+
+
+def test_a_non_finite_number_prints_plainly(tmp_path, capsys):
+    """Numbers in messages print as the user wrote them, never as np.float64(...): a waypoint
+    CSV's NaN, and the path's own check (reached from the API)."""
+    csv = tmp_path / "w.csv"
+    csv.write_text("x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad\n1.0,0.0,1.0,3.14,0,0\n1.2,nan,1.0,3.14,0,0\n")
+    run_bad(capsys, tmp_path, ["evaluate", "--robot", "m16ib", "--waypoints", str(csv)],
+            "w.csv: line 3, column y_m: an empty or NaN cell is not a finite number")
+    from pathlife.models.errors import ProblemError
+    from pathlife.problems.path import JointPath
+    rows = motion_rows()
+    rows[30, 1] = np.nan
+    with pytest.raises(ProblemError, match=r"at sample 30 \(t = 0\.3\); ") as caught:
+        JointPath.from_samples(rows[:, 0], rows[:, 1:])
+    assert "np." not in str(caught.value)
+
+
+def test_a_time_column_in_milliseconds_gets_a_hint(tmp_path, capsys):
+    """A 1.4 s motion given as t = 0..1400 (ms) reads as samples 10 s apart; the message says
+    what the column probably is."""
+    rows = motion_rows()
+    rows[:, 0] *= 1000.0
+    run_bad(capsys, tmp_path, _motion_case(tmp_path, rows), "export at 50 Hz or faster",
+            "(t runs 0 to 1400: if that is in ms, give t in s, e.g. divide the column by 1000)")
+
+
+def test_a_slow_export_in_seconds_gets_no_unit_hint(tmp_path, capsys):
+    assert main(_motion_case(tmp_path, motion_rows(n=15))) == 2
+    err = capsys.readouterr().err
+    assert "export at 50 Hz or faster" in err and "in ms" not in err
+
+
+def test_a_robot_without_reducer_data_is_told_so(tmp_path, capsys):
+    def no_reducers(text):
+        kept = text.split("[joint.reducer]")
+        return kept[0] + "".join(block[block.index("[[joint]]"):] for block in kept[1:-1])
+    toml = _planar_toml(tmp_path, no_reducers)
+    argv = ["evaluate", "--robot", str(toml), "--motion", str(write_csv(tmp_path / "m.csv", motion_rows()))]
+    run_bad(capsys, tmp_path, argv, "robot 'planar 2-link test arm' has no reducer data, so there is no life to "
+                                    "optimise: give at least one [[joint]] a [joint.reducer] table")

@@ -16,12 +16,12 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from test_batch import write_jobs
 
 from pathlife.batch.jobs import load_jobs
 from pathlife.batch.run import RESULT_FILE, RUNNING_FILE, TABLE_FILE, run_batch
 from pathlife.bench.cli import main
 from pathlife.bench.execute import Execution
-from test_batch import write_jobs
 
 pytest.importorskip("distributed")
 pytestmark = pytest.mark.slow

@@ -62,9 +62,12 @@ BATCH_CASES = {
                       "may not set ['hsllib']"),
     "options not a table": (JOB + "options = 5\n", [], "'options' must be a table"),
     "figures maybe": (JOB + "figures = 'maybe'\n", [], "'figures' must be true or false"),
-    "q_start with a motion": ("[[job]]\nmotion = 'm.csv'\nq_start = [0.0, 0.0]\n", [], "go with 'waypoints'"),
-    "q_start not numbers": ("[[job]]\nwaypoints = 'w.csv'\nq_start = 'a,b'\n", [], "'q_start' must be a list"),
-    "negative blend": ("[[job]]\nwaypoints = 'w.csv'\nblend_m = -0.1\n", [], "'blend_m' must be a positive number"),
+    "q_start with a motion": ("[[job]]\nmotion = 'm.csv'\nrobot = 'planar2'\nq_start = [0.0, 0.0]\n", [],
+                              "go with 'waypoints'"),
+    "q_start not numbers": ("[[job]]\nwaypoints = 'w.csv'\nrobot = 'm16ib'\nq_start = 'a,b'\n", [],
+                            "'q_start' must be a list"),
+    "negative blend": ("[[job]]\nwaypoints = 'w.csv'\nrobot = 'm16ib'\nblend_m = -0.1\n", [],
+                       "'blend_m' must be a positive number"),
     "defaults not a table": ("defaults = 5\n" + JOB, [], "'defaults' must be a table"),
     "job not a table": ("job = 5\n", [], "no [[job]] tables"),
     "unknown top-level table": ("[default]\nK = 3\n" + JOB, [], "unknown table(s) ['default']"),
@@ -106,9 +109,10 @@ def _solve_files(folder: Path) -> dict[str, str]:
     zero = folder / "zero"
     zero.mkdir()
     (folder / "five.toml").write_text("robot = 5\n")
-    (folder / "joints.toml").write_text(_robot_toml(folder, str(MODELS / "planar2" / "planar2.urdf"), "p.toml").read_text().split("[[joint]]")[0]
-                                        + "joint = [1, 2]\n")
-    return {"five": str(folder / "five.toml"), "joints": str(folder / "joints.toml"), "motion": str(folder / "m.csv"), "zero_robot": str(_robot_toml(zero, "/dev/zero")),
+    planar = _robot_toml(folder, str(MODELS / "planar2" / "planar2.urdf"), "p.toml").read_text()
+    (folder / "joints.toml").write_text("joint = [1, 2]\n" + planar.split("[[joint]]")[0])
+    return {"five": str(folder / "five.toml"), "joints": str(folder / "joints.toml"), "motion": str(folder / "m.csv"),
+            "zero_robot": str(_robot_toml(zero, "/dev/zero")),
             "big_robot": str(_robot_toml(folder, str(big))), "folder": str(folder / "robots"),
             "file": str(folder / "afile"), "planar": str(PLANAR_TOML)}
 
@@ -128,7 +132,7 @@ SOLVE_CASES = {
     "solve --robot {zero_robot} --motion {motion}": "/dev/zero: the URDF is not a regular file",
     "solve --robot {big_robot} --motion {motion}": "the URDF is 3 GB, more than the 64 MB",
     "solve --robot {planar} --motion {folder}": "the motion file is a folder",
-    "solve --robot {five} --motion {motion}": "'robot' must be a table",
+    "solve --robot {five} --motion {motion}": "[robot] must be a table, got 5",
     "solve --robot {joints} --motion {motion}": "no [[joint]] tables",
     "solve --robot {planar} --motion /dev/zero": "the motion file is not a regular file",
     f"{SWING} --out {{file}}": "exists and is not a folder",

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from test_batch import write_jobs
 
 import pathlife.batch.jobs as jobs_module
 import pathlife.problems.source as source
@@ -14,7 +15,6 @@ from pathlife.batch.jobs import load_jobs
 from pathlife.batch.run import NOT_RUN, TABLE_FILE, execute_job, run_batch
 from pathlife.bench.execute import Execution
 from pathlife.bench.outputs import partial_files, write_json
-from test_batch import write_jobs
 
 
 @pytest.fixture
@@ -105,8 +105,8 @@ def test_the_table_has_a_header_and_a_row_per_job_before_any_finished(jobs_file,
 def test_a_waypoint_job_seeds_the_ik_like_the_cli(tmp_path, monkeypatch):
     (tmp_path / "w.csv").write_text("x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad\n0.9,0,0.8,0,0,0\n1.0,0,0.8,0,0,0\n")
     jobs = tmp_path / "jobs.toml"
-    jobs.write_text("[[job]]\nname = 'w'\nwaypoints = 'w.csv'\nq_start = [0.0, -0.5, 0.3, 0.0, 0.8, 0]\n"
-                    "blend_m = 0.05\n")
+    jobs.write_text("[[job]]\nname = 'w'\nwaypoints = 'w.csv'\nrobot = 'm16ib'\n"
+                    "q_start = [0.0, -0.5, 0.3, 0.0, 0.8, 0]\nblend_m = 0.05\n")
     job, = load_jobs(jobs, tmp_path / "out")
     seen = {}
 

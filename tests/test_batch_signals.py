@@ -15,12 +15,12 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from test_batch import write_jobs
 
 from pathlife.batch.jobs import load_jobs
 from pathlife.batch.run import LOCK_FILE, RESULT_FILE, TABLE_FILE, run_batch
 from pathlife.bench.cli import main
 from pathlife.bench.execute import GRACE_S, Execution
-from test_batch import write_jobs
 
 pytestmark = pytest.mark.slow
 

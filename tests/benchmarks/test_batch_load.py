@@ -2,9 +2,9 @@
 batch` loads them before running any; the aim is under 2 s). No speed is asserted here."""
 
 import pytest
+from test_batch import write_jobs
 
 from pathlife.batch.jobs import code_fingerprint, load_jobs
-from test_batch import write_jobs
 
 
 @pytest.fixture(scope="module")
