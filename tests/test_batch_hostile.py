@@ -133,7 +133,7 @@ SOLVE_CASES = {
     "solve --robot {big_robot} --motion {motion}": "the URDF is 3 GB, more than the 64 MB",
     "solve --robot {planar} --motion {folder}": "the motion file is a folder",
     "solve --robot {five} --motion {motion}": "[robot] must be a table, got 5",
-    "solve --robot {joints} --motion {motion}": "no [[joint]] tables",
+    "solve --robot {joints} --motion {motion}": "each [[joint]] must be a table, got 1",
     "solve --robot {planar} --motion /dev/zero": "the motion file is not a regular file",
     f"{SWING} --out {{file}}": "exists and is not a folder",
     f"{SWING} --out {{file}}/x": "is a file, so the folder cannot be made there",
