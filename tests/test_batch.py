@@ -195,4 +195,5 @@ def test_a_job_names_an_embedded_robot_or_a_urdf_through_the_environment(tmp_pat
     assert embedded.robot == "planar2" and embedded.key
     key = env.key
     urdf.write_text(urdf.read_text().replace('<mass value="10"/>', '<mass value="11"/>'))
-    assert env.key != key
+    assert env.key == key                                   # a job's key is of its inputs as loaded
+    assert load_jobs(jobs, tmp_path / "out")[1].key != key
