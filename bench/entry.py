@@ -5,6 +5,7 @@ so `robot init` and `robot check` start in the time pinocchio takes to import.""
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 
 from ..models.errors import PathlifeError
@@ -19,6 +20,9 @@ def run(parser: argparse.ArgumentParser, argv: list[str] | None) -> int:
     except PathlifeError as exc:
         print(f"pathlife: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:    # Ctrl-C outside a batch's own handling (which exits 130 itself)
+        print("pathlife: interrupted", file=sys.stderr)
+        return 128 + signal.SIGINT
 
 
 def main(argv: list[str] | None = None) -> int:

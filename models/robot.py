@@ -15,7 +15,6 @@ import dataclasses
 import math
 import os
 import string
-import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -26,6 +25,7 @@ import pinocchio as pin
 from . import schema
 from .errors import IKError, ModelError
 from .reducer import Reducer
+from .sizes import checked_file
 from .urdf import driven_model, read_urdf
 
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
@@ -164,7 +164,7 @@ def _urdf_path(toml_path: Path, urdf: str) -> Path:
         raise ModelError(f"{toml_path}: [robot] urdf = '{urdf}': a '$' must start $NAME or ${{NAME}} "
                          f"(write $$ for a literal $)") from None
     urdf_path = toml_path.parent / Path(expanded).expanduser()
-    if not urdf_path.is_file():
+    if not urdf_path.exists():          # a folder or device: checked_file names it on load
         raise ModelError(f"{toml_path}: [robot] urdf = '{urdf}' not found at {urdf_path}")
     return urdf_path
 
@@ -172,10 +172,7 @@ def _urdf_path(toml_path: Path, urdf: str) -> Path:
 def urdf_named_by(toml_path: Path) -> Path:
     """The URDF file a robot TOML's [robot] urdf names, resolved as on load (for those that
     fingerprint a robot's files: a batch job's key)."""
-    try:
-        robot = tomllib.loads(toml_path.read_text()).get("robot")
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise ModelError(f"{toml_path}: not a readable robot file ({exc})") from None
+    robot = schema.read(toml_path).get("robot")
     if not isinstance(robot, dict) or not isinstance(robot.get("urdf"), str):
         raise ModelError(f"{toml_path}: [robot] urdf (a string) is missing")
     return _urdf_path(toml_path, robot["urdf"])
@@ -246,7 +243,7 @@ class RobotModel:
         urdf = schema.text(robot, "urdf", f"{toml_path} [robot]", "the URDF's path")
         tool_frame = schema.text(robot, "tool_frame", f"{toml_path} [robot]", "a frame of the URDF, the TCP")
         name = schema.text(robot, "name", f"{toml_path} [robot]", "free text", required=False) or toml_path.stem
-        model = read_urdf(_urdf_path(toml_path, urdf))
+        model = read_urdf(checked_file(_urdf_path(toml_path, urdf), "URDF", "URDF"))
         joints = spec.get("joint")
         if not isinstance(joints, list) or not joints:
             got = f"; got joint = {joints!r} (write [[joint]], two brackets, once per joint)" if joints else ""

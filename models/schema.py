@@ -19,6 +19,7 @@ import tomllib
 from pathlib import Path
 
 from .errors import ModelError
+from .sizes import read_capped_text
 
 TOP_KEYS = ("robot", "locked", "payload", "joint")
 ROBOT_KEYS = ("name", "urdf", "tool_frame")
@@ -34,7 +35,7 @@ PLACEHOLDER = "FILL:"
 def read(toml_path: Path) -> dict:
     """A robot TOML parsed; a missing or malformed file is a ModelError naming it."""
     try:
-        return tomllib.loads(Path(toml_path).read_text())
+        return tomllib.loads(read_capped_text(toml_path, "robot file", "robot TOML"))
     except FileNotFoundError:
         raise ModelError(f"{toml_path}: robot file not found") from None
     except tomllib.TOMLDecodeError as exc:

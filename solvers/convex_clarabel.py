@@ -40,9 +40,8 @@ from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ..problems.s_grid import CheckPoints, SGrid
 from ._conic import ConicModel, DamageRows, clarabel_settings
-from .base import Backend, IterationRecord, RawResult, Status
+from .base import Backend, IterationRecord, RawResult, Rule, Status
 from .time_optimal import minimum_cycle_time
-
 
 #: A torque that cannot change by more than this share of its scale, over every timing the
 #: path-speed cap allows, counts as constant: a joint that barely moves would otherwise hand
@@ -83,6 +82,10 @@ class ConvexClarabel(Backend):
     imposes_jerk_limits = False
     default_options = {"interior": 3, "scp_max_iter": 30, "scp_tol": 1e-6,
                        "refine_rounds": 6, "time_margin": 1e-7, "clarabel": None, "verbose": False}
+    option_rules = {"interior": Rule("int", low=1, odd=True), "scp_max_iter": Rule("int", low=1),
+                    "scp_tol": Rule("float", low=0), "refine_rounds": Rule("int", low=0),
+                    "time_margin": Rule("float", low=0, high=0.5),
+                    "clarabel": Rule("table", none=True, table_of="Clarabel settings"), "verbose": Rule("bool")}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
@@ -145,7 +148,6 @@ class ConvexClarabel(Backend):
         """The scaled conic model on the current check points and SCP tangent point."""
         grid, ch, b_ref = self.grid, self.checks, self.b_ref
         N = grid.n_nodes
-        at_checks = _Rows(N, ch.interval, ch.theta)
         # tangent of sqrt at each check point's b_p / b_ref of the SCP iterate (floored: finite slope)
         b_bar = self._b_tangent
         x = np.maximum(((1.0 - ch.theta) * b_bar[ch.interval] + ch.theta * b_bar[ch.interval + 1]) / b_ref, 1e-6)
@@ -165,7 +167,8 @@ class ConvexClarabel(Backend):
             v = ch.viscous[:, j] * np.sqrt(b_ref) / lim
             # presolve: a row that no (a, b) in the box can push to its limit is left out
             swing = np.abs(m) * alpha_max + np.abs(c) * beta_max + np.abs(v) * np.sqrt(beta_max)
-            slack = 1.0 - np.maximum(np.abs(ch.g[:, j] + ch.coulomb_hi[:, j]), np.abs(ch.g[:, j] + ch.coulomb_lo[:, j])) / lim
+            slack = 1.0 - np.maximum(np.abs(ch.g[:, j] + ch.coulomb_hi[:, j]),
+                                     np.abs(ch.g[:, j] + ch.coulomb_lo[:, j])) / lim
             r = np.flatnonzero(swing >= slack)
             if r.size == 0:
                 continue
