@@ -1,10 +1,13 @@
 """The common evaluator: the only judge of a trajectory (DESIGN.md section 4).
 
 It samples s(t) at the controller rate over the whole cycle [0, T] (a motion that ends early
-rests at s = 1 until T), maps it through the path f, and runs pinocchio RNEA directly (not
+rests at s = 1 until T; one whose end moves cannot rest and is judged over its own duration,
+problems/boundaries.py), maps it through the path f, and runs pinocchio RNEA directly (not
 the projected-dynamics splines):
     q = f(s), qd = f'(s) sd, qdd = f''(s) sd^2 + f'(s) sdd,
-    tau_out = rnea(q, qd, qdd), tau_drv = tau_out + Ir qdd + fc sign(qd) + fv qd.
+    tau_out = rnea(q, qd, qdd), tau_drv = tau_out + Ir qdd + fc sign(qd) + fv qd,
+with sign(qd) = 0 where the path does not move the joint (JointPath.coulomb_sign).
+The joint speed and acceleration at both ends must be the original's (the boundary rule).
 Lives come from models/reducer.py on tau_out; limit ratios are |tau_drv| / torque_max and
 |qd| / speed_max, and for joints that have them |qdd| / accel_max and |jerk| / jerk_max, the
 jerk as the controller sees it: the difference of qdd between neighbouring samples times the
@@ -21,6 +24,7 @@ import numpy as np
 
 from ..models.errors import ProblemError
 from ..models.reducer import life_h
+from .boundaries import boundary_violations
 from .problem import Problem
 from .retiming import Retiming
 
@@ -102,7 +106,8 @@ def evaluate(problem: Problem, retiming: Retiming, rate_hz: float = DEFAULT_RATE
     if not (math.isfinite(rate_hz) and rate_hz > 0):
         raise ProblemError(f"rate_hz must be positive, got {rate_hz!r}")
     robot, path = problem.robot, problem.path
-    horizon = max(problem.cycle_time_s, retiming.duration_s)
+    # a motion whose end moves cannot rest at s = 1: judged over its own duration (boundaries.py)
+    horizon = max(problem.cycle_time_s, retiming.duration_s) if path.ends_at_rest else retiming.duration_s
     t = np.linspace(0.0, horizon, int(math.ceil(horizon * rate_hz - 1e-9)) + 1)
     s, sd, sdd = retiming.sample(t)
     d1, d2 = path.dq_ds(s), path.d2q_ds2(s)
@@ -110,7 +115,8 @@ def evaluate(problem: Problem, retiming: Retiming, rate_hz: float = DEFAULT_RATE
     qd = d1 * sd[:, None]
     qdd = d2 * sd[:, None] ** 2 + d1 * sdd[:, None]
     tau_out = robot.tau_out(q, qd, qdd)
-    tau_drv = tau_out + robot.drive_losses_nm(qd, qdd)
+    still = path.coulomb_sign(s) == 0.0          # friction of a joint at rest: no Coulomb term
+    tau_drv = tau_out + robot.drive_losses_nm(np.where(still, 0.0, qd), qdd)
 
     life_kh = {}
     for j in problem.life_joints:
@@ -137,9 +143,7 @@ def evaluate(problem: Problem, retiming: Retiming, rate_hz: float = DEFAULT_RATE
         violations.append(f"s is not monotone (min sd = {min_sd:.3g} 1/s): the path would be reversed")
     if abs(s[0]) > S_TOLERANCE or abs(s[-1] - 1.0) > S_TOLERANCE:
         violations.append(f"s runs from {s[0]:.6f} to {s[-1]:.6f} instead of 0 to 1")
-    if end_speed_ratio > LIMIT_TOLERANCE and path.starts_at_rest and path.ends_at_rest:
-        violations.append(f"the motion does not start and end at rest (joint speed {end_speed_ratio:.3g} "
-                          f"of its limit at an end)")
+    violations += boundary_violations(problem, qd[[0, -1]], qdd[[0, -1]])
 
     return Evaluation(
         cycle_time_s=problem.cycle_time_s, motion_time_s=retiming.duration_s, life_kh=life_kh,

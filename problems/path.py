@@ -5,6 +5,17 @@ DESIGN.md section 1): the timing s(t) = t / T reproduces the original motion exa
 f is a quintic interpolating B-spline through the samples (C4, so f', f'', f''' are
 continuous). An end that is at rest gets f' = f'' = 0 there exactly.
 Chain rule: qd = f'(s) sd,  qdd = f''(s) sd^2 + f'(s) sdd.
+
+Joints the path does not move. Samples from inverse kinematics carry noise: a joint the
+motion does not use (the M-16iB's J4 on a tool-down move) wanders by about 1e-10 rad, and the
+spline through it has an f' of random sign, so Coulomb friction fc sign(qd) would flip by
++-2 fc from one controller sample to the next. A joint whose samples span at most
+STILL_SHARE of the largest span of any joint is set exactly constant (its mean) when the
+path is built: f' = 0 there, so its speed and its Coulomb term are exactly zero. The share
+is relative because the samples' units of noise scale with the motion's size; 1e-6 of a
+1 rad move is 1 urad, far below an encoder count of an industrial arm and far above IK
+noise. Where a moving joint stands still for a stretch, coulomb_sign applies the same idea
+per point: sign(f') counts as 0 where |f'_j| is at most STILL_SHARE of the joint's peak |f'_j|.
 """
 
 from __future__ import annotations
@@ -20,6 +31,12 @@ SPLINE_DEGREE = 5
 MIN_SAMPLES = SPLINE_DEGREE + 1
 #: An end counts as "at rest" when its first-interval speed is below this share of the peak speed.
 REST_SPEED_SHARE = 1e-3
+#: A joint counts as not moved by the path where its motion is at most this share of the
+#: motion's scale (module doc): its samples' span against the largest joint span, and per
+#: point |f'_j| against the joint's peak |f'_j|.
+STILL_SHARE = 1e-6
+#: Points at which a joint's peak |f'| is taken (the spline is dense in s between them).
+_PEAK_PROBES = 4001
 
 Ends = Literal["auto", "rest", "free"]
 
@@ -36,6 +53,8 @@ class JointPath:
         self.q_knots = q_knots
         self.starts_at_rest = starts_at_rest
         self.ends_at_rest = ends_at_rest
+        peak = np.abs(self._derivatives[0](np.linspace(0.0, 1.0, _PEAK_PROBES))).max(axis=0)
+        self._still_speed = STILL_SHARE * peak   # |f'_j| at or below this: joint j stands still
 
     @classmethod
     def from_samples(cls, time_s, q_rad, *, ends: Ends = "auto") -> JointPath:
@@ -44,7 +63,8 @@ class JointPath:
         ends: "rest" forces f' = f'' = 0 at both ends; "free" estimates them;
         "auto" chooses "rest" at an end whose first-interval speed is below
         REST_SPEED_SHARE of the peak sampled speed, else "free". A free end takes f' and f''
-        from the cubic through its four end samples.
+        from the cubic through its four end samples. Joints the samples barely move are set
+        exactly constant first (module doc, STILL_SHARE).
         """
         t = np.asarray(time_s, dtype=float)
         q = np.asarray(q_rad, dtype=float)
@@ -64,6 +84,7 @@ class JointPath:
                                f"(t = {t[bad - 1]} then {t[bad]}); sort the rows or drop duplicates")
         if ends not in ("auto", "rest", "free"):
             raise ProblemError(f"ends must be 'auto', 'rest' or 'free', got {ends!r}")
+        q = _still_joints_snapped(q)
         duration = t[-1] - t[0]
         s = (t - t[0]) / duration
         speed = np.abs(np.diff(q, axis=0)) / steps[:, None]
@@ -79,6 +100,12 @@ class JointPath:
     @property
     def n_joints(self) -> int:
         return self.q_knots.shape[1]
+
+    def coulomb_sign(self, s) -> np.ndarray:
+        """sign(f'(s)) per joint, 0 where the joint stands still (|f'_j| at most STILL_SHARE of
+        its peak): the sign Coulomb friction fc sign(qd) takes for sd > 0 (module doc)."""
+        d1 = self.dq_ds(s)
+        return np.where(np.abs(d1) > self._still_speed, np.sign(d1), 0.0)
 
     def q(self, s) -> np.ndarray:
         """f(s) [rad]; s is clipped to [0, 1]."""
@@ -103,6 +130,18 @@ class JointPath:
     def d5q_ds5(self, s) -> np.ndarray:
         """Fifth derivative of f [rad per unit s^5] (piecewise constant)."""
         return self._derivatives[4](np.clip(s, 0.0, 1.0))
+
+
+def _still_joints_snapped(q: np.ndarray) -> np.ndarray:
+    """q with every joint whose samples span at most STILL_SHARE of the largest joint span set to
+    its mean (module doc)."""
+    span = np.ptp(q, axis=0)
+    still = span <= STILL_SHARE * span.max()
+    if not still.any():
+        return q
+    q = q.copy()
+    q[:, still] = q[:, still].mean(axis=0)
+    return q
 
 
 def _end_condition(s: np.ndarray, q: np.ndarray, end: int, at_rest: bool) -> list:

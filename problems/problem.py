@@ -7,7 +7,8 @@ Projected dynamics (DESIGN.md section 1), for s in [0, 1], sd = ds/dt >= 0, sdd 
 with m = M f', c = M f'' + C(q, f') f', g = gravity, from pinocchio RNEA
 (m = rnea(q, 0, f') - g, c = rnea(q, f', f'') - g), m_drv = m + Ir f', c_drv = c + Ir f''
 (Ir = reflected rotor inertia). m, c, g are computed on a fine uniform s grid and
-interpolated by cubic splines; sign(f'(s)) and f'(s) are taken from the path exactly.
+interpolated by cubic splines; sign(f'(s)) (JointPath.coulomb_sign: 0 where the path does not
+move the joint) and f'(s) are taken from the path exactly.
 """
 
 from __future__ import annotations
@@ -84,7 +85,7 @@ class ProjectedDynamics:
         return PathCoefficients(
             m_out=m, c_out=c, g=g,
             m_drv=m + r.reflected_inertia_kgm2 * d1, c_drv=c + r.reflected_inertia_kgm2 * d2,
-            dq_ds=d1, coulomb_nm=r.coulomb_friction_nm * np.sign(d1),
+            dq_ds=d1, coulomb_nm=r.coulomb_friction_nm * self.path.coulomb_sign(s),
             viscous_nm_s=r.viscous_friction_nm_s_per_rad * d1)
 
 

@@ -10,9 +10,12 @@ each torque is affine in (a_i, b_i, b_{i+1}) and so in (b_i, b_{i+1}):
 with the projected coefficients at the point (check_points gathers them for the limits).
 Limits hold at all P points of every interval (both ends of an interval use its own a, so
 both sides of the jump in sdd at a node are covered).
-Friction in tau_drv: Coulomb fc * sigma with sigma the sign of f' (for a limit, the extreme
+Friction in tau_drv: Coulomb fc * sigma with sigma the sign of f' (JointPath.coulomb_sign; for a limit, the extreme
 signs of f' over the interval's points: a reversal inside an interval is bounded for both
 signs) plus viscous fv f'(s_p) sqrt(b_p).
+Ends (the boundary rule, problems/boundaries.py): where the original moves, b = 1 / T_original^2
+at the end node and a = 0 on the end interval, so b is that value at both of its nodes
+(pinned_nodes); a rest end is free.
 Damage of joint j on interval i: composite Simpson over the P points (interior is odd),
     ds * sum_p W_p |f'_j(s_p)| |tau_out[i, p, j]|^c / lambda_j.
 """
@@ -25,6 +28,7 @@ import numpy as np
 from scipy.interpolate import PPoly
 
 from ..models.errors import ProblemError
+from .boundaries import moving_ends, pinned_path_speed
 from .problem import Problem
 from .retiming import Retiming
 
@@ -101,6 +105,7 @@ class SGrid:
         self.G = coeff.g.reshape(shape)
         self.dq_ds = coeff.dq_ds.reshape(shape)
         self.viscous = problem.robot.viscous_friction_nm_s_per_rad * self.dq_ds  # times sqrt(b_p)
+        self.coulomb_sign = problem.path.coulomb_sign(points.ravel()).reshape(shape)
         robot = problem.robot
         self.accel_joints = np.flatnonzero(np.isfinite(robot.accel_max_rad_s2))
         #: the limit of every channel of CheckPoints: torques [N m], then accelerations [rad/s^2]
@@ -115,8 +120,8 @@ class SGrid:
         s = self.s[interval] + theta * self.ds
         coeff = self.problem.dynamics.at(s)
         robot = self.problem.robot
-        sign = np.sign(self.dq_ds[interval])  # the interval's regular points ...
-        sign = np.concatenate([sign, np.sign(coeff.dq_ds)[:, None, :]], axis=1)  # ... and this one
+        sign = self.coulomb_sign[interval]  # the interval's regular points ...
+        sign = np.concatenate([sign, self.problem.path.coulomb_sign(s)[:, None, :]], axis=1)  # ... and this one
         fc = robot.coulomb_friction_nm
         with np.errstate(divide="ignore", over="ignore"):  # f' = 0: no speed limit (inf)
             b_speed = np.min((robot.speed_max_rad_s / np.abs(coeff.dq_ds)) ** 2, axis=1)
@@ -187,6 +192,18 @@ class SGrid:
         root = np.sqrt(np.maximum(b, 0.0))
         with np.errstate(divide="ignore"):
             return 2.0 * self.ds / (root[:-1] + root[1:])
+
+    def pinned_nodes(self) -> np.ndarray:
+        """The nodes whose b the boundary rule fixes at pinned_b: both nodes of an end interval
+        where the original moves (b at the end node, and a = 0 on the interval)."""
+        start, end = moving_ends(self.problem)
+        last = self.n_nodes - 1
+        return np.unique(np.array([0, 1] * start + [last - 1, last] * end, dtype=int))
+
+    @property
+    def pinned_b(self) -> float:
+        """b = sd^2 [1/s^2] at the pinned nodes: the original's."""
+        return pinned_path_speed(self.problem) ** 2
 
     def original_b(self) -> np.ndarray:
         """b of the original timing s = t / T_original."""

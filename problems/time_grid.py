@@ -3,7 +3,8 @@
 K equal steps of dt = T / K. Knot states z_k = (s_k, sd_k, sdd_k), k = 0..K, and jerk inputs
 v_k, k = 0..K-1, with the exact third-order discretisation of eq. (8):
     z_{k+1} = A z_k + B v_k,  A = [[1, dt, dt^2/2], [0, 1, dt], [0, 0, 1]],  B = [dt^3/6, dt^2/2, dt],
-s_0 = 0, s_K = 1, sd >= 0. Inside step k the motion is the exact cubic (the paper's
+s_0 = 0, s_K = 1, sd >= 0; at an end where the original moves, the knot keeps the original's
+sd = 1 / T0 and sdd = 0 (the boundary rule, problems/boundaries.py: pinned_states). Inside step k the motion is the exact cubic (the paper's
 reconstruction) s(tau) = s_k + sd_k tau + sdd_k tau^2/2 + v_k tau^3/6, so every quantity at a
 point tau of the step is a function of (s, sd, sdd)(tau), each LINEAR in (z_k, v_k).
 
@@ -28,6 +29,7 @@ import scipy.sparse as sp
 from scipy.interpolate import PPoly
 
 from ..models.errors import ProblemError
+from .boundaries import moving_ends, pinned_path_speed
 from .problem import Problem
 from .retiming import Retiming
 from .evaluate import S_TOLERANCE
@@ -90,12 +92,24 @@ class TimeGrid:
         return np.concatenate([x, [0.0]]).reshape(self.K + 1, 4)[:-1]
 
     def initial_guess(self) -> np.ndarray:
-        """The original timing s = t / T0 (the paper's start) if T = T0, else uniform at the new T."""
+        """The original timing s = t / T0 (the paper's start) if T = T0, else uniform at the new T,
+        with the pinned end states (pinned_states) set (a start that breaks them by more than a QP
+        step's radius leaves the SQP's box empty)."""
         T_ratio = self.problem.cycle_time_s / self.T0
         x = np.zeros(self.n_x)
         x[0::4] = np.linspace(0.0, 1.0, self.K + 1)
         x[1::4] = 1.0 / T_ratio
+        index, value = self.pinned_states()
+        x[index] = value
         return x
+
+    def pinned_states(self) -> tuple[np.ndarray, np.ndarray]:
+        """(indices into x, values) of the end knots' scaled V = sd T0 and A = sdd T0^2 that the
+        boundary rule fixes at an end where the original moves: V = pinned speed * T0 (= 1), A = 0."""
+        start, end = moving_ends(self.problem)
+        index = [1, 2] * start + [4 * self.K + 1, 4 * self.K + 2] * end
+        V = pinned_path_speed(self.problem) * self.T0
+        return np.array(index, dtype=int), np.array([V, 0.0] * (start + end))
 
     def dynamics(self) -> tuple[sp.csr_matrix, np.ndarray]:
         """Equalities E x = e: s_0 = 0, s_K = 1 and z_{k+1} = A z_k + B v_k (sparse E: 3K + 2 rows
@@ -212,7 +226,7 @@ class TimeGrid:
         # drive torque and its gradient in physical (s, sd, sdd)
         base = c.m_drv * sdd[:, None] + c.c_drv * sd[:, None] ** 2 + c.g + c.viscous_nm_s * sd[:, None]
         sign = np.sign(c.dq_ds)
-        coulomb_up, coulomb_lo = self.coulomb_nm(sign, step)
+        coulomb_up, coulomb_lo = self.coulomb_nm(problem.path.coulomb_sign(S), step)
         d_ds = ((dm + Ir * d2) * sdd[:, None] + (dc + Ir * d3) * sd[:, None] ** 2 + dg + fv * d2 * sd[:, None])
         d_dsd = 2.0 * c.c_drv * sd[:, None] + c.viscous_nm_s
         d_dsdd = c.m_drv
@@ -238,7 +252,7 @@ class TimeGrid:
 
     def coulomb_nm(self, sign: np.ndarray, step: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The Coulomb friction for the upper and the lower torque limit at every point, given
-        sign(f'(S)) at the points (n_points, n): fc times the largest (upper) and the smallest
+        JointPath.coulomb_sign at the points (n_points, n): fc times the largest (upper) and the smallest
         (lower) sign among the points of the point's step, since the joint may reverse inside
         it. Piecewise constant in x: it carries no gradient."""
         per_step_hi = np.full((self.K, sign.shape[1]), -1.0)

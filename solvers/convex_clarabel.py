@@ -10,6 +10,8 @@ convex and its optimum is global.
                -acc_max <= f' a + f'' b <= acc_max         (joints with an acceleration limit)
                b_p <= b_max_p                              (speed limits, path-speed cap)
                b_{i+1} - b_i = 2 ds a_i,  sum_i 2 ds / (r_i + r_{i+1}) <= T,  r <= sqrt(b),  b >= 0
+               b = 1 / T_original^2 at the nodes of an end interval where the original moves
+               (the boundary rule, problems/boundaries.py: SGrid.pinned_nodes)
 Scaling: b and a by 1 / T_original^2, each torque row by its limit, each joint's damage
 terms by its peak |tau_out| on the original timing, damages by the original's worst.
 Keeping a as a variable (instead of a = (b_{i+1} - b_i) / (2 ds) substituted into every row)
@@ -129,6 +131,9 @@ class ConvexClarabel(Backend):
         cons = [beta[1:] - beta[:-1] == 2.0 * grid.ds * alpha,
                 root <= cp.sqrt(beta),
                 cp.sum(cp.multiply(2.0 * grid.ds, cp.inv_pos(root[:-1] + root[1:]))) <= self._cycle]
+        pinned = grid.pinned_nodes()
+        if pinned.size:
+            cons.append(beta[pinned] == grid.pinned_b / b_ref)
 
         at_checks = _Rows(N, ch.interval, ch.theta)
         b_rows = at_checks.b_map() @ beta

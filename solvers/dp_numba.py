@@ -8,6 +8,8 @@ interval, a = (b' - b) / (2 ds) with b = sd^2; it is admissible only if the driv
 speed and acceleration limits hold at the interval's check points (start, mid, end, plus any added by the dense
 check), with Coulomb friction for the extreme signs of f' and the exact viscous fv f' sqrt(b).
 Its cost is its time 2 ds / (sd + sd') and, per life joint, its Simpson damage.
+At an end where the original moves, every level of both nodes of the end interval is the
+original's path speed (the boundary rule, problems/boundaries.py: SGrid.pinned_nodes).
 
 The worst-case objective and the cycle time are handled by Lagrangian relaxation: for joint
 weights w (on the simplex) and a time price mu the DP minimises sum_k w_k D_k + mu T exactly
@@ -189,8 +191,13 @@ class GriddedDP(Backend):
                                  / np.array([robot.reducers[j].life_lambda for j in joints]) / self.d_ref),
             np.array([robot.reducers[j].life_exponent for j in joints]))
         self.mvc = self._maximum_velocity_curve()
-        self.levels = np.linspace(0.0, 1.0, M)[None, :] * self.mvc[:, None]
+        self.levels = self._pinned(np.linspace(0.0, 1.0, M)[None, :] * self.mvc[:, None])
         self._tables = self._tabulate(self.levels, self.checks)  # the first call also compiles (or loads) the kernels
+
+    def _pinned(self, levels: np.ndarray) -> np.ndarray:
+        """levels with the boundary rule's nodes at the original's path speed (all their levels)."""
+        levels[self.grid.pinned_nodes()] = np.sqrt(self.grid.pinned_b)
+        return levels
 
     def _maximum_velocity_curve(self) -> np.ndarray:
         """Highest sd at every node with a = 0: speed limits, cap, and drive torque (bisection in b,
@@ -320,7 +327,7 @@ class GriddedDP(Backend):
                 low = np.clip(centre - half, 0.0, self.mvc)
                 high = np.clip(centre + half, 0.0, self.mvc)
                 n_fine = self.options["refine_levels"] or max(11, levels.shape[1] // 4)
-                levels = low[:, None] + np.linspace(0.0, 1.0, n_fine)[None, :] * (high - low)[:, None]
+                levels = self._pinned(low[:, None] + np.linspace(0.0, 1.0, n_fine)[None, :] * (high - low)[:, None])
                 tables = self._tabulate(levels, checks)
                 # the refined problem is a perturbation: start from the coarse multipliers, small steps
                 iterations, first_step = max(2, iterations // 4), 0.5

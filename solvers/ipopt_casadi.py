@@ -281,7 +281,7 @@ class IpoptCasadi(Backend):
         point-major with joints fastest."""
         grid = self.nlp.grid
         S = np.concatenate([np.clip(grid.point_states(y[:self.nlp.n_x])[:, 0], 0.0, 1.0), self._pinned_s])
-        up, lo = grid.coulomb_nm(np.sign(self.problem.path.dq_ds(S)), np.concatenate([grid.step, pin_step]))
+        up, lo = grid.coulomb_nm(self.problem.path.coulomb_sign(S), np.concatenate([grid.step, pin_step]))
         return np.concatenate([up.ravel(), lo.ravel()])
 
     # --- the solve -------------------------------------------------------------------------

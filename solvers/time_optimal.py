@@ -26,6 +26,7 @@ from toppra.constraint import DiscretizationType, LinearConstraint
 from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
 from toppra.interpolator import AbstractGeometricPath
 
+from ..problems.boundaries import pinned_path_speed
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ..problems.s_grid import SGrid
@@ -65,7 +66,7 @@ class _DriveLimits(LinearConstraint):
         problem, robot = self.problem, self.problem.robot
         coeff = problem.dynamics.at(gridpoints)
         n = robot.n_joints
-        sign = np.sign(coeff.dq_ds)
+        sign = problem.path.coulomb_sign(gridpoints)
         padded = np.vstack([sign[:1], sign, sign[-1:]])
         neighbours = np.stack([padded[:-2], padded[1:-1], padded[2:]])
         fc = robot.coulomb_friction_nm
@@ -123,14 +124,16 @@ def _solve_time_optimal(problem: Problem, n_grid: int, max_iter: int, tol: float
     grid = SGrid(problem, n_grid)
     path = _PathForToppra(problem)
     speed = np.full(n_grid, 1.0 / problem.original_cycle_time_s)
-    # a rest-to-rest path has f' = 0 at its ends: the joints are at rest whatever sd is there,
-    # so the end path speeds are free within the cap (as on the s grid)
-    end_speed = problem.path_speed_max if (problem.path.starts_at_rest and problem.path.ends_at_rest) else 0.0
+    # a rest end has f' = 0: the joints are at rest whatever sd is there, so its path speed is
+    # free within the cap (as on the s grid); a moving end keeps the original's (problems/boundaries.py;
+    # its sdd = 0 is not imposed here, so T_min is a lower bound there)
+    speed_at = [problem.path_speed_max if rest else pinned_path_speed(problem)
+                for rest in (problem.path.starts_at_rest, problem.path.ends_at_rest)]
     previous = np.inf
     for iteration in range(1, max_iter + 1):
         algorithm = toppra.algorithm.TOPPRA([_DriveLimits(problem, speed)], path, gridpoints=grid.s,
                                             parametrizer="ParametrizeConstAccel")
-        algorithm.compute_parameterization(end_speed, end_speed)
+        algorithm.compute_parameterization(*speed_at)
         sd_vec = algorithm.problem_data.sd_vec
         if sd_vec is None or not np.all(np.isfinite(sd_vec)):
             return None
