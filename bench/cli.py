@@ -21,7 +21,7 @@ from ..batch.run import finished_row, run_batch
 from . import figures
 from .outputs import solution_record, write_frame, write_solution_outputs
 from .pareto import pareto_rows
-from .report import evaluation_table
+from .report import evaluation_table, gain_lines
 from .reports import write_reports
 from .runner import DEFAULT, QUICK, Sweep, run_sweep
 
@@ -105,9 +105,9 @@ def _cmd_solve(args) -> int:
     solution = solve(problem, args.solver, K=args.K, **options)
     original, optimised = solution.evaluate_original(), solution.evaluate()
     result = solution_record(problem, solution, original, optimised)
-    gain = result["worst_life_gain"]
     if args.out:
-        write_solution_outputs(Path(args.out), problem, solution, original, optimised, with_figures=True)
+        write_solution_outputs(Path(args.out), problem, solution, original, optimised, with_figures=True,
+                               record=result)
     if args.json:
         print(json.dumps(result, indent=2))
     else:
@@ -115,7 +115,7 @@ def _cmd_solve(args) -> int:
               f"(setup {solution.setup_s:.2f} s, {solution.nit} iterations) - {solution.message}")
         print(evaluation_table(original, "original"))
         print(evaluation_table(optimised, "re-timed" if solution.success else "re-timed (no success: original kept)"))
-        print(f"worst-case life gain: {100 * gain:+.2f} %")
+        print(gain_lines(result))
         if args.out:
             print(f"wrote {args.out}/: trajectory_1khz.csv, solution.json, joints.png, torques.png, costs.png")
     return 0 if solution.success else 1

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..problems.baseline import slowed_original
 from ..problems.evaluate import Evaluation
 
 
@@ -37,34 +38,49 @@ def write_frame(path: Path, frame: pd.DataFrame) -> Path:
 
 
 def trace_frame(evaluation: Evaluation) -> pd.DataFrame:
-    """The evaluator's 1 kHz samples: t, s, sd, sdd, then q, qd, tau_out, tau_drv per joint."""
+    """The evaluator's 1 kHz samples: t, s, sd, sdd, then q, qd, qdd, tau_out, tau_drv per joint
+    (with q, qd and qdd, RNEA on the file alone reproduces tau_out: an independent check)."""
     tr = evaluation.trace
     columns = {"t_s": tr.t_s, "s": tr.s, "sd_per_s": tr.sd, "sdd_per_s2": tr.sdd}
-    for prefix, unit, values in (("q", "rad", tr.q_rad), ("qd", "rad_s", tr.qd_rad_s),
+    for prefix, unit, values in (("q", "rad", tr.q_rad), ("qd", "rad_s", tr.qd_rad_s), ("qdd", "rad_s2", tr.qdd_rad_s2),
                                  ("tau_out", "nm", tr.tau_out_nm), ("tau_drv", "nm", tr.tau_drv_nm)):
         for j in range(values.shape[1]):
             columns[f"{prefix}{j + 1}_{unit}"] = values[:, j]
     return pd.DataFrame(columns)
 
 
+def _gain(solution, optimised: Evaluation, baseline: Evaluation) -> float:
+    return optimised.worst_life_kh / baseline.worst_life_kh - 1.0 if solution.success else 0.0
+
+
 def solution_record(problem, solution, original: Evaluation, optimised: Evaluation) -> dict:
     """The JSON of one solve (`pathlife solve --json`, solution.json): the solver's status and
-    times, the evaluator's verdict on the original and on the re-timing, the worst-life gain."""
-    gain = optimised.worst_life_kh / original.worst_life_kh - 1.0 if solution.success else 0.0
-    return {"problem": problem.name, "solver": solution.solver, "status": solution.status.value,
-            "message": solution.message, "K": solution.K, "setup_s": solution.setup_s, "solve_s": solution.solve_s,
-            "nit": solution.nit, "original": original.to_dict(), "optimized": optimised.to_dict(),
-            "worst_life_gain": gain}
+    times, the evaluator's verdict on the original and on the re-timing, the worst-life gain and
+    its baseline ("original", with the original's verdict next to it). Where the original is
+    infeasible, "slowed_original" holds the feasible baseline of problems/baseline.py and the gain
+    against it, or null and "no_feasible_baseline" says why there is none."""
+    record = {"problem": problem.name, "solver": solution.solver, "status": solution.status.value,
+              "message": solution.message, "K": solution.K, "setup_s": solution.setup_s,
+              "solve_s": solution.solve_s, "nit": solution.nit, "original": original.to_dict(),
+              "optimized": optimised.to_dict(), "worst_life_gain": _gain(solution, optimised, original),
+              "worst_life_gain_baseline": "original", "baseline_feasible": original.feasible}
+    if not original.feasible:
+        slowed, why = slowed_original(problem)
+        record["slowed_original"] = None if slowed is None else {
+            "motion_time_s": slowed.motion_time_s, "evaluation": slowed.evaluation.to_dict(),
+            "worst_life_gain": _gain(solution, optimised, slowed.evaluation)}
+        record["no_feasible_baseline"] = why
+    return record
 
 
 def write_solution_outputs(out: Path, problem, solution, original: Evaluation, optimised: Evaluation,
-                           with_figures: bool) -> list[str]:
-    """trajectory_1khz.csv and solution.json in out/, and with_figures the paper's Figs. 3, 6, 7
-    (joints.png, torques.png, costs.png); the names written."""
+                           with_figures: bool, record: dict | None = None) -> list[str]:
+    """trajectory_1khz.csv and solution.json (`record`, default solution_record's) in out/, and
+    with_figures the paper's Figs. 3, 6, 7 (joints.png, torques.png, costs.png); the names written."""
     from . import figures
     out = Path(out)
     write_frame(out / "trajectory_1khz.csv", trace_frame(optimised))
-    write_json(out / "solution.json", solution_record(problem, solution, original, optimised))
+    write_json(out / "solution.json", record or solution_record(problem, solution, original, optimised))
     names = ["trajectory_1khz.csv", "solution.json"]
     if with_figures:
         figures.joint_trajectories(original, optimised, out / "joints.png")

@@ -5,8 +5,9 @@ from __future__ import annotations
 from ..problems.evaluate import Evaluation, joint_label
 
 
-def _life(value_kh: float) -> str:
-    return "inf" if value_kh == float("inf") else f"{value_kh:,.1f}"
+def _life(value_kh: float | None) -> str:
+    """A life for the terminal; None is an infinite life as JSON carries it."""
+    return "inf" if value_kh is None or value_kh == float("inf") else f"{value_kh:,.1f}"
 
 
 def _ratio(value: float | None, width: int) -> str:
@@ -32,4 +33,22 @@ def evaluation_table(evaluation: Evaluation, title: str = "") -> str:
                  f"worst life {_life(evaluation.worst_life_kh)} kh on {evaluation.worst_joint}; "
                  f"judged at {evaluation.rate_hz:g} Hz")
     lines.append("feasible: yes" if evaluation.feasible else "feasible: NO - " + "; ".join(evaluation.violations))
+    return "\n".join(lines)
+
+
+def gain_lines(record: dict) -> str:
+    """The worst-life gain of a solution_record, naming its baseline: an infeasible original is
+    said so, with the gain against the original slowed until feasible where there is one."""
+    gain = f"worst-case life gain: {100 * record['worst_life_gain']:+.2f} %"
+    if record["baseline_feasible"]:
+        return gain + " (against the original timing)"
+    lines = [gain + " against the original timing, which is INFEASIBLE (see its verdict above): "
+                    "not a meaningful baseline"]
+    slowed = record["slowed_original"]
+    if slowed is None:
+        lines.append(f"no feasible baseline: {record['no_feasible_baseline']}")
+    else:
+        lines.append(f"worst-case life gain: {100 * slowed['worst_life_gain']:+.2f} % against the original slowed "
+                     f"uniformly to {slowed['motion_time_s']:.4f} s (feasible; worst life "
+                     f"{_life(slowed['evaluation']['worst_life_kh'])} kh)")
     return "\n".join(lines)
