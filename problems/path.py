@@ -53,7 +53,10 @@ class JointPath:
         self.q_knots = q_knots
         self.starts_at_rest = starts_at_rest
         self.ends_at_rest = ends_at_rest
-        peak = np.abs(self._derivatives[0](np.linspace(0.0, 1.0, _PEAK_PROBES))).max(axis=0)
+        # joints with constant samples: their derivatives are exactly 0 (a spline through constant
+        # data has f' of 1e-14, with a sign)
+        self._constant = np.ptp(q_knots, axis=0) == 0.0
+        peak = np.abs(self.dq_ds(np.linspace(0.0, 1.0, _PEAK_PROBES))).max(axis=0)
         self._still_speed = STILL_SHARE * peak   # |f'_j| at or below this: joint j stands still
 
     @classmethod
@@ -97,6 +100,12 @@ class JointPath:
         spline = make_interp_spline(s, q, k=SPLINE_DEGREE, bc_type=bc, axis=0)
         return cls(spline, duration, s, q, at_rest[0], at_rest[1])
 
+    def _derivative(self, order: int, s) -> np.ndarray:
+        """d^order f / ds^order at s (clipped to [0, 1]), exactly 0 for the joints with constant samples."""
+        value = self._derivatives[order - 1](np.clip(s, 0.0, 1.0))
+        value[..., self._constant] = 0.0
+        return value
+
     @property
     def n_joints(self) -> int:
         return self.q_knots.shape[1]
@@ -113,23 +122,23 @@ class JointPath:
 
     def dq_ds(self, s) -> np.ndarray:
         """f'(s) [rad per unit s]."""
-        return self._derivatives[0](np.clip(s, 0.0, 1.0))
+        return self._derivative(1, s)
 
     def d2q_ds2(self, s) -> np.ndarray:
         """f''(s) [rad per unit s^2]."""
-        return self._derivatives[1](np.clip(s, 0.0, 1.0))
+        return self._derivative(2, s)
 
     def d3q_ds3(self, s) -> np.ndarray:
         """f'''(s) [rad per unit s^3]."""
-        return self._derivatives[2](np.clip(s, 0.0, 1.0))
+        return self._derivative(3, s)
 
     def d4q_ds4(self, s) -> np.ndarray:
         """Fourth derivative of f [rad per unit s^4] (piecewise linear: f is quintic)."""
-        return self._derivatives[3](np.clip(s, 0.0, 1.0))
+        return self._derivative(4, s)
 
     def d5q_ds5(self, s) -> np.ndarray:
         """Fifth derivative of f [rad per unit s^5] (piecewise constant)."""
-        return self._derivatives[4](np.clip(s, 0.0, 1.0))
+        return self._derivative(5, s)
 
 
 def _still_joints_snapped(q: np.ndarray) -> np.ndarray:

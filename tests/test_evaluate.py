@@ -86,3 +86,14 @@ def test_to_dict_has_the_cli_keys(xz):
                 "max_speed_ratio", "feasible"):
         assert key in d
     assert set(d["life_kh"]) == {"J1", "J2", "J3"} and len(d["max_torque_ratio"]) == 6
+
+
+def test_a_joint_the_path_does_not_move_gets_no_coulomb_chatter(xz):
+    """M-16iB J4 on the tool-down move: its samples are IK noise; its drive torque is smooth
+    (no +-fc between 1 kHz samples) and has no Coulomb term."""
+    e = evaluate(xz, xz.original_retiming())
+    tr, robot = e.trace, xz.robot
+    assert np.all(tr.qd_rad_s[:, 3] == 0.0)
+    losses = tr.tau_drv_nm[:, 3] - tr.tau_out_nm[:, 3]
+    assert np.abs(losses - robot.reflected_inertia_kgm2[3] * tr.qdd_rad_s2[:, 3]).max() == 0.0
+    assert np.abs(np.diff(tr.tau_drv_nm[:, 3])).max() < robot.coulomb_friction_nm[3]   # a flip is 2 fc

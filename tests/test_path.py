@@ -56,3 +56,37 @@ def test_bad_samples_are_refused_with_the_reason(edit, message):
     t, q = _quintic_motion()
     with pytest.raises(ProblemError, match=message):
         JointPath.from_samples(*edit(t, q))
+
+
+def test_a_joint_the_samples_barely_move_is_snapped_constant(rng):
+    """IK noise of 1e-10 rad on a joint that does not move: its samples become exactly constant,
+    so f' = 0 and its Coulomb sign is 0 everywhere; the moving joint keeps its samples."""
+    t, q = _quintic_motion()
+    q = np.column_stack([q[:, 0], 0.3 + 1e-10 * rng.standard_normal(t.size)])
+    path = JointPath.from_samples(t, q)
+    assert np.ptp(path.q_knots[:, 1]) == 0.0 and path.q_knots[0, 1] == pytest.approx(0.3, abs=1e-9)
+    assert np.array_equal(path.q_knots[:, 0], q[:, 0])
+    s = np.linspace(0.0, 1.0, 1001)
+    assert np.all(path.dq_ds(s)[:, 1] == 0.0) and np.all(path.coulomb_sign(s)[:, 1] == 0.0)
+    assert np.all(path.coulomb_sign(s[20:-20])[:, 0] == 1.0)
+
+
+def test_a_small_real_motion_is_not_snapped():
+    """A joint that moves 1e-4 of the largest joint's travel is a motion, not noise."""
+    t, q = _quintic_motion()
+    q = np.column_stack([q[:, 0], 0.3 + 1e-4 * (q[:, 0] - q[0, 0])])
+    path = JointPath.from_samples(t, q)
+    assert np.ptp(path.q_knots[:, 1]) > 0.0
+    assert np.all(path.coulomb_sign(np.linspace(0.01, 0.99, 99))[:, 1] == 1.0)
+
+
+def test_the_coulomb_sign_is_zero_where_a_moving_joint_stands_still():
+    """Joint 2 moves in the first half and stands still (to spline precision) in the second."""
+    t = np.linspace(0.0, 2.0, 401)
+    x = np.clip(t / 1.0, 0.0, 1.0)
+    q2 = 10 * x**3 - 15 * x**4 + 6 * x**5
+    q = np.column_stack([t / 2.0, q2])
+    path = JointPath.from_samples(t, q, ends="free")
+    still = np.linspace(0.7, 0.95, 50)
+    assert np.all(path.coulomb_sign(still)[:, 1] == 0.0)
+    assert np.all(path.coulomb_sign(np.linspace(0.05, 0.45, 50))[:, 1] == 1.0)
