@@ -45,6 +45,16 @@ def moving_ends(problem: Problem) -> tuple[bool, bool]:
     return not path.starts_at_rest, not path.ends_at_rest
 
 
+def boundary_note(problem: Problem) -> str:
+    """' while keeping ... at the moving start/end' for a failure message ('' without moving ends):
+    a segment may be infeasible only because its ends must join the original."""
+    ends = [name for name, moves in zip(END_NAMES, moving_ends(problem)) if moves]
+    if not ends:
+        return ""
+    return (f" while keeping the original's path speed at the moving {' and '.join(ends)} (the boundary rule; "
+            f"a motion that ends at rest has no such constraint)")
+
+
 def pinned_path_speed(problem: Problem) -> float:
     """The path speed sd [1/s] the re-timing keeps at a moving end (sdd = 0 there): the original's."""
     return 1.0 / problem.original_cycle_time_s

@@ -117,12 +117,13 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
 def _objection(problem: Problem, judged: Evaluation, original: Evaluation) -> str:
     """Why a back-end's success cannot stand ('' if it can), from the common evaluator's
     judgement of it and of the original timing: the re-timing breaks a limit at the controller
-    rate, or, at a cycle time the original timing fits, it is worse than the original (a
+    rate, or, at a cycle time the original timing fits and where the original is feasible (an
+    infeasible one is no yardstick, problems/baseline.py), it is worse than the original (a
     back-end judges its own grid model, whose quadrature can be too coarse: DP on m16ib-xz with
     3 speed levels at K = 20 claimed a gain and was 1.3 % worse at 1 kHz)."""
     if not judged.feasible:
         return f"judged at 1 kHz it breaks a limit ({'; '.join(judged.violations)})"
-    if problem.cycle_time_s < problem.original_cycle_time_s:
+    if problem.cycle_time_s < problem.original_cycle_time_s or not original.feasible:
         return ""
     measure = "sum_life_kh" if problem.objective == "sum" else "worst_life_kh"
     new, old = getattr(judged, measure), getattr(original, measure)

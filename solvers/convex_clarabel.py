@@ -44,6 +44,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.sparse as sp
 
+from ..problems.boundaries import boundary_note
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ..problems.s_grid import CheckPoints, SGrid
@@ -279,7 +280,8 @@ class ConvexClarabel(Backend):
             status = _CVXPY_STATUS.get(self._problem.status, Status.ERROR)
             if not status.success:
                 message = (f"no timing meets the limits within the cycle time {self.problem.cycle_time_s:.4f} s"
-                           if status is Status.INFEASIBLE else f"Clarabel status '{self._problem.status}'")
+                           f"{boundary_note(self.problem)}" if status is Status.INFEASIBLE
+                           else f"Clarabel status '{self._problem.status}'")
                 return status, b_tangent, it, message
             value = float(self._problem.value)
             history.append(IterationRecord(value, 0.0))

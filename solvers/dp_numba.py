@@ -30,6 +30,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..problems.boundaries import boundary_note
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ..problems.s_grid import CheckPoints, SGrid
@@ -307,7 +308,8 @@ class GriddedDP(Backend):
                 if path is None:
                     return RawResult(Status.INFEASIBLE, None, nit=passes, history=tuple(history),
                                      message=f"no sequence of the {levels.shape[1]} speed levels meets the limits "
-                                             f"within the cycle time {cycle:.4f} s ({stage} grid); raise levels or K")
+                                             f"within the cycle time {cycle:.4f} s{boundary_note(self.problem)} ({stage} grid); "
+                                             f"raise levels or K")
                 b = self._b_of(levels, path)
                 bad, theta, worst_ratio = self.grid.worst_violations(b)
                 history.append(IterationRecord(upper * self.d_ref, max(worst_ratio - 1.0, 0.0)))

@@ -115,13 +115,14 @@ def test_the_multi_motion_cycle_still_solves():
     assert solution.evaluate().worst_life_kh > solution.evaluate_original().worst_life_kh
 
 
-def _planar2_segment_csv(path: Path) -> Path:
-    """The planar2 quintic swing (1.4 s) between 30 % and 80 % of its duration, sampled at 1 kHz."""
-    t = np.linspace(0.0, 1.4, 1401)
-    x = t / 1.4
+def _planar2_segment_csv(path: Path, duration_s: float = 1.4, cut=(0.3, 0.8)) -> Path:
+    """The planar2 quintic swing (1.4 s) in duration_s, between two shares of its duration,
+    sampled at 1 kHz."""
+    t = np.linspace(0.0, duration_s, int(round(duration_s * 1000)) + 1)
+    x = t / duration_s
     blend = 10 * x ** 3 - 15 * x ** 4 + 6 * x ** 5
     q = np.array([-1.2, 1.6]) + np.outer(blend, np.array([1.7, -1.9]))
-    keep = (x >= 0.3) & (x <= 0.8)
+    keep = (x >= cut[0]) & (x <= cut[1])
     np.savetxt(path, np.column_stack([t[keep] - t[keep][0], q[keep]]), delimiter=",", header="t,q1,q2",
                comments="", fmt="%.12f")
     return path
@@ -171,3 +172,14 @@ def test_the_cli_solves_a_moving_segment_and_the_csv_checks_out(tmp_path, capsys
     qd = csv[:, [names.index("qd1_rad_s"), names.index("qd2_rad_s")]]
     original = json.loads((out / "solution.json").read_text())["original"]
     assert original["feasible"] and np.all(np.abs(qd[[0, -1]]) > 0.1)
+
+
+def test_the_cli_says_so_when_the_ends_cannot_be_kept(tmp_path, capsys):
+    """The swing rushed into 0.9 s, cut between 40 % and 60 %: its joints already pass their
+    speed limits at the cut, so no timing can join it there; exit 1 with the reason."""
+    motion = _planar2_segment_csv(tmp_path / "rushed.csv", duration_s=0.9, cut=(0.4, 0.6))
+    code = main(["solve", "--robot", str(PLANAR2 / "planar2.toml"), "--motion", str(motion), "--solver", "convex",
+                 "--K", "20"])
+    out = capsys.readouterr().out
+    assert code == 1
+    assert "infeasible" in out and "keeping the original's path speed at the moving start and end" in out
