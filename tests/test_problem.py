@@ -3,13 +3,16 @@ import pytest
 
 from pathlife.models import ProblemError
 from pathlife.problems import JointPath, Problem
+from pathlife.problems.path import STILL_SHARE
 
 
 def _direct(robot, path, s, sd, sdd):
-    """Reference: pinocchio RNEA on q = f(s), qd = f' sd, qdd = f'' sd^2 + f' sdd."""
+    """Reference: pinocchio RNEA on q = f(s), qd = f' sd, qdd = f'' sd^2 + f' sdd; a joint the
+    path holds still there (JointPath.coulomb_sign = 0) has no friction, as in the evaluator."""
     q, d1, d2 = path.q(s), path.dq_ds(s), path.d2q_ds2(s)
     qd, qdd = d1 * sd[:, None], d2 * sd[:, None] ** 2 + d1 * sdd[:, None]
-    return robot.tau_out(q, qd, qdd), robot.tau_drv(q, qd, qdd)
+    tau_out = robot.tau_out(q, qd, qdd)
+    return tau_out, tau_out + robot.drive_losses_nm(np.where(path.coulomb_sign(s) == 0.0, 0.0, qd), qdd)
 
 
 def test_projected_dynamics_match_direct_rnea(xz, rng):
@@ -35,11 +38,15 @@ def test_without_drive_losses_projected_torques_coincide(xz, rng):
 
 
 def test_coulomb_sign_is_exact_at_a_reversal(xz):
-    """The Coulomb term flips with sign(f'(s)), read from the path, never smoothed."""
+    """The Coulomb term flips with sign(f'(s)), read from the path, never smoothed; it is 0 only
+    where the path holds the joint still (|f'| within STILL_SHARE of its peak: near the rest ends
+    and on J4, which the path does not move)."""
     s = np.linspace(0, 1, 20001)
     d1 = xz.path.dq_ds(s)
     coeff = xz.dynamics.at(s)
-    assert np.array_equal(coeff.coulomb_nm, xz.robot.coulomb_friction_nm * np.sign(d1))
+    still = np.abs(d1) <= STILL_SHARE * np.abs(d1).max(axis=0)
+    assert np.array_equal(coeff.coulomb_nm, xz.robot.coulomb_friction_nm * np.where(still, 0.0, np.sign(d1)))
+    assert np.all(still[:, 3]) and not np.any(still[100:-100, :3])
 
 
 def test_replace_shares_dynamics_and_validates(xz):
