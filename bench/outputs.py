@@ -12,6 +12,7 @@ import pandas as pd
 
 from ..problems.baseline import slowed_original
 from ..problems.evaluate import Evaluation
+from .report import robot_record
 
 
 def write_atomic(path: Path, writer) -> Path:
@@ -59,10 +60,11 @@ def solution_record(problem, solution, original: Evaluation, optimised: Evaluati
     its baseline ("original", with the original's verdict next to it). Where the original is
     infeasible, "slowed_original" holds the feasible baseline of problems/baseline.py and the gain
     against it, or null and "no_feasible_baseline" says why there is none."""
-    record = {"problem": problem.name, "solver": solution.solver, "status": solution.status.value,
-              "message": solution.message, "K": solution.K, "setup_s": solution.setup_s,
-              "solve_s": solution.solve_s, "nit": solution.nit, "original": original.to_dict(),
-              "optimized": optimised.to_dict(), "worst_life_gain": _gain(solution, optimised, original),
+    record = {"problem": problem.name, "robot": robot_record(problem.robot), "solver": solution.solver,
+              "status": solution.status.value, "message": solution.message, "K": solution.K,
+              "setup_s": solution.setup_s, "solve_s": solution.solve_s, "nit": solution.nit,
+              "original": original.to_dict(), "optimized": optimised.to_dict(),
+              "worst_life_gain": _gain(solution, optimised, original),
               "worst_life_gain_baseline": "original", "baseline_feasible": original.feasible}
     if not original.feasible:
         slowed, why = slowed_original(problem)

@@ -47,13 +47,8 @@ def load_motion_csv(csv_path: str | Path, n_joints: int | None = None) -> JointP
                            f"{', '.join(columns)}")
     if n_joints is not None and len(joints) != n_joints:
         raise ProblemError(f"{csv_path}: {len(joints)} joint columns (q1..q{len(joints)}) but the robot has "
-                           f"{n_joints} joints; give one column per URDF joint, in URDF order")
-    values = frame.apply(pd.to_numeric, errors="coerce").to_numpy(float)
-    unreadable = np.isnan(values) & ~frame.isna().to_numpy()
-    if unreadable.any():
-        row, col = (int(i) for i in np.argwhere(unreadable)[0])
-        raise ProblemError(f"{csv_path}: line {row + 2}, column {columns[col]}: {frame.iat[row, col]!r} is not "
-                           f"a number")
+                           f"{n_joints} joints; give one column per driven joint ([[joint]] table), in URDF order")
+    values = _finite_numbers(csv_path, frame, columns)
     t, q = values[:, 0], values[:, 1:]
     try:
         path = JointPath.from_samples(t, q)      # NaN/inf, too few samples, non-monotone time
@@ -63,13 +58,49 @@ def load_motion_csv(csv_path: str | Path, n_joints: int | None = None) -> JointP
     if largest_step > 1.0 / MIN_RATE_HZ + 1e-9:
         line = int(np.diff(t).argmax()) + 3
         raise ProblemError(f"{csv_path}: samples {1e3 * largest_step:.1f} ms apart at line {line}; "
-                           f"export at {MIN_RATE_HZ:.0f} Hz or faster")
+                           f"export at {MIN_RATE_HZ:.0f} Hz or faster{_milliseconds_hint(t)}")
     return path
+
+
+def _finite_numbers(csv_path: Path, frame: pd.DataFrame, columns: list[str]) -> np.ndarray:
+    """The CSV's cells as floats; the first that is text, empty, NaN or inf is a ProblemError
+    naming its line and column, the value printed as written (never as np.float64(...))."""
+    values = frame.apply(pd.to_numeric, errors="coerce").to_numpy(float)
+    text = np.isnan(values) & ~frame.isna().to_numpy()
+    if text.any():
+        row, col = (int(i) for i in np.argwhere(text)[0])
+        raise ProblemError(f"{csv_path}: line {row + 2}, column {columns[col]}: {str(frame.iat[row, col])!r} is "
+                           f"not a number")
+    if not np.all(np.isfinite(values)):
+        row, col = (int(i) for i in np.argwhere(~np.isfinite(values))[0])
+        value = values[row, col]   # pandas reads an empty cell as NaN: the two cannot be told apart
+        raise ProblemError(f"{csv_path}: line {row + 2}, column {columns[col]}: "
+                           f"{'an empty or NaN cell' if np.isnan(value) else f'{value:g}'} is not a finite "
+                           f"number; remove or repair that row")
+    return values
+
+
+def _milliseconds_hint(t: np.ndarray) -> str:
+    """A hint when the time column reads as milliseconds: sampled too slowly in s, but at
+    MIN_RATE_HZ or faster, and at least 0.1 s long, once divided by 1000."""
+    t_s = t / 1000.0
+    if float(np.diff(t_s).max()) <= 1.0 / MIN_RATE_HZ + 1e-9 and t_s[-1] - t_s[0] >= 0.1:
+        return (f" (t runs {t[0]:g} to {t[-1]:g}: if that is in ms, give t in s, e.g. divide the column by "
+                f"1000)")
+    return ""
 
 
 #: Defaults of a waypoint move where the CSV does not say (the embedded cases' ramps).
 WAYPOINT_SPEED_M_S, WAYPOINT_ACCEL_M_S2, WAYPOINT_JERK_M_S3, WAYPOINT_BLEND_M = 0.5, 2.5, 25.0, 0.1
 _WAYPOINT_COLUMNS = ["x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"]
+
+
+def _middle_of_ranges(robot: RobotModel) -> np.ndarray:
+    """The middle of each joint's position range; 0 for an unbounded (continuous) joint, whose
+    middle -inf..inf is not a number."""
+    bounded = np.isfinite(robot.q_lower) & np.isfinite(robot.q_upper)
+    return np.where(bounded, 0.5 * (np.where(bounded, robot.q_lower, 0.0) + np.where(bounded, robot.q_upper, 0.0)),
+                    0.0)
 
 
 def load_waypoints_csv(csv_path: str | Path, robot: RobotModel, q_start=None, *,
@@ -78,17 +109,14 @@ def load_waypoints_csv(csv_path: str | Path, robot: RobotModel, q_start=None, *,
     [, speed_m_s]; straight lines blended at the corners, constant tool orientation (every row
     the same), a jerk-limited S-curve at the cruise speed (the lowest speed_m_s given, else
     WAYPOINT_SPEED_M_S), the original timing derived as for the catalog (problems/cartesian.py).
-    q_start seeds the IK at the first waypoint (default: the middle of the joint ranges)."""
+    q_start seeds the IK at the first waypoint (default: the middle of the joint ranges, 0 for a
+    joint without limits)."""
     csv_path = Path(csv_path)
     frame, columns = _read_csv(csv_path, "waypoint")
     if columns[:6] != _WAYPOINT_COLUMNS or columns[6:] not in ([], ["speed_m_s"]):
         raise ProblemError(f"{csv_path}: the header must be {', '.join(_WAYPOINT_COLUMNS)}[, speed_m_s]; got "
                            f"{', '.join(columns)}")
-    values = frame.apply(pd.to_numeric, errors="coerce").to_numpy(float)
-    if not np.all(np.isfinite(values)):
-        row, col = (int(i) for i in np.argwhere(~np.isfinite(values))[0])
-        raise ProblemError(f"{csv_path}: line {row + 2}, column {columns[col]}: {frame.iat[row, col]!r} is not a "
-                           f"finite number")
+    values = _finite_numbers(csv_path, frame, columns)
     if len(values) < 2:
         raise ProblemError(f"{csv_path}: {len(values)} waypoint(s); a move needs at least 2")
     rpy = values[:, 3:6]
@@ -101,7 +129,7 @@ def load_waypoints_csv(csv_path: str | Path, robot: RobotModel, q_start=None, *,
         raise ProblemError(f"{csv_path}: speed_m_s must be > 0 (m/s), got {speed}")
     move = LinearMove(waypoints_m=values[:, :3], tool_rotation=pin.rpy.rpyToMatrix(*rpy[0]), speed_m_s=speed,
                       accel_m_s2=WAYPOINT_ACCEL_M_S2, jerk_m_s3=WAYPOINT_JERK_M_S3, blend_m=blend_m)
-    seed = 0.5 * (robot.q_lower + robot.q_upper) if q_start is None else np.asarray(q_start, dtype=float)
+    seed = _middle_of_ranges(robot) if q_start is None else np.asarray(q_start, dtype=float)
     if seed.shape != (robot.n_joints,):
         raise ProblemError(f"the IK seed has {seed.size} values; the robot has {robot.n_joints} joints")
     try:

@@ -1,7 +1,7 @@
 """JointPath: the fixed joint-space path q = f(s), s in [0, 1] (rad).
 
 Built from an original trajectory q_o(t), t in [0, T], as f(s) = q_o(s T) (the paper's choice,
-DESIGN.md section 1): the timing s(t) = t / T reproduces the original motion exactly.
+docs/design.md, notation): the timing s(t) = t / T reproduces the original motion exactly.
 f is a quintic interpolating B-spline through the samples (C4, so f', f'', f''' are
 continuous). An end that is at rest gets f' = f'' = 0 there exactly.
 Chain rule: qd = f'(s) sd,  qdd = f''(s) sd^2 + f'(s) sdd.
@@ -78,7 +78,7 @@ class JointPath:
             raise ProblemError(f"motion samples: {t.size} samples; give at least {MIN_SAMPLES}")
         if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
             bad = int(np.flatnonzero(~(np.isfinite(t) & np.all(np.isfinite(q), axis=1)))[0])
-            raise ProblemError(f"motion samples: NaN or inf at sample {bad} (t = {t[bad]!r}); "
+            raise ProblemError(f"motion samples: NaN or inf at sample {bad} (t = {float(t[bad]):g}); "
                                f"remove or repair that row")
         steps = np.diff(t)
         if np.any(steps <= 0):
