@@ -25,7 +25,7 @@ from .entry import run
 from .execute import Execution
 from .outputs import check_output_folder, solution_record, write_atomic, write_frame, write_solution_outputs
 from .pareto import pareto_rows
-from .report import evaluation_table, robot_line, robot_record
+from .report import evaluation_table, gain_lines, robot_line, robot_record
 from .reports import write_reports
 from .runner import DEFAULT, QUICK, Sweep, run_sweep
 
@@ -129,9 +129,9 @@ def _cmd_solve(args) -> int:
     solution = solve(problem, args.solver, K=args.K, **options)
     original, optimised = solution.evaluate_original(), solution.evaluate()
     result = solution_record(problem, solution, original, optimised)
-    gain = result["worst_life_gain"]
     if args.out:
-        write_solution_outputs(Path(args.out), problem, solution, original, optimised, with_figures=True)
+        write_solution_outputs(Path(args.out), problem, solution, original, optimised, with_figures=True,
+                               record=result)
     exported = _export_ros(args, problem, solution)
     if exported:
         result["export_ros"] = exported
@@ -143,7 +143,7 @@ def _cmd_solve(args) -> int:
               f"(setup {solution.setup_s:.2f} s, {solution.nit} iterations) - {solution.message}")
         print(evaluation_table(original, "original"))
         print(evaluation_table(optimised, "re-timed" if solution.success else "re-timed (no success: original kept)"))
-        print(f"worst-case life gain: {100 * gain:+.2f} %")
+        print(gain_lines(result))
         if args.out:
             print(f"wrote {args.out}/: trajectory_1khz.csv, solution.json, joints.png, torques.png, costs.png")
         if exported:

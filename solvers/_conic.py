@@ -66,6 +66,8 @@ class ConicModel:
     limit_rows: sp.csr_matrix
     limit_bound: np.ndarray
     damage: tuple[DamageRows, ...]
+    pinned_nodes: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=int))
+    pinned_beta: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
 
     @property
     def n_core(self) -> int:
@@ -92,7 +94,10 @@ class ConicModel:
         # zero cone: beta_{i+1} - beta_i - 2 ds alpha_i = 0
         block(np.concatenate([ints, ints, ints]), np.concatenate([i_beta + ints + 1, i_beta + ints, i_alpha + ints]),
               np.concatenate([np.ones(N - 1), -np.ones(N - 1), np.full(N - 1, -2.0 * ds)]), N - 1, 0.0)
-        n_zero = N - 1
+        # and beta_k = pinned_beta at the pinned nodes (the boundary rule)
+        pins = np.asarray(self.pinned_nodes, dtype=int)
+        block(np.arange(pins.size), i_beta + pins, np.ones(pins.size), pins.size, self.pinned_beta)
+        n_zero = N - 1 + pins.size
         # nonnegative cone: -beta <= 0, -root <= 0, the linear rows, the time budget, the damage sums
         block(nodes, i_beta + nodes, -np.ones(N), N, 0.0)
         block(nodes, i_root + nodes, -np.ones(N), N, 0.0)
@@ -171,6 +176,8 @@ class ConicModel:
                 root <= cp.sqrt(beta),
                 cp.sum(2.0 * ds * cp.inv_pos(root[:-1] + root[1:])) <= self.cycle,
                 self.limit_rows @ core <= self.limit_bound]
+        if len(self.pinned_nodes):
+            cons.append(beta[self.pinned_nodes] == self.pinned_beta)
         for d in self.damage:
             cons.append(d.weight @ cp.power(cp.abs(d.torque_map @ core + d.offset), d.exponent) + d.constant <= t)
         return cp.Problem(cp.Minimize(t), cons), beta

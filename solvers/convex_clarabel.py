@@ -10,6 +10,8 @@ convex and its optimum is global.
                -acc_max <= f' a + f'' b <= acc_max         (joints with an acceleration limit)
                b_p <= b_max_p                              (speed limits, path-speed cap)
                b_{i+1} - b_i = 2 ds a_i,  sum_i 2 ds / (r_i + r_{i+1}) <= T,  r <= sqrt(b),  b >= 0
+               b = 1 / T_original^2 at the nodes of an end interval where the original moves
+               (the boundary rule, problems/boundaries.py: SGrid.pinned_nodes)
 Scaling: b and a by 1 / T_original^2, each torque row by its limit, each joint's damage
 terms by its peak |tau_out| on the original timing, damages by the original's worst.
 Keeping a as a variable (instead of a = (b_{i+1} - b_i) / (2 ds) substituted into every row)
@@ -36,6 +38,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from ..problems.boundaries import boundary_note
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ..problems.s_grid import CheckPoints, SGrid
@@ -181,8 +184,9 @@ class ConvexClarabel(Backend):
             rows.append(-sub.core(beta=sub.b_map(c[r] + v_neg * tan_slope[r]), alpha=sub.a_map(m[r]),
                                   root=sub.b_map(v_pos)))
             bounds.append(1.0 + g + ch.coulomb_lo[r, j] / lim + v_neg * tan_offset[r])
+        pinned = grid.pinned_nodes()   # the boundary rule: b fixed where the original moves at an end
         return ConicModel(N, grid.ds, self._cycle, sp.vstack(rows, format="csr"), np.concatenate(bounds),
-                          self._damage)
+                          self._damage, pinned, np.full(pinned.size, grid.pinned_b / b_ref))
 
     def _set_cycle(self, cycle_time_s: float) -> None:
         margin = 1.0 - self.options["time_margin"]
@@ -254,7 +258,8 @@ class ConvexClarabel(Backend):
             status = solution.status
             if not status.success:
                 message = (f"no timing meets the limits within the cycle time {self.problem.cycle_time_s:.4f} s"
-                           if status is Status.INFEASIBLE else f"Clarabel status '{solution.clarabel_status}'")
+                           f"{boundary_note(self.problem)}" if status is Status.INFEASIBLE
+                           else f"Clarabel status '{solution.clarabel_status}'")
                 return status, b_tangent, it, message
             value = solution.objective
             history.append(IterationRecord(value, 0.0))
