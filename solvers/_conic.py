@@ -210,8 +210,11 @@ class ConicSolution:
 #: Clarabel's tries on each model, in order (each with the back-end's `clarabel` option on top):
 #: its defaults, and where they end short of Solved (seen: InsufficientProgress on some grid
 #: sizes of m16ib-xz), once more without its equilibration (the model is scaled by hand), which
-#: solves those but on its own ends AlmostSolved on other sizes.
-TRIES = ({}, {"equilibrate_enable": False})
+#: solves those but on its own ends AlmostSolved on other sizes; and last with a stronger
+#: equilibration (more passes, wider scalings), which solves models of other robots where both
+#: end AlmostSolved (seen on a UR10). Each later try runs only where the earlier ones stopped short.
+TRIES = ({}, {"equilibrate_enable": False},
+         {"equilibrate_max_iter": 50, "equilibrate_min_scaling": 1e-8, "equilibrate_max_scaling": 1e8})
 
 
 def clarabel_settings(options: dict | None, verbose: bool) -> tuple[clarabel.DefaultSettings, ...]:

@@ -105,9 +105,9 @@ def test_toppra_constraint_is_the_grids_drive_torque_rows(case, monkeypatch):
     pts = grid.check_points(interval, theta)
     base = (pts.m[:, :n] * u[:, None] + pts.c[:, :n] * x[:, None] + pts.g[:, :n]
             + pts.viscous[:, :n] * speed[:, None])
-    # sign(f') at the nodes and the midpoints: toppra bounds Coulomb over a node's neighbours,
+    # Coulomb's sign(f') at the nodes and the midpoints: toppra bounds Coulomb over a node's neighbours,
     # the grid over the points of the node's interval; compare where both see one sign
-    half = np.sign(problem.dynamics.at(np.linspace(0.0, 1.0, 2 * grid.n_nodes - 1)).dq_ds)
+    half = problem.path.coulomb_sign(np.linspace(0.0, 1.0, 2 * grid.n_nodes - 1))
     around = np.stack([half[np.clip(2 * np.arange(grid.n_nodes) + k, 0, half.shape[0] - 1)] for k in (-2, -1, 0, 1, 2)])
     steady = np.all(around == around[2], axis=0)
     assert steady.sum() > 0.5 * steady.size
