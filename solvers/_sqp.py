@@ -44,7 +44,7 @@ import scipy.sparse.linalg as spla
 from ..problems.problem import Problem
 from ..problems.retiming import REST_TOLERANCE
 from ..problems.time_grid import TimeGrid
-from .base import IterationRecord, RawResult, SolverOptionError, Status
+from .base import Deadline, IterationRecord, RawResult, SolverOptionError, Status
 
 FORMS = ("paper", "epigraph")
 
@@ -434,9 +434,11 @@ def updated_penalty(rho: float, qp: QPResult) -> float:
 
 
 def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
-             reference: tuple[float, float] | None = None) -> RawResult:
+             reference: tuple[float, float] | None = None, deadline: Deadline | None = None) -> RawResult:
     """The shared SQP iteration. hessian(y, mu, worst) -> H (sparse or dense). reference =
-    (worst damage, violation) the result must not be worse than (default: those of y0)."""
+    (worst damage, violation) the result must not be worse than (default: those of y0).
+    deadline (the back-end's time limit) is checked before every iteration."""
+    deadline = deadline or Deadline(None)
     y = y0.copy()
     damages = nlp.damages(y)
     f, g, worst = nlp.objective(y, damages)
@@ -449,6 +451,7 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
     corrections, stalls, qp_retries, breakdowns, collapsed, probe_stalls, escapes = 0, 0, 0, 0, 0, 0, 0
     radius = options.initial_radius
     for it in range(1, options.maxiter + 1):
+        deadline.check()
         H = hessian(y, mu, worst)
         penalty = max(10.0, 10.0 * rho)
         qp = solve_qp(nlp, y, H, g, c, J, radius, penalty)

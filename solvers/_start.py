@@ -30,7 +30,7 @@ import numpy as np
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ._sqp import TimeGridNLP
-from .base import Backend, RawResult, SolverOptionError
+from .base import Backend, Deadline, RawResult, SolverOptionError
 from .dp_numba import GriddedDP
 
 STARTS = ("original", "dp")
@@ -49,16 +49,17 @@ def dp_start(problem: Problem, start: str) -> GriddedDP | None:
 
 
 def solved_from_start(nlp: TimeGridNLP, dp: GriddedDP | None, start: str,
-                      solve_from: Callable[[np.ndarray], RawResult]) -> RawResult:
+                      solve_from: Callable[[np.ndarray], RawResult], deadline: Deadline | None = None) -> RawResult:
     """solve_from(the DP's timing on the back-end's grid, nlp.start) when there is a DP start and
     that timing's objective is better than the original timing's; else, and if the DP or the
     solve from its timing fails, solve_from(nlp.start()) (the original timing). The message and
-    extras["start"] say where the result started."""
+    extras["start"] say where the result started. The DP runs under `deadline` (the back-end's
+    time limit)."""
     original = nlp.start()
     if dp is None:
         why = "the s grid cannot impose jerk limits; " if start == "dp" else ""
         return _started(solve_from(original), "original", f"started from the original timing ({why}start={start!r})")
-    first, nit = dp.solve(), 0
+    first, nit = dp.solve(deadline=deadline), 0
     if not first.status.success:
         failure = f"the DP start ended {first.status.value}"
     else:
@@ -89,10 +90,10 @@ class StartedBackend(Backend):
         super().__init__(problem, K, **options)
         self.dp = dp_start(problem, self.options["start"])
 
-    def solve(self, x0: Retiming | None = None) -> RawResult:
+    def _solve(self, x0: Retiming | None) -> RawResult:
         if x0 is not None:
             return self._solve_from(self.nlp.start(self.nlp.grid.states_of(x0)))
-        return solved_from_start(self.nlp, self.dp, self.options["start"], self._solve_from)
+        return solved_from_start(self.nlp, self.dp, self.options["start"], self._solve_from, self.deadline)
 
     @abstractmethod
     def _solve_from(self, y0: np.ndarray) -> RawResult:

@@ -3,12 +3,16 @@
 A back-end is a class with a registry name, its default options, a constructor that does
 the setup (timed apart: transcription, JIT warm-up, canonicalisation) and a `solve` that
 returns a `RawResult`. `pathlife.solvers.solve` wraps it into a `Solution`.
-Infeasible and not-converged are statuses, never exceptions; bad input raises.
+Infeasible and not-converged are statuses, never exceptions; bad input raises. Every
+back-end takes the option `time_limit_s` (COMMON_OPTIONS): its solve stops once that much wall
+time has passed and returns TIME_LIMIT (`Deadline`).
 """
 
 from __future__ import annotations
 
 import enum
+import math
+import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -26,6 +30,7 @@ class Status(enum.Enum):
     OPTIMAL_INACCURATE = "optimal_inaccurate"  # converged to a looser tolerance than asked
     INFEASIBLE = "infeasible"                  # no timing meets the limits in the cycle time
     MAX_ITER = "max_iter"                      # stopped before convergence
+    TIME_LIMIT = "time_limit"                  # stopped at the option time_limit_s, before convergence
     ERROR = "error"                            # the numerical method broke down
 
     @property
@@ -42,6 +47,53 @@ class SolverNotFound(PathlifeError, KeyError):
 
 class SolverOptionError(PathlifeError):
     """An unknown option, or an option value a back-end cannot use."""
+
+
+class TimeLimitReached(Exception):
+    """Raised inside a back-end's solve when its Deadline has passed; Backend.solve turns it into
+    a TIME_LIMIT result (so every loop can stop where it is, e.g. from SLSQP's callback)."""
+
+
+class Deadline:
+    """The wall-clock end of one solve under option time_limit_s (None: no limit), counted from
+    the start of Backend.solve (setup is timed apart and not included)."""
+
+    def __init__(self, time_limit_s: float | None):
+        self.time_limit_s = time_limit_s
+        self._start = time.perf_counter()
+
+    def remaining_s(self) -> float:
+        """Seconds left (inf without a limit; 0 once passed)."""
+        if self.time_limit_s is None:
+            return math.inf
+        return max(0.0, self.time_limit_s - (time.perf_counter() - self._start))
+
+    def expired(self) -> bool:
+        return self.remaining_s() <= 0.0
+
+    def check(self) -> None:
+        """Raise TimeLimitReached once the limit has passed; back-ends call this between iterations."""
+        if self.expired():
+            raise TimeLimitReached
+
+    def message(self) -> str:
+        return (f"stopped at the time limit time_limit_s = {self.time_limit_s:g} s after "
+                f"{time.perf_counter() - self._start:.2f} s of solve, before convergence; the original "
+                f"timing is kept (raise time_limit_s)")
+
+
+def checked_time_limit(value) -> float | None:
+    """The option time_limit_s: None (no limit) or a positive, finite number of seconds."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        raise SolverOptionError(f"time_limit_s must be a positive number of seconds (or None for no limit), "
+                                f"got {value!r}")
+    return float(value)
+
+
+#: Options every back-end takes, added to each one's default_options.
+COMMON_OPTIONS: dict[str, Any] = {"time_limit_s": None}
 
 
 @dataclass(frozen=True)
@@ -123,6 +175,10 @@ class Backend(ABC):
     objectives: ClassVar[tuple[str, ...]] = ("worst",)
     default_options: ClassVar[dict[str, Any]] = {}
 
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        cls.default_options = {**cls.default_options, **COMMON_OPTIONS}
+
     @classmethod
     def availability(cls) -> tuple[bool, str]:
         """(available, reason); override when a back-end needs an optional package."""
@@ -132,9 +188,21 @@ class Backend(ABC):
         """options: any of default_options (the others take their defaults; solve() refuses
         unknown ones before it sets a back-end up)."""
         self.problem, self.K, self.options = problem, K, {**self.default_options, **options}
+        checked_time_limit(self.options["time_limit_s"])
+        self.deadline = Deadline(None)
 
-    @abstractmethod
-    def solve(self, x0: Retiming | None = None) -> RawResult:
+    def solve(self, x0: Retiming | None = None, deadline: Deadline | None = None) -> RawResult:
         """Solve from x0 (None: the back-end's default start). Each call starts from the set-up
         state (what a solve adds for itself, e.g. refinement points, it drops again): the same
-        back-end solved twice gives the same result."""
+        back-end solved twice gives the same result. Past time_limit_s the solve stops with
+        TIME_LIMIT and no retiming (self.deadline, checked by the back-end's loops); `deadline`
+        instead shares an outer solve's (the time-grid back-ends' DP start)."""
+        self.deadline = deadline or Deadline(self.options["time_limit_s"])
+        try:
+            return self._solve(x0)
+        except TimeLimitReached:
+            return RawResult(Status.TIME_LIMIT, None, message=self.deadline.message())
+
+    @abstractmethod
+    def _solve(self, x0: Retiming | None) -> RawResult:
+        """The back-end's solve (see solve); it calls self.deadline.check() between iterations."""

@@ -218,7 +218,7 @@ class ConvexClarabel(Backend):
         lam = float(np.clip((problem.cycle_time_s - fastest.cycle_time_s) / span, 0.0, 1.0))
         return lam * original + (1.0 - lam) * b_fast
 
-    def solve(self, x0: Retiming | None = None) -> RawResult:
+    def _solve(self, x0: Retiming | None) -> RawResult:
         """SCP on the current check points, then a dense check of every interval; intervals that
         break a limit between check points get their worst point added, and the SCP resumes.
         Each solve starts on the set-up's check points (the model is rebuilt after a refined solve)."""
@@ -256,6 +256,15 @@ class ConvexClarabel(Backend):
             extras={"b": b, "grid_damage": self.grid.damage(b), "refine_rounds": rounds,
                     "check_points": len(self.checks), "dense_limit_ratio": worst_ratio})
 
+    def _clarabel_settings(self) -> dict:
+        """The option `clarabel` (Clarabel settings), with Clarabel's time_limit set to what is
+        left of time_limit_s."""
+        settings = dict(self.options["clarabel"] or {})
+        remaining = self.deadline.remaining_s()
+        if np.isfinite(remaining):
+            settings["time_limit"] = min(remaining, settings.get("time_limit", np.inf))
+        return settings
+
     def _scp(self, b_tangent: np.ndarray, history: list) -> tuple[Status, np.ndarray, int, str]:
         """Sequential convex programming from the tangent point b_tangent. Every iterate is
         feasible and the objective never rises; stop when it changes by less than scp_tol."""
@@ -264,13 +273,17 @@ class ConvexClarabel(Backend):
             if not np.array_equal(b_tangent, self._b_tangent):
                 self._b_tangent = b_tangent
                 self._build()
+            self.deadline.check()
             try:
                 with warnings.catch_warnings():  # an inaccurate solve is reported by its status
                     warnings.simplefilter("ignore", UserWarning)
                     self._problem.solve(solver=cp.CLARABEL, verbose=self.options["verbose"],
-                                        **(self.options["clarabel"] or {}))
+                                        **self._clarabel_settings())
             except cp.error.SolverError as exc:
+                self.deadline.check()
                 return Status.ERROR, b_tangent, it, f"Clarabel failed: {exc}"
+            if self._problem.status == cp.USER_LIMIT:   # Clarabel's MaxTime (or the user's max_iter)
+                self.deadline.check()
             status = _CVXPY_STATUS.get(self._problem.status, Status.ERROR)
             if not status.success:
                 message = (f"no timing meets the limits within the cycle time {self.problem.cycle_time_s:.4f} s"

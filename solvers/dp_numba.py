@@ -191,6 +191,8 @@ class GriddedDP(Backend):
         self.mvc = self._maximum_velocity_curve()
         self.levels = np.linspace(0.0, 1.0, M)[None, :] * self.mvc[:, None]
         self._tables = self._tabulate(self.levels, self.checks)  # the first call also compiles (or loads) the kernels
+        lo, time, damage = self._tables   # one sweep compiles (or loads) _sweep in setup, not in the timed solve
+        _sweep(time, damage, lo, np.full(len(joints), 1.0 / len(joints)), 1.0)
 
     def _maximum_velocity_curve(self) -> np.ndarray:
         """Highest sd at every node with a = 0: speed limits, cap, and drive torque (bisection in b,
@@ -237,6 +239,7 @@ class GriddedDP(Backend):
         lo, time, damage = tables
         best_path, upper, lower, passes = None, np.inf, -np.inf, 0
         for it in range(iterations):
+            self.deadline.check()   # between weight updates (a sweep takes milliseconds)
             # bracket the least time price whose optimum meets the cycle time
             path, t, d = _sweep(time, damage, lo, weights, mu)
             passes += 1
@@ -283,7 +286,7 @@ class GriddedDP(Backend):
     def _b_of(self, levels: np.ndarray, path: np.ndarray) -> np.ndarray:
         return levels[np.arange(levels.shape[0]), path] ** 2
 
-    def solve(self, x0: Retiming | None = None) -> RawResult:
+    def _solve(self, x0: Retiming | None) -> RawResult:
         cycle = self.problem.cycle_time_s
         # the set-up's levels, check points and tables: a solve adds points for itself only
         levels, checks, tables = self.levels, self.checks, self._tables
@@ -312,6 +315,7 @@ class GriddedDP(Backend):
                                              f"(worst ratio {worst_ratio:.5f})")
                 checks = CheckPoints.concatenate([checks, self.grid.check_points(bad, theta)])
                 tables = self._tabulate(levels, checks)
+                self.deadline.check()
                 rounds += 1
             if stage == "coarse" and self.options["refine"]:
                 spacing = self.mvc / (levels.shape[1] - 1)

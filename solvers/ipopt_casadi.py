@@ -51,8 +51,8 @@ _IPOPT_STATUS = {
     "Solve_Succeeded": Status.OPTIMAL,
     "Solved_To_Acceptable_Level": Status.OPTIMAL_INACCURATE,
     "Maximum_Iterations_Exceeded": Status.MAX_ITER,
-    "Maximum_CpuTime_Exceeded": Status.MAX_ITER,
-    "Maximum_WallTime_Exceeded": Status.MAX_ITER,
+    "Maximum_CpuTime_Exceeded": Status.TIME_LIMIT,     # IPOPT's own max_cpu_time / max_wall_time
+    "Maximum_WallTime_Exceeded": Status.TIME_LIMIT,
     "Infeasible_Problem_Detected": Status.INFEASIBLE,
 }
 
@@ -64,6 +64,37 @@ EDGE_NODES = 3
 
 #: The barrier parameter a warm re-solve starts from.
 WARM_MU_INIT = 1e-2
+
+
+class _DeadlineCallback(ca.Callback):
+    """IPOPT's iteration callback under time_limit_s: it asks IPOPT to stop (a nonzero return,
+    IPOPT's User_Requested_Stop) once the back-end's deadline has passed. It reads the deadline
+    of the solve under way, so the solvers built in setup need not be rebuilt for each solve."""
+
+    def __init__(self, backend: IpoptCasadi, n_z: int, n_g: int, n_p: int):
+        ca.Callback.__init__(self)
+        self.sizes = {"f": 1, "x": n_z, "lam_x": n_z, "g": n_g, "lam_g": n_g, "lam_p": n_p}
+        self.backend = backend
+        self.construct("deadline", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "stop"
+
+    def get_sparsity_in(self, i):
+        size = self.sizes.get(ca.nlpsol_out(i), 0)
+        return ca.Sparsity.dense(size) if size else ca.Sparsity(0, 0)
+
+    def eval(self, arg):
+        return [1 if self.backend.deadline.expired() else 0]
 
 
 def _dm(matrix: sp.spmatrix) -> ca.DM:
@@ -210,6 +241,9 @@ class IpoptCasadi(Backend):
         self._ubz = np.concatenate([nlp.ub, np.zeros(L), free, np.full(n_pin, dt)])
         self._model = {"x": z, "f": objective, "g": g, "p": coulomb}
         self._solvers = {}
+        # one per model, shared by its warm and cold solvers, and kept alive here as CasADi requires
+        self._callback = (_DeadlineCallback(self, self._lbz.size, self._lbg.size, coulomb.numel())
+                          if self.options["time_limit_s"] is not None else None)
         self._built_for = (n_p, pin_step.copy())
         self._blocks = [nlp.E_x.shape[0] + L * K, n_pin, n_epigraph + nlp.G.shape[0], n_limits, n_jerk_rows]  # of g
 
@@ -225,8 +259,10 @@ class IpoptCasadi(Backend):
                     key: 1e-9 for key in ("warm_start_bound_push", "warm_start_bound_frac", "warm_start_slack_bound_push",
                                           "warm_start_slack_bound_frac", "warm_start_mult_bound_push")}})
             ipopt.update(self.options["ipopt"])
-            self._solvers[warm] = ca.nlpsol("ipopt_time_grid", "ipopt", self._model,
-                                            {"expand": self.options["expand"], "print_time": False, "ipopt": ipopt})
+            options = {"expand": self.options["expand"], "print_time": False, "ipopt": ipopt}
+            if self._callback is not None:
+                options["iteration_callback"] = self._callback
+            self._solvers[warm] = ca.nlpsol("ipopt_time_grid", "ipopt", self._model, options)
         return self._solvers[warm]
 
     def _warm_multipliers(self) -> tuple[np.ndarray, np.ndarray] | None:
@@ -299,9 +335,12 @@ class IpoptCasadi(Backend):
             attempts = ([(True, {"lam_x0": multipliers[0], "lam_g0": multipliers[1]})] if multipliers else []) \
                 + [(False, {})]         # warm, and cold from the same start if that fails
             for warm, duals in attempts:
+                self.deadline.check()
                 solver = self._solver(warm)
                 result = solver(x0=z0, **duals, **bounds)
                 stats = solver.stats()
+                if stats["return_status"] == "User_Requested_Stop":   # _DeadlineCallback
+                    self.deadline.check()
                 nit += int(stats["iter_count"])
                 status = _IPOPT_STATUS.get(stats["return_status"], Status.ERROR)
                 if status.success:
@@ -337,7 +376,7 @@ class IpoptCasadi(Backend):
         return RawResult(status, nlp.grid.retiming(y[:nlp.n_x]), objective=nlp.reported(goal), nit=nit,
                          message=message, extras=extras)
 
-    def solve(self, x0: Retiming | None = None) -> RawResult:
+    def _solve(self, x0: Retiming | None) -> RawResult:
         """verified IPOPT from x0, on the grid's own points: an earlier solve's pins and time
         points are dropped and its multipliers not reused."""
         start = None if x0 is None else self.nlp.grid.states_of(x0)

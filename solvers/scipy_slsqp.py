@@ -42,6 +42,12 @@ class ScipySLSQP(StartedBackend):
             return float(y[-1]), self._unit_t
         return self.nlp.objective(y)[:2]
 
+    def _record(self, history: list, y: np.ndarray) -> None:
+        """SLSQP's callback: the iterate's history row, then the time limit (SLSQP has none of its
+        own; TimeLimitReached leaves minimize and Backend.solve reports TIME_LIMIT)."""
+        history.append(IterationRecord(self._objective(y)[0], self.nlp.violation(y)))
+        self.deadline.check()
+
     def _run(self, y0: np.ndarray, reference: tuple[float, float]) -> RawResult:
         nlp = self.nlp
         E = nlp.E.toarray()
@@ -51,7 +57,7 @@ class ScipySLSQP(StartedBackend):
                         "jac": lambda y: -nlp.inequalities(y)[1].toarray()}]
         result = minimize(self._objective, y0, jac=True, method="SLSQP",
                           bounds=list(zip(nlp.lb, nlp.ub)), constraints=constraints,
-                          callback=lambda y: history.append(IterationRecord(self._objective(y)[0], nlp.violation(y))),
+                          callback=lambda y: self._record(history, y),
                           options={"maxiter": self.options["maxiter"], "ftol": self.options["ftol"]})
         y = result.x
         goal = nlp.goal(y)

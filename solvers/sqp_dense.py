@@ -106,7 +106,7 @@ class DenseSQP(StartedBackend):
         blocks = positive_definite(self.nlp.lagrangian_blocks(y0, np.zeros(self.nlp.inequalities(y0)[0].size), worst),
                                    HESSIAN_FLOOR)
         bfgs = DampedBFGS(self.nlp, block_diagonal(self.nlp, blocks, HESSIAN_FLOOR).toarray())
-        raw = restarted_without_rests(self.nlp, y0, lambda y, ref: sqp_loop(self.nlp, y, bfgs, self.loop, reference=ref),
+        raw = restarted_without_rests(self.nlp, y0, lambda y, ref: sqp_loop(self.nlp, y, bfgs, self.loop, reference=ref, deadline=self.deadline),
                                       self.options["refine_rounds"], self.options["rest_restarts"])
         return RawResult(raw.status, raw.retiming, objective=raw.objective, nit=raw.nit, message=raw.message,
                          history=raw.history, extras={**raw.extras, "bfgs_updates": bfgs.updates, "bfgs_resets": bfgs.resets})

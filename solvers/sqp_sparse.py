@@ -53,5 +53,5 @@ class SparseSQP(StartedBackend):
 
     def _solve_from(self, y0: np.ndarray) -> RawResult:
         return restarted_without_rests(self.nlp, y0,
-                                       lambda y, ref: sqp_loop(self.nlp, y, self._hessian, self.loop, reference=ref),
+                                       lambda y, ref: sqp_loop(self.nlp, y, self._hessian, self.loop, reference=ref, deadline=self.deadline),
                                        self.options["refine_rounds"], self.options["rest_restarts"])

@@ -33,7 +33,7 @@ def test_bad_grid_size_is_refused(xz, K):
 
 def test_status_vocabulary():
     assert Status.OPTIMAL.success and Status.OPTIMAL_INACCURATE.success
-    assert not any(s.success for s in (Status.INFEASIBLE, Status.MAX_ITER, Status.ERROR))
+    assert not any(s.success for s in (Status.INFEASIBLE, Status.MAX_ITER, Status.TIME_LIMIT, Status.ERROR))
 
 
 @pytest.mark.parametrize("solver", sorted(name for name, backend in SOLVERS.items() if "sum" not in backend.objectives))
@@ -66,3 +66,35 @@ def test_a_back_end_solved_twice_gives_the_same_timing(solver, K, options):
     assert (second.status, second.nit, second.message) == (first.status, first.nit, first.message)
     t = np.linspace(0.0, problem.cycle_time_s, 200)
     assert np.array_equal(second.retiming.sample(t)[1], first.retiming.sample(t)[1])
+
+
+#: A limit far below any back-end's solve time on planar2-swing at K = 20.
+TINY_LIMIT_S = 1e-3
+
+
+@pytest.mark.parametrize("solver", available_solvers())
+def test_every_back_end_stops_at_its_time_limit(solver):
+    """time_limit_s stops each back-end's loop (SQP iterations, SLSQP's callback, IPOPT's
+    iteration callback, Clarabel's time_limit between SCP steps, the DP between weight updates):
+    the status says so, the message names the limit, and the original timing is kept. The solve
+    ran at least as long as the limit, so it was stopped, not finished within it."""
+    problem = load_problem("planar2-swing")
+    solution = solve(problem, solver, K=20, time_limit_s=TINY_LIMIT_S)
+    assert solution.status is Status.TIME_LIMIT and not solution.success
+    assert "time_limit_s = 0.001 s" in solution.message
+    assert solution.solve_s >= TINY_LIMIT_S
+    t = np.linspace(0.0, problem.cycle_time_s, 50)
+    assert np.array_equal(solution.retiming.sample(t)[0], problem.original_retiming().sample(t)[0])
+
+
+@pytest.mark.parametrize("value", [0, -1.0, float("nan"), "10", True])
+def test_a_bad_time_limit_is_refused(xz, value):
+    with pytest.raises(SolverOptionError, match="time_limit_s must be a positive number of seconds"):
+        solve(xz, "convex", K=10, time_limit_s=value)
+
+
+def test_a_generous_time_limit_changes_nothing():
+    """Clarabel gets the time left as its time_limit setting; with plenty left the answer is the same."""
+    problem = load_problem("planar2-swing")
+    free, limited = solve(problem, "convex", K=20), solve(problem, "convex", K=20, time_limit_s=3600.0)
+    assert (limited.status, limited.nit, limited.message) == (free.status, free.nit, free.message)
