@@ -46,15 +46,24 @@ from ..problems.retiming import REST_TOLERANCE
 from ..problems.time_grid import TimeGrid
 from .base import Deadline, IterationRecord, RawResult, SolverOptionError, Status
 
-FORMS = ("paper", "epigraph")
+#: "auto": the epigraph form for the worst life, the paper form for the sum of lives (smooth).
+FORMS = ("auto", "paper", "epigraph")
+
+
+def resolved_form(objective: str, form: str) -> str:
+    """The form an NLP is built in: "auto" resolved for the objective (see FORMS)."""
+    if form not in FORMS:
+        raise SolverOptionError(f"form must be one of {FORMS}, got {form!r}")
+    if form == "auto":
+        return "paper" if objective == "sum" else "epigraph"
+    return form
 
 
 class TimeGridNLP:
     """The time-grid NLP in y = x (paper form) or y = (x, t) (epigraph form)."""
 
     def __init__(self, problem: Problem, K: int, interior: int, form: str):
-        if form not in FORMS:
-            raise SolverOptionError(f"form must be one of {FORMS}, got {form!r}")
+        form = resolved_form(problem.objective, form)
         if problem.objective == "sum" and form != "paper":
             raise SolverOptionError(f"the {form} form is for the worst life; the sum of lives is smooth and "
                                     f"needs none (form='paper')")

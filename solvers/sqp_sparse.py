@@ -5,7 +5,11 @@ Lagrangians, and the Hessian is K blocks of 4 x 4 (one per step's (s, sd, sdd, v
 analytically (TimeGrid.point_hessians) and each made positive definite by raising its
 eigenvalues to a floor. The QP is solved by Clarabel from scipy.sparse matrices.
 `form="epigraph"` replaces the fixed worst joint by t >= D_i for all joints (no switching of i
-between iterations; the damage rows' multipliers weight the Hessian blocks). It starts from the
+between iterations; the damage rows' multipliers weight the Hessian blocks). It is the default
+for the worst life (`form="auto"`): where two joints' lives nearly tie at the optimum the paper
+form's worst joint flips between them at almost every iteration, each flip a new objective, and
+the loop ran into its iteration limit (a UR10 move through a via point, issue 18), while on the
+embedded cases both forms reach the same lives. It starts from the
 DP's timing on a coarse s grid by default (`start="dp"`, solvers/_start.py); `start="original"`
 is the paper's start.
 """
@@ -37,7 +41,7 @@ class SparseSQP(StartedBackend):
     description = "the paper's SQP: K blocks of 4x4 Hessians (eq. 13), QP by Clarabel from scipy.sparse"
     transcription = "time grid"
     objectives = ("worst", "sum")
-    default_options = {"interior": 3, "form": "paper", "maxiter": 300, "tol_step": 1e-6,
+    default_options = {"interior": 3, "form": "auto", "maxiter": 300, "tol_step": 1e-6,
                        "tol_violation": 1e-7, "tol_objective": 1e-6, "hessian_floor": HESSIAN_FLOOR, "refine_rounds": 8,
                        "rest_restarts": 3, "start": "dp"}
 
