@@ -46,32 +46,49 @@ def dp_start(problem: Problem, start: str) -> GriddedDP | None:
     return GriddedDP(problem, DP_START_NODES, **{**GriddedDP.default_options, "levels": DP_START_LEVELS})
 
 
+#: A start whose largest limit breach on the back-end's grid (TimeGridNLP.violation) exceeds
+#: this breaks the limits: the time-grid back-ends then start from the DP's timing instead.
+BROKEN_START_VIOLATION = 1e-6
+
+
 def solved_from_start(nlp: TimeGridNLP, dp: GriddedDP | None, start: str,
                       solve_from: Callable[[np.ndarray], RawResult], deadline: Deadline | None = None) -> RawResult:
     """solve_from(the DP's timing on the back-end's grid, nlp.start) when there is a DP start and
     that timing's objective is better than the original timing's; else, and if the DP or the
     solve from its timing fails, solve_from(nlp.start()) (the original timing). The message and
     extras["start"] say where the result started. The DP runs under `deadline` (the back-end's
-    time limit)."""
+    time limit).
+
+    An original timing that breaks the limits (by more than BROKEN_START_VIOLATION) is a poor
+    start whatever `start` says: the elastic QPs first have to buy feasibility back, and IPOPT
+    from the Panda hairpin's original (42 times its torque limit) ran out of time where the DP
+    found a feasible timing in a fraction of a second. There the DP's timing is the start
+    (a DP is set up for it when start is "original"), preferred whatever its objective, since
+    the original's is not that of a feasible timing; if the DP finds none, the original it is."""
     original = nlp.start()
+    breach = nlp.violation(original)
+    broken = breach > BROKEN_START_VIOLATION
+    if dp is None and broken and not nlp.problem.robot.has_jerk_limits:
+        dp = dp_start(nlp.problem, "dp")
     if dp is None:
-        why = "the s grid cannot impose jerk limits; " if start == "dp" else ""
+        why = "the s grid cannot impose jerk limits; " if start == "dp" or broken else ""
         return _started(solve_from(original), "original", f"started from the original timing ({why}start={start!r})")
     first, nit = dp.solve(deadline=deadline), 0
+    why_dp = (f"the original timing breaks the limits by {breach:.2g}; " if broken else "")
     if not first.status.success:
-        failure = f"the DP start ended {first.status.value}"
+        failure = f"{why_dp}the DP start ended {first.status.value}"
     else:
         from_dp = nlp.start(nlp.grid.states_of(first.retiming))
         on_grid, at_original = nlp.goal(from_dp), nlp.goal(original)
-        if on_grid >= at_original:
+        if on_grid >= at_original and not broken:
             failure = (f"on this grid the DP's timing is worse than the original: objective {on_grid:.4g} "
                        f"against {at_original:.4g}")
         else:
             raw = solve_from(from_dp)
             if raw.status.success:
-                return _started(raw, "dp", f"started from the DP's timing ({DP_START_NODES} nodes, "
+                return _started(raw, "dp", f"started from the DP's timing ({why_dp}{DP_START_NODES} nodes, "
                                            f"{DP_START_LEVELS} levels)")
-            failure, nit = f"the solve from the DP's timing ended {raw.status.value}", raw.nit
+            failure, nit = f"{why_dp}the solve from the DP's timing ended {raw.status.value}", raw.nit
     raw = solve_from(original)
     return _started(replace(raw, nit=raw.nit + nit), "original", f"started from the original timing ({failure})")
 

@@ -29,8 +29,9 @@ Settings (why each, and what was tried instead: docs/solvers.md): MUMPS (the lin
 that ships with CasADi's IPOPT), exact Hessian, tol 1e-8 with acceptable_tol 1e-6, IPOPT's
 default mu_strategy "monotone", the MX graph not expanded to SX (every refinement round pays
 the build). A re-solve after a refinement round or a Coulomb update is warm: the last primal
-and dual values, mu_init = WARM_MU_INIT and small bound pushes. The start is the original
-timing.
+and dual values, mu_init = WARM_MU_INIT and small bound pushes. The start (option `start`,
+solvers/_start.py) is the original timing by default, and the DP's where the original breaks
+the limits.
 """
 
 from __future__ import annotations
@@ -40,9 +41,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..problems.problem import Problem
-from ..problems.retiming import Retiming
 from ._sqp import TimeGridNLP, add_time_points, verified, worse
-from .base import Backend, RawResult, SolverOptionError, Status
+from ._start import StartedBackend
+from .base import RawResult, SolverOptionError, Status
 
 _IPOPT_STATUS = {
     "Solve_Succeeded": Status.OPTIMAL,
@@ -100,13 +101,14 @@ def _dm(matrix: sp.spmatrix) -> ca.DM:
     return ca.DM(ca.Sparsity(m.shape[0], m.shape[1], m.indptr.tolist(), m.indices.tolist()), m.data.tolist())
 
 
-class IpoptCasadi(Backend):
+class IpoptCasadi(StartedBackend):
     name = "ipopt"
     description = "CasADi + IPOPT on the time-grid NLP (epigraph form, exact Hessians, MUMPS)"
     transcription = "time grid"
     objectives = ("worst", "sum")
     default_options = {"interior": 3, "maxiter": 3000, "tol": 1e-8, "acceptable_tol": 1e-6,
-                       "mu_strategy": "monotone", "feasibility_tol": 1e-6, "refine_rounds": 8, "ipopt": {}, "expand": False}
+                       "mu_strategy": "monotone", "feasibility_tol": 1e-6, "refine_rounds": 8, "ipopt": {}, "expand": False,
+                       "start": "original"}
 
     @classmethod
     def availability(cls) -> tuple[bool, str]:
@@ -372,10 +374,9 @@ class IpoptCasadi(Backend):
         return RawResult(status, nlp.grid.retiming(y[:nlp.n_x]), objective=nlp.reported(goal), nit=nit,
                          message=message, extras=extras)
 
-    def _solve(self, x0: Retiming | None) -> RawResult:
-        """verified IPOPT from x0, on the grid's own points: an earlier solve's pins and time
+    def _solve_from(self, y0: np.ndarray) -> RawResult:
+        """verified IPOPT from y0, on the grid's own points: an earlier solve's pins and time
         points are dropped and its multipliers not reused."""
-        start = None if x0 is None else self.nlp.grid.states_of(x0)
         self.nlp.drop_added_points()
         self._pinned_s, self._last = np.empty(0), None
-        return verified(self.nlp, self.nlp.start(start), self._run, self.options["refine_rounds"], self._pin)
+        return verified(self.nlp, y0, self._run, self.options["refine_rounds"], self._pin)
