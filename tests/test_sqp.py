@@ -3,14 +3,20 @@
 import numpy as np
 import pytest
 
-from pathlife.problems import evaluate, load_problem
+from scipy.interpolate import make_interp_spline
+
+from pathlife.models import RobotModel
+from pathlife.problems import Problem, evaluate, load_problem
+from pathlife.problems.path import JointPath
 from pathlife.problems.retiming import REST_TOLERANCE
 from pathlife.solvers import SolverOptionError, Status, solve
 from pathlife.solvers._sqp import (SCREEN_MARGIN, TimeGridNLP, _solve_qp_rows, block_diagonal, positive_definite,
                                    solve_qp, stretched_rest)
-from pathlife.solvers._start import dp_start, solved_from_start
+from pathlife.solvers._start import BROKEN_START_VIOLATION, dp_start, solved_from_start
 from pathlife.solvers.base import RawResult
 from pathlife.solvers.sqp_dense import DampedBFGS
+
+from solver_agreement import assert_agrees_with_convex
 
 
 @pytest.fixture(scope="module")
@@ -21,8 +27,9 @@ def planar():
 def test_sqp_epigraph_form_agrees(planar):
     """The epigraph form (no fixed worst joint) reaches the paper form's point (measured: both
     7.352 kh; it stopped at 7.129 kh before the merit's penalty stopped counting slack prices)."""
-    paper = evaluate(planar, solve(planar, "sqp-sparse", K=20).retiming).worst_life_kh
-    epigraph = solve(planar, "sqp-sparse", K=20, form="epigraph")
+    paper = evaluate(planar, solve(planar, "sqp-sparse", K=20, form="paper").retiming).worst_life_kh
+    epigraph = solve(planar, "sqp-sparse", K=20)   # form="auto": the epigraph form for the worst life
+    assert epigraph.extras.get("worst_joint_switches") is not None
     assert epigraph.success
     assert evaluate(planar, epigraph.retiming).worst_life_kh == pytest.approx(paper, rel=2e-3)
 
@@ -227,3 +234,52 @@ def test_a_resting_iterate_moves_to_its_stretched_motion(planar):
     assert nlp.goal(y, damages) < nlp.goal(rested, nlp.damages(rested))
     assert stretched_rest(nlp, y, damages, 1e-7) is None
     assert stretched_rest(nlp, nlp.start(), nlp.damages(nlp.start()), 1e-7) is None
+
+
+#: A UR10 move through a via point (rad): J2 and J3 turn back at it.
+VIA_MOVE = np.array([[0.0, -1.6, 1.6, -1.5, -1.57, 0.0], [0.9, -1.1, 1.0, -1.3, -1.57, 0.3],
+                     [1.8, -1.5, 1.5, -1.5, -1.57, 0.6]])
+
+
+def ur10_via_problem(ur10: RobotModel, duration_s: float, warp: float = 0.0) -> Problem:
+    """The via move as a controller would export it (125 Hz): a quintic through the three poses,
+    at rest at both ends, passing the via point without stopping, timed along
+    sigma(u) = u - warp sin(2 pi u) / (2 pi) (warp 0: evenly; near 1: slow, rushed, slow)."""
+    spline = make_interp_spline([0.0, 0.5, 1.0], VIA_MOVE, k=5, bc_type=([(1, np.zeros(6)), (2, np.zeros(6))],
+                                                                          [(1, np.zeros(6)), (2, np.zeros(6))]))
+    t = np.arange(0.0, duration_s + 1e-9, 1.0 / 125.0)
+    u = t / duration_s
+    return Problem(ur10, JointPath.from_samples(t, spline(u - warp * np.sin(2 * np.pi * u) / (2 * np.pi))))
+
+
+@pytest.mark.slow
+def test_a_near_tie_of_the_worst_joint_no_longer_stalls_the_sparse_sqp(ur10):
+    """On the UR10 via move J2's and J3's lives nearly tie at the optimum (convex at K = 50:
+    87.58 and 87.62 kh, measured). The paper form's fixed worst joint flips between them almost
+    every iteration (measured: 73 times in 100) and never converges; the epigraph form, now the
+    default, succeeds and reaches the convex optimum within the agreement tolerance of
+    test_agreement.py."""
+    problem = ur10_via_problem(ur10, 2.4)
+    paper = solve(problem, "sqp-sparse", K=50, form="paper", maxiter=100)
+    assert paper.status is Status.MAX_ITER and paper.extras["worst_joint_switches"] > 20
+    assert_agrees_with_convex(problem, "sqp-sparse", K=50, rtol=0.005)
+
+
+def test_an_original_that_breaks_the_limits_yields_to_the_dps_timing(ur10):
+    """The via move rushed through its middle breaks the speed and torque limits; even with
+    start="original" the time-grid back-ends then start from the DP's (feasible) timing, and say
+    why; the DP is set up for it."""
+    problem = ur10_via_problem(ur10, 1.2, warp=0.9)
+    assert not evaluate(problem, problem.original_retiming()).feasible
+    nlp = TimeGridNLP(problem, 20, 3, "auto")
+    original = nlp.start()
+    assert nlp.violation(original) > BROKEN_START_VIOLATION
+    starts = []
+
+    def solve_from(y0):
+        starts.append(y0)
+        return RawResult(Status.OPTIMAL, problem.original_retiming(), nit=1, message="converged")
+
+    raw = solved_from_start(nlp, None, "original", solve_from)
+    assert len(starts) == 1 and nlp.violation(starts[0]) < nlp.violation(original)
+    assert raw.extras["start"] == "dp" and "the original timing breaks the limits" in raw.message
