@@ -1,8 +1,10 @@
+import json
 import re
 
 import numpy as np
 import pytest
 
+from pathlife.bench.cli import main
 from pathlife.models import ProblemError
 from pathlife.problems import load_problem
 from pathlife.solvers import (SOLVERS, SolverNotFound, SolverOptionError, Status, available_solvers,
@@ -98,3 +100,12 @@ def test_a_generous_time_limit_changes_nothing():
     problem = load_problem("planar2-swing")
     free, limited = solve(problem, "convex", K=20), solve(problem, "convex", K=20, time_limit_s=3600.0)
     assert (limited.status, limited.nit, limited.message) == (free.status, free.nit, free.message)
+
+
+def test_the_time_limit_through_the_command_line(capsys):
+    """`--option time_limit_s=...`: exit code 1 (no success), the status and the limit in the JSON."""
+    code = main(["solve", "--problem", "planar2-swing", "--solver", "convex", "--K", "20",
+                 "--option", f"time_limit_s={TINY_LIMIT_S}", "--json"])
+    verdict = json.loads(capsys.readouterr().out)
+    assert code == 1 and verdict["status"] == "time_limit"
+    assert "time_limit_s = 0.001 s" in json.dumps(verdict)
