@@ -52,6 +52,6 @@ class SparseSQP(StartedBackend):
         return block_diagonal(self.nlp, positive_definite(self.nlp.lagrangian_blocks(y, mu, worst), floor), floor)
 
     def _solve_from(self, y0: np.ndarray) -> RawResult:
-        return restarted_without_rests(self.nlp, y0,
-                                       lambda y, ref: sqp_loop(self.nlp, y, self._hessian, self.loop, reference=ref, deadline=self.deadline),
-                                       self.options["refine_rounds"], self.options["rest_restarts"])
+        def run(y, ref):
+            return sqp_loop(self.nlp, y, self._hessian, self.loop, reference=ref, deadline=self.deadline)
+        return restarted_without_rests(self.nlp, y0, run, self.options["refine_rounds"], self.options["rest_restarts"])
