@@ -9,19 +9,21 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..batch.jobs import load_jobs
+from ..batch.run import finished_row, run_batch
 from ..models.errors import PathlifeError
 from ..problems import CATALOG, OBJECTIVES, evaluate, load_problem
 from ..problems.motion import WAYPOINT_BLEND_M
 from ..problems.problem import Problem
+from ..problems.ros_trajectory import EXPORT_RATE_HZ, replay_export, timed_trajectory, write_joint_trajectory
 from ..problems.source import problem_from_source
 from ..solvers import DEFAULT_SOLVER, SOLVERS, below_minimum_cycle_time, minimum_cycle_time, solve
+from . import figures, robot_cmd
+from .entry import run
 from .execute import Execution
-from ..batch.jobs import load_jobs
-from ..batch.run import finished_row, run_batch
-from . import figures
-from .outputs import solution_record, write_frame, write_solution_outputs
+from .outputs import solution_record, write_atomic, write_frame, write_solution_outputs
 from .pareto import pareto_rows
-from .report import evaluation_table
+from .report import evaluation_table, robot_line, robot_record
 from .reports import write_reports
 from .runner import DEFAULT, QUICK, Sweep, run_sweep
 
@@ -32,9 +34,10 @@ def _progress(message: str) -> None:
 
 def _problem(args) -> Problem:
     """The problem the arguments name (problems/source.py)."""
-    return problem_from_source(problem=args.problem, motion=args.motion, waypoints=args.waypoints, robot=args.robot,
-                               q_start=args.q_start, blend_m=args.blend_m,
-                               cycle_time_s=getattr(args, "cycle_time", None), objective=getattr(args, "objective", None))
+    return problem_from_source(problem=args.problem, motion=args.motion, waypoints=args.waypoints,
+                               robot=args.robot, q_start=args.q_start, blend_m=args.blend_m,
+                               cycle_time_s=getattr(args, "cycle_time", None),
+                               objective=getattr(args, "objective", None))
 
 
 def _solver_options(pairs: list[str] | None) -> dict:
@@ -49,6 +52,17 @@ def _solver_options(pairs: list[str] | None) -> dict:
         except json.JSONDecodeError:
             options[key] = value
     return options
+
+
+def _positive_hz(text: str) -> float:
+    """A finite rate in Hz > 0, for argparse (its type errors exit with code 2)."""
+    try:
+        rate = float(text)
+    except ValueError:
+        rate = float("nan")
+    if not (0 < rate < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r}: give a rate in Hz > 0, e.g. 100")
+    return rate
 
 
 def _cmd_problems(args) -> int:
@@ -70,8 +84,10 @@ def _cmd_evaluate(args) -> int:
     problem = _problem(args)
     evaluation = evaluate(problem, problem.original_retiming(), rate_hz=args.rate_hz)
     if args.json:
-        print(json.dumps(evaluation.to_dict(), indent=2))
+        print(json.dumps({"problem": problem.name, "robot": robot_record(problem.robot), **evaluation.to_dict()},
+                         indent=2))
     else:
+        print(robot_line(problem.robot))
         print(evaluation_table(evaluation, f"{problem.name}: original trajectory"))
     return 0
 
@@ -81,13 +97,14 @@ def _cmd_tmin(args) -> int:
     fastest = minimum_cycle_time(problem)
     if fastest is None:
         raise PathlifeError(f"{problem.name}: no timing of this path meets the limits")
-    result = {"problem": problem.name, "t_min_s": fastest.cycle_time_s,
+    result = {"problem": problem.name, "robot": robot_record(problem.robot), "t_min_s": fastest.cycle_time_s,
               "original_cycle_time_s": problem.original_cycle_time_s,
               "ratio": fastest.cycle_time_s / problem.original_cycle_time_s,
               "grid_points": fastest.n_grid, "iterations": fastest.iterations, "solve_s": fastest.solve_s}
     if args.json:
         print(json.dumps(result, indent=2))
     else:
+        print(robot_line(problem.robot))
         print(f"{problem.name}: T_min = {fastest.cycle_time_s:.4f} s (toppra, {fastest.n_grid} grid points, "
               f"{fastest.iterations} viscous iterations); original cycle {problem.original_cycle_time_s:.4f} s "
               f"({100 * result['ratio']:.1f} % of it is the least possible)")
@@ -109,9 +126,13 @@ def _cmd_solve(args) -> int:
     gain = result["worst_life_gain"]
     if args.out:
         write_solution_outputs(Path(args.out), problem, solution, original, optimised, with_figures=True)
+    exported = _export_ros(args, problem, solution)
+    if exported:
+        result["export_ros"] = exported
     if args.json:
         print(json.dumps(result, indent=2))
     else:
+        print(robot_line(problem.robot))
         print(f"{args.solver}: {solution.status.value} in {solution.solve_s:.2f} s "
               f"(setup {solution.setup_s:.2f} s, {solution.nit} iterations) - {solution.message}")
         print(evaluation_table(original, "original"))
@@ -119,7 +140,28 @@ def _cmd_solve(args) -> int:
         print(f"worst-case life gain: {100 * gain:+.2f} %")
         if args.out:
             print(f"wrote {args.out}/: trajectory_1khz.csv, solution.json, joints.png, torques.png, costs.png")
-    return 0 if solution.success else 1
+        if exported:
+            verdict = ("feasible: yes" if exported["feasible"] else "feasible: NO - " + "; ".join(
+                exported["violations"]) + "; export at a higher --ros-rate-hz")
+            print(f"wrote {exported['file']}: the re-timed motion as a ROS JointTrajectory at {args.ros_rate_hz:g} Hz; "
+                  f"as a controller interpolates its points: worst life {exported['worst_life_kh']:.3f} kh, {verdict}")
+        elif args.export_ros:
+            print(f"{args.export_ros} not written: the solver did not succeed")
+    return 0 if solution.success and (exported is None or exported["feasible"]) else 1
+
+
+def _export_ros(args, problem: Problem, solution) -> dict | None:
+    """--export-ros: the re-timed motion written as a JointTrajectory (never a failed solve's),
+    then judged as a controller runs it (problems/ros_trajectory.py, replay_export); None when
+    nothing was written."""
+    if not (args.export_ros and solution.success):
+        return None
+    export = Path(args.export_ros)
+    write_atomic(export, lambda tmp: write_joint_trajectory(
+        tmp, timed_trajectory(problem, solution.retiming, args.ros_rate_hz)))
+    replayed = replay_export(problem, export)
+    return {"file": str(export), "rate_hz": args.ros_rate_hz, "worst_life_kh": replayed.worst_life_kh,
+            "feasible": replayed.feasible, "violations": replayed.violations}
 
 
 def _cmd_pareto(args) -> int:
@@ -131,6 +173,7 @@ def _cmd_pareto(args) -> int:
     write_frame(out / f"pareto_{problem.name}.csv", frame)
     figures.pareto(rows, problem.original_cycle_time_s, original.worst_life_kh, out / f"pareto_{problem.name}.png",
                    f"{problem.name}: worst-case life vs cycle time ({args.solver}, K = {args.K})")
+    print(robot_line(problem.robot))
     print(frame.to_string(index=False, float_format=lambda x: f"{x:.4f}"))
     print(f"original: T = {problem.original_cycle_time_s:.4f} s, worst life {original.worst_life_kh:.3f} kh")
     print(f"wrote {out}/pareto_{problem.name}.csv and .png")
@@ -212,11 +255,12 @@ def _cmd_batch(args) -> int:
 
 def _source_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--problem", metavar="NAME", help="a case from `pathlife problems`")
-    p.add_argument("--motion", metavar="CSV", help="your own motion: columns t, q1..qn (s, rad), >= 50 Hz")
+    p.add_argument("--motion", metavar="FILE", help="your own motion: a CSV with columns t, q1..qn (s, rad), >= 50 "
+                                                     "Hz, or a ROS JointTrajectory .yaml (joints matched by name)")
     p.add_argument("--waypoints", metavar="CSV", help="your own TCP move: columns x_m, y_m, z_m, roll_rad, "
                                                        "pitch_rad, yaw_rad [, speed_m_s]")
-    p.add_argument("--robot", metavar="TOML", help="your own robot for --motion or --waypoints (default: the "
-                                                    "embedded M-16iB); schema in models/README.md")
+    p.add_argument("--robot", metavar="TOML", help="the robot of --motion or --waypoints (needed): a TOML, schema "
+                                                    "in models/README.md, or m16ib / planar2 (embedded)")
     p.add_argument("--q-start", metavar="Q1,Q2,...", help="--waypoints: IK seed at the first waypoint, rad "
                                                           "(default: the middle of the joint ranges)")
     p.add_argument("--blend-m", type=float, default=WAYPOINT_BLEND_M,
@@ -267,6 +311,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a back-end option (repeatable), e.g. --option refine_rounds=8")
     p.add_argument("--json", action="store_true")
     p.add_argument("--out", metavar="DIR", help="write the 1 kHz CSV, the JSON and figures here")
+    p.add_argument("--export-ros", metavar="YAML", help="write the re-timed motion as a ROS trajectory_msgs/"
+                                                        "JointTrajectory (positions, velocities, accelerations, "
+                                                        "time_from_start) here, then judge the file as a controller "
+                                                        "interpolates it (exit code 1 if that breaks a limit); not "
+                                                        "written unless the solver succeeds")
+    p.add_argument("--ros-rate-hz", type=_positive_hz, default=EXPORT_RATE_HZ,
+                   help=f"--export-ros: points per second (default {EXPORT_RATE_HZ:g})")
     p.set_defaults(func=_cmd_solve)
 
     p = sub.add_parser("pareto", help="worst-case life against cycle time",
@@ -293,7 +344,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="benchmark the back-ends; write tables and figures to reports/",
                        description="Problems x solvers x sizes x repeats, one run at a time, judged at 1 kHz; "
-                                   "writes runs.csv, table2.md, table3.md, figures and an index.")
+                                   "writes runs.csv, table2.md, table3.md, figures, an index (README.md) and "
+                                   "index.html, all of it on one page that opens offline.")
     p.add_argument("--quick", action="store_true", help="a reduced sweep (about 2 minutes on 2 cores)")
     p.add_argument("--problems", nargs="+", metavar="NAME")
     p.add_argument("--solvers", nargs="+", metavar="NAME")
@@ -304,16 +356,12 @@ def build_parser() -> argparse.ArgumentParser:
     _execution_arguments(p, "run (problem, solver) chains in parallel, one per worker process; default: one "
                             "run at a time")
     p.set_defaults(func=_cmd_bench)
+    robot_cmd.add_parser(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
-        return args.func(args)
-    except PathlifeError as exc:
-        print(f"pathlife: error: {exc}", file=sys.stderr)
-        return 2
+    return run(build_parser(), argv)
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import ModelError
+from .schema import nearest
 
 #: pinocchio's one-angle revolute joints (a URDF `revolute` or `continuous` joint read as such).
 _REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
@@ -66,17 +67,18 @@ def _movable_joints(model: pin.Model) -> list[str]:
 
 
 def driven_model(model: pin.Model, driven: list[str], locked: dict[str, float], tool_frame: str,
-                 where: str) -> pin.Model:
+                 where: str) -> tuple[pin.Model, dict[str, tuple[float, str]]]:
     """The model whose joints are exactly `driven` (URDF joint names), every other movable joint
-    locked: at `locked[name]` (rad or m) when given, else at 0 clamped into its limits. Raises a
+    locked: at `locked[name]` (rad or m) when given, else at 0 clamped into its limits; and the
+    locked joints as {name: (position, "m" or "rad")}. Raises a
     ModelError naming the joints it cannot place: unknown names, a joint both driven and locked,
     a joint between the base and the tool frame that is neither, a driven joint that is not
     revolute, a locked position outside the joint's limits."""
     names = _movable_joints(model)
     unknown = [n for n in [*driven, *locked] if n not in names]
     if unknown:
-        raise ModelError(f"{where}: joint(s) {', '.join(unknown)} are not movable joints of the URDF "
-                         f"(it has: {', '.join(names)})")
+        raise ModelError(f"{where}: joint '{unknown[0]}' is not a movable joint of the URDF"
+                         f"{nearest(unknown[0], names)}")
     both = sorted(set(driven) & set(locked))
     if both:
         raise ModelError(f"{where}: joint(s) {', '.join(both)} are both driven ([[joint]]) and [locked]; "
@@ -99,6 +101,7 @@ def driven_model(model: pin.Model, driven: list[str], locked: dict[str, float], 
                              f"joints only: lock it in [locked]")
     q_ref = pin.neutral(model)
     to_lock = []
+    positions = {}
     for name in names:
         if name in driven:
             continue
@@ -114,6 +117,7 @@ def driven_model(model: pin.Model, driven: list[str], locked: dict[str, float], 
                              f"[{low:g}, {high:g}]")
         q_ref[joint.idx_q] = position
         to_lock.append(joint_id)
+        positions[name] = (float(position), "m" if joint.shortname() in _PRISMATIC else "rad")
     if not to_lock:
-        return model
-    return pin.buildReducedModel(model, to_lock, q_ref)
+        return model, positions
+    return pin.buildReducedModel(model, to_lock, q_ref), positions

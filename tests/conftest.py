@@ -1,10 +1,10 @@
-import importlib.metadata
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from pathlife.models import RobotModel
+from pathlife.models import ModelError, RobotModel
+from pathlife.models.robot_file import robot_data_urdfs
 from pathlife.problems import load_problem
 
 #: tests/data: robot TOMLs and motions the tests bring.
@@ -30,13 +30,9 @@ def rng():
 def _example_robot_data_dir() -> Path | None:
     """The robots/ folder of the installed example-robot-data package (a test extra), or None."""
     try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
+        return robot_data_urdfs()[0]
+    except ModelError:
         return None
-    for file in dist.files or ():
-        if str(file).endswith("robots/ur_description/urdf/ur10_robot.urdf"):
-            return Path(dist.locate_file(file)).parents[2]
-    return None
 
 
 @pytest.fixture(scope="session")
@@ -85,3 +81,16 @@ def panda(panda_toml) -> RobotModel:
 def panda_motion_csv() -> Path:
     """A 3 s rest-to-rest joint motion of the Panda (t, q1..q7 at 100 Hz), within its limits."""
     return DATA / "panda" / "panda_rest_to_rest.csv"
+
+
+#: The motions each real arm has in tests/data/<arm>/<arm>_<kind>.csv (t, q1..qn at 100 Hz, within
+#: its limits): rest to rest, through a via point (rest at the ends, moving at the via point),
+#: and a segment with moving ends (the middle 1.8 s of the rest-to-rest move).
+MOTION_KINDS = ("rest_to_rest", "via_point", "moving_ends")
+
+
+@pytest.fixture(scope="session")
+def real_arm_motions(example_robot_data) -> dict[str, dict[str, Path]]:
+    """{"ur10" | "panda": {kind: motion CSV}} for the kinds in MOTION_KINDS; the TOMLs are
+    tests/data/<arm>/<arm>.toml (fixtures ur10_toml, panda_toml)."""
+    return {arm: {kind: DATA / arm / f"{arm}_{kind}.csv" for kind in MOTION_KINDS} for arm in ("ur10", "panda")}
