@@ -29,7 +29,7 @@ import clarabel
 import numpy as np
 import scipy.sparse as sp
 
-from .base import SolverOptionError, Status
+from .base import Deadline, SolverOptionError, Status
 
 #: Clarabel's statuses in the back-ends' vocabulary; the rest (iteration or time limit,
 #: numerical trouble) are errors.
@@ -144,14 +144,21 @@ class ConicModel:
         q[i_t] = 1.0
         return sp.csc_matrix((n_x, n_x)), q, A, h, cones
 
-    def solve(self, tries: tuple[clarabel.DefaultSettings, ...]) -> ConicSolution:
+    def solve(self, tries: tuple[clarabel.DefaultSettings, ...], deadline: Deadline | None = None) -> ConicSolution:
         """Clarabel on this model with the first settings of `tries`; while it ends short of
         Solved, again with the next ones (the best-ranked answer is returned, the total time
-        and iterations counted)."""
+        and iterations counted). Each try gets at most the time the deadline leaves (Clarabel's
+        time_limit; its status is then MaxTime)."""
         P, q, A, h, cones = self.clarabel_data()
         best, seconds, iterations = None, 0.0, 0
         for settings in tries:
-            solution = clarabel.DefaultSolver(P, q, A, h, cones, settings).solve()
+            own_limit = settings.time_limit
+            if deadline is not None:
+                settings.time_limit = min(own_limit, deadline.remaining_s())
+            try:
+                solution = clarabel.DefaultSolver(P, q, A, h, cones, settings).solve()
+            finally:
+                settings.time_limit = own_limit
             seconds, iterations = seconds + solution.solve_time, iterations + solution.iterations
             answer = ConicSolution(self, str(solution.status), np.asarray(solution.x), seconds, iterations)
             if best is None or _RANK.index(answer.status) < _RANK.index(best.status):

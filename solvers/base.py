@@ -3,7 +3,9 @@
 A back-end is a class with a registry name, its default options, a constructor that does
 the setup (timed apart: transcription, JIT warm-up, canonicalisation) and a `solve` that
 returns a `RawResult`. `pathlife.solvers.solve` wraps it into a `Solution`.
-Infeasible and not-converged are statuses, never exceptions; bad input raises.
+Infeasible and not-converged are statuses, never exceptions; bad input raises. Every
+back-end takes the option `time_limit_s` (COMMON_OPTIONS): its solve stops once that much wall
+time has passed and returns TIME_LIMIT (`Deadline`).
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import enum
 import math
 import re
+import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -28,6 +31,7 @@ class Status(enum.Enum):
     OPTIMAL_INACCURATE = "optimal_inaccurate"  # converged to a looser tolerance than asked
     INFEASIBLE = "infeasible"                  # no timing meets the limits in the cycle time
     MAX_ITER = "max_iter"                      # stopped before convergence
+    TIME_LIMIT = "time_limit"                  # stopped at the option time_limit_s, before convergence
     ERROR = "error"                            # the numerical method broke down
 
     @property
@@ -64,6 +68,7 @@ class Rule:
     kind: str
     low: float | None = None
     high: float | None = None
+    above: float | None = None        # an exclusive lower bound (a duration must be > 0)
     choices: tuple[str, ...] = ()
     odd: bool = False
     none: bool = False
@@ -90,6 +95,7 @@ class Rule:
         if (self.kind == "int" and not whole) or not number:
             return f"must be {self.describe()}, got {value!r}"
         if (self.low is not None and value < self.low) or (self.high is not None and value > self.high) \
+                or (self.above is not None and not value > self.above) \
                 or (self.odd and value % 2 == 0 and not value == self.low == 0):
             return f"must be {self.describe()}, got {value!r}"
         return ""
@@ -98,6 +104,7 @@ class Rule:
         odd = ("0 or an odd integer" if self.low == 0 else "an odd integer") if self.odd else "an integer"
         noun = {"int": odd, "float": "a finite number"}.get(self.kind, self.kind)
         bounds = [f">= {self.low:g}" if self.low is not None else "",
+                  f"> {self.above:g}" if self.above is not None else "",
                   f"<= {self.high:g}" if self.high is not None else ""]
         return " ".join([noun] + [b for b in bounds if b]) + (" or None" if self.none else "")
 
@@ -106,6 +113,43 @@ def option_problems(rules: dict[str, Rule], options: dict) -> list[str]:
     """One message per option in `options` that its rule refuses ("name: why")."""
     return [f"{name} {why}" for name, value in options.items()
             if name in rules and (why := rules[name].problem(value))]
+class TimeLimitReached(Exception):
+    """Raised inside a back-end's solve when its Deadline has passed; Backend.solve turns it into
+    a TIME_LIMIT result (so every loop can stop where it is, e.g. from SLSQP's callback)."""
+
+
+class Deadline:
+    """The wall-clock end of one solve under option time_limit_s (None: no limit), counted from
+    the start of Backend.solve (setup is timed apart and not included)."""
+
+    def __init__(self, time_limit_s: float | None):
+        self.time_limit_s = time_limit_s
+        self._start = time.perf_counter()
+
+    def remaining_s(self) -> float:
+        """Seconds left (inf without a limit; 0 once passed)."""
+        if self.time_limit_s is None:
+            return math.inf
+        return max(0.0, self.time_limit_s - (time.perf_counter() - self._start))
+
+    def expired(self) -> bool:
+        return self.remaining_s() <= 0.0
+
+    def check(self) -> None:
+        """Raise TimeLimitReached once the limit has passed; back-ends call this between iterations."""
+        if self.expired():
+            raise TimeLimitReached
+
+    def message(self) -> str:
+        return (f"stopped at the time limit time_limit_s = {self.time_limit_s:g} s after "
+                f"{time.perf_counter() - self._start:.2f} s of solve, before convergence; the original "
+                f"timing is kept (raise time_limit_s)")
+
+
+#: Options every back-end takes, added to each one's default_options and option_rules:
+#: time_limit_s, seconds of solve (setup not counted), None for no limit.
+COMMON_OPTIONS: dict[str, Any] = {"time_limit_s": None}
+COMMON_RULES: dict[str, Rule] = {"time_limit_s": Rule("float", above=0.0, none=True)}
 
 
 @dataclass(frozen=True)
@@ -189,6 +233,11 @@ class Backend(ABC):
     #: The rule of every option in default_options (what values it accepts).
     option_rules: ClassVar[dict[str, Rule]] = {}
 
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        cls.default_options = {**cls.default_options, **COMMON_OPTIONS}
+        cls.option_rules = {**cls.option_rules, **COMMON_RULES}
+
     @classmethod
     def availability(cls) -> tuple[bool, str]:
         """(available, reason); override when a back-end needs an optional package."""
@@ -197,10 +246,24 @@ class Backend(ABC):
     def __init__(self, problem: Problem, K: int, **options):
         """options: any of default_options (the others take their defaults; solve() refuses
         unknown ones before it sets a back-end up)."""
+        refused = option_problems(self.option_rules, options)
+        if refused:
+            raise SolverOptionError(f"solver {self.name!r}: option {'; '.join(refused)}")
         self.problem, self.K, self.options = problem, K, {**self.default_options, **options}
+        self.deadline = Deadline(None)
 
-    @abstractmethod
-    def solve(self, x0: Retiming | None = None) -> RawResult:
+    def solve(self, x0: Retiming | None = None, deadline: Deadline | None = None) -> RawResult:
         """Solve from x0 (None: the back-end's default start). Each call starts from the set-up
         state (what a solve adds for itself, e.g. refinement points, it drops again): the same
-        back-end solved twice gives the same result."""
+        back-end solved twice gives the same result. Past time_limit_s the solve stops with
+        TIME_LIMIT and no retiming (self.deadline, checked by the back-end's loops); `deadline`
+        instead shares an outer solve's (the time-grid back-ends' DP start)."""
+        self.deadline = deadline or Deadline(self.options["time_limit_s"])
+        try:
+            return self._solve(x0)
+        except TimeLimitReached:
+            return RawResult(Status.TIME_LIMIT, None, message=self.deadline.message())
+
+    @abstractmethod
+    def _solve(self, x0: Retiming | None) -> RawResult:
+        """The back-end's solve (see solve); it calls self.deadline.check() between iterations."""

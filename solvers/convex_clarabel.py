@@ -211,7 +211,7 @@ class ConvexClarabel(Backend):
         lam = float(np.clip((problem.cycle_time_s - fastest.cycle_time_s) / span, 0.0, 1.0))
         return lam * original + (1.0 - lam) * b_fast
 
-    def solve(self, x0: Retiming | None = None) -> RawResult:
+    def _solve(self, x0: Retiming | None) -> RawResult:
         """SCP on the current check points, then a dense check of every interval; intervals that
         break a limit between check points get their worst point added, and the SCP resumes.
         Each solve starts on the set-up's check points (the model is rebuilt after a refined solve)."""
@@ -253,8 +253,11 @@ class ConvexClarabel(Backend):
         previous = np.inf
         for it in range(1, self.options["scp_max_iter"] + 1):
             self._b_tangent = b_tangent
-            solution = self.conic_model().solve(self._settings)
+            self.deadline.check()
+            solution = self.conic_model().solve(self._settings, self.deadline)
             self._clarabel_s += solution.solve_time_s
+            if solution.clarabel_status == "MaxTime":   # Clarabel stopped at the time left
+                self.deadline.check()
             status = solution.status
             if not status.success:
                 message = (f"no timing meets the limits within the cycle time {self.problem.cycle_time_s:.4f} s"

@@ -217,6 +217,10 @@ class GriddedDP(Backend):
         self.mvc = self._maximum_velocity_curve()
         self.levels = self._pinned(np.linspace(0.0, 1.0, M)[None, :] * self.mvc[:, None])
         self._tables = self._tabulate(self.levels, self.checks)  # the first call also compiles (or loads) the kernels
+        lo, time, damage, count = self._tables   # one sweep compiles (or loads) the sweep's kernels in
+        weighted = np.empty(time.shape, dtype=np.float32)  # setup, not in the timed solve
+        _weighted(damage, count, np.full(len(joints), 1.0 / len(joints)), weighted)
+        _sweep(time, weighted, damage, lo, count, 1.0)
 
     def _pinned(self, levels: np.ndarray) -> np.ndarray:
         """levels with the boundary rule's nodes at the original's path speed (all their levels)."""
@@ -274,6 +278,7 @@ class GriddedDP(Backend):
             return _sweep(time, weighted, damage, lo, count, price)
 
         for it in range(iterations):
+            self.deadline.check()   # between weight updates (a sweep takes milliseconds)
             _weighted(damage, count, weights, weighted)
             # bracket the least time price whose optimum meets the cycle time
             path, t, d = sweep(mu)
@@ -321,7 +326,7 @@ class GriddedDP(Backend):
     def _b_of(self, levels: np.ndarray, path: np.ndarray) -> np.ndarray:
         return levels[np.arange(levels.shape[0]), path] ** 2
 
-    def solve(self, x0: Retiming | None = None) -> RawResult:
+    def _solve(self, x0: Retiming | None) -> RawResult:
         cycle = self.problem.cycle_time_s
         # the set-up's levels, check points and tables: a solve adds points for itself only
         levels, checks, tables = self.levels, self.checks, self._tables
@@ -351,6 +356,7 @@ class GriddedDP(Backend):
                                              f"(worst ratio {worst_ratio:.5f})")
                 checks = CheckPoints.concatenate([checks, self.grid.check_points(bad, theta)])
                 tables = self._tabulate(levels, checks)
+                self.deadline.check()
                 rounds += 1
             if stage == "coarse" and self.options["refine"]:
                 spacing = self.mvc / (levels.shape[1] - 1)

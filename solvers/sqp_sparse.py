@@ -5,7 +5,11 @@ Lagrangians, and the Hessian is K blocks of 4 x 4 (one per step's (s, sd, sdd, v
 analytically (TimeGrid.point_hessians) and each made positive definite by raising its
 eigenvalues to a floor. The QP is solved by Clarabel from scipy.sparse matrices.
 `form="epigraph"` replaces the fixed worst joint by t >= D_i for all joints (no switching of i
-between iterations; the damage rows' multipliers weight the Hessian blocks). It starts from the
+between iterations; the damage rows' multipliers weight the Hessian blocks). It is the default
+for the worst life (`form="auto"`): where two joints' lives nearly tie at the optimum the paper
+form's worst joint flips between them at almost every iteration, each flip a new objective, and
+the loop ran into its iteration limit (a UR10 move through a via point, issue 18), while on the
+embedded cases both forms reach the same lives. It starts from the
 DP's timing on a coarse s grid by default (`start="dp"`, solvers/_start.py); `start="original"`
 is the paper's start.
 """
@@ -33,7 +37,7 @@ class SparseSQP(StartedBackend):
     description = "the paper's SQP: K blocks of 4x4 Hessians (eq. 13), QP by Clarabel from scipy.sparse"
     transcription = "time grid"
     objectives = ("worst", "sum")
-    default_options = {"interior": 3, "form": "paper", "maxiter": 300, "tol_step": 1e-6,
+    default_options = {"interior": 3, "form": "auto", "maxiter": 300, "tol_step": 1e-6,
                        "tol_violation": 1e-7, "tol_objective": 1e-6, "hessian_floor": HESSIAN_FLOOR, "refine_rounds": 8,
                        "rest_restarts": 3, "start": "dp"}
     option_rules = {**TIME_GRID_SQP_RULES, "hessian_floor": Rule("float", low=0)}
@@ -49,6 +53,6 @@ class SparseSQP(StartedBackend):
         return block_diagonal(self.nlp, positive_definite(self.nlp.lagrangian_blocks(y, mu, worst), floor), floor)
 
     def _solve_from(self, y0: np.ndarray) -> RawResult:
-        return restarted_without_rests(self.nlp, y0,
-                                       lambda y, ref: sqp_loop(self.nlp, y, self._hessian, self.loop, reference=ref),
-                                       self.options["refine_rounds"], self.options["rest_restarts"])
+        def run(y, ref):
+            return sqp_loop(self.nlp, y, self._hessian, self.loop, reference=ref, deadline=self.deadline)
+        return restarted_without_rests(self.nlp, y0, run, self.options["refine_rounds"], self.options["rest_restarts"])
