@@ -39,7 +39,8 @@ def joint_trajectories(original: Evaluation, optimised: Evaluation, path: Path) 
     for j, ax in enumerate(axes[:n]):
         for ev, style in ((original, ORIGINAL), (optimised, OPTIMISED)):
             ax.plot(ev.trace.t_s, ev.trace.q_rad[:, j], **style)
-        ax.set_title(joint_label(j)); ax.set_ylabel("q [rad]")
+        ax.set_title(joint_label(j))
+        ax.set_ylabel("q [rad]")
     for ax in axes[n:]:
         ax.axis("off")
     axes[0].legend(fontsize=8)
@@ -56,8 +57,10 @@ def torques_against_limits(problem: Problem, original: Evaluation, optimised: Ev
     for j, ax in enumerate(axes[:n]):
         for ev, style in ((original, ORIGINAL), (optimised, OPTIMISED)):
             ax.plot(ev.trace.t_s, ev.trace.tau_drv_nm[:, j] / limit[j], **style)
-        ax.axhline(1.0, color="k", lw=0.8); ax.axhline(-1.0, color="k", lw=0.8)
-        ax.set_title(joint_label(j)); ax.set_ylim(-1.15, 1.15)
+        ax.axhline(1.0, color="k", lw=0.8)
+        ax.axhline(-1.0, color="k", lw=0.8)
+        ax.set_title(joint_label(j))
+        ax.set_ylim(-1.15, 1.15)
     for ax in axes[n:]:
         ax.axis("off")
     axes[0].legend(fontsize=8)
@@ -80,8 +83,10 @@ def costs(problem: Problem, original: Evaluation, optimised: Evaluation, path: P
             cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(ev.trace.t_s))])
             axes[0, k].plot(ev.trace.t_s, rate, **style)
             axes[1, k].plot(ev.trace.t_s, cumulative, **style)
-        axes[0, k].set_title(joint_label(j)); axes[0, k].set_ylabel("damage rate [1/h]")
-        axes[1, k].set_ylabel("damage [s/h]"); axes[1, k].set_xlabel("t [s]")
+        axes[0, k].set_title(joint_label(j))
+        axes[0, k].set_ylabel("damage rate [1/h]")
+        axes[1, k].set_ylabel("damage [s/h]")
+        axes[1, k].set_xlabel("t [s]")
     axes[0, 0].legend(fontsize=8)
     return _save(fig, path)
 
@@ -96,8 +101,11 @@ def pareto(rows: list[dict], original_cycle_s: float, original_life_kh: float, p
     if bad:
         ax.plot([r["cycle_time_s"] for r in bad], [0.0] * len(bad), "x", color="grey", label="no solution")
     ax.plot([original_cycle_s], [original_life_kh], "s", color="tab:blue", ms=8, label="original")
-    ax.set_xlabel("cycle time [s]"); ax.set_ylabel("worst-case reducer life [kh]")
-    ax.set_title(title); ax.grid(alpha=0.3); ax.legend(fontsize=8)
+    ax.set_xlabel("cycle time [s]")
+    ax.set_ylabel("worst-case reducer life [kh]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
     return _save(fig, path)
 
 
@@ -115,7 +123,9 @@ def tcp_positions(problem: Problem, original: Evaluation, optimised: Evaluation,
         for k, ax in enumerate(axes):
             ax.plot(ev.trace.t_s, p[:, k], **style)
     for k, ax in enumerate(axes):
-        ax.set_title("xyz"[k]); ax.set_xlabel("t [s]"); ax.set_ylabel(f"{'xyz'[k]} [m]")
+        ax.set_title("xyz"[k])
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(f"{'xyz'[k]} [m]")
     axes[0].legend(fontsize=8)
     return _save(fig, path)
 
@@ -132,8 +142,11 @@ def point_to_point(problem: Problem, original: Evaluation, optimised: Evaluation
         ax.plot([p0[k, 0], p1[k, 0]], [p0[k, 2], p1[k, 2]], color="k", lw=0.6)
     ax.plot(p0[idx, 0], p0[idx, 2], "o", color="tab:blue", ms=4, label="original")
     ax.plot(p1[idx, 0], p1[idx, 2], "o", color="tab:red", ms=4, label="life-optimal")
-    ax.set_xlabel("x [m]"); ax.set_ylabel("z [m]"); ax.set_aspect("equal")
-    ax.set_title(f"TCP at the same instants (every {every_s:g} s)"); ax.legend(fontsize=8)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("z [m]")
+    ax.set_aspect("equal")
+    ax.set_title(f"TCP at the same instants (every {every_s:g} s)")
+    ax.legend(fontsize=8)
     return _save(fig, path)
 
 
@@ -144,6 +157,9 @@ def cpu_vs_k(frame, problem_name: str, path: Path) -> Path:
     for solver, runs in sub.groupby("solver", sort=False):
         med = runs.groupby("K")["solve_s"].median()
         ax.loglog(med.index, med.values, "o-", label=solver)
-    ax.set_xlabel("K (grid size)"); ax.set_ylabel("solve time [s]"); ax.grid(alpha=0.3, which="both")
-    ax.set_title(f"{problem_name}: solve time vs grid size"); ax.legend(fontsize=8)
+    ax.set_xlabel("K (grid size)")
+    ax.set_ylabel("solve time [s]")
+    ax.grid(alpha=0.3, which="both")
+    ax.set_title(f"{problem_name}: solve time vs grid size")
+    ax.legend(fontsize=8)
     return _save(fig, path)

@@ -6,11 +6,11 @@ from functools import partial
 
 import numpy as np
 
-from .execute import Execution
 from ..models.errors import PathlifeError
 from ..problems import evaluate
 from ..problems.problem import Problem
 from ..solvers import minimum_cycle_time, solve
+from .execute import Execution
 from .runner import size_options
 
 
@@ -27,7 +27,8 @@ def pareto_rows(problem: Problem, solver: str, K: int, points: int, max_factor: 
     at_t_min = evaluate(problem.replace(cycle_time_s=fastest.cycle_time_s), fastest.retiming)
     rows = [dict(cycle_time_s=fastest.cycle_time_s, solver="toppra (time-optimal)", status="optimal",
                  feasible=at_t_min.feasible, worst_life_kh=at_t_min.worst_life_kh, solve_s=fastest.solve_s)]
-    times = [float(t) for t in np.linspace(fastest.cycle_time_s, max_factor * problem.original_cycle_time_s, points)[1:]]
+    longest_s = max_factor * problem.original_cycle_time_s
+    times = [float(t) for t in np.linspace(fastest.cycle_time_s, longest_s, points)[1:]]
     if execution is None:
         for k, cycle in enumerate(times, 1):
             if progress:

@@ -25,6 +25,7 @@ from ..problems.evaluate import joint_label
 from ..solvers import SOLVERS, solve
 from .execute import Execution, worker_identity
 
+
 def size_options(solver: str, K: int) -> dict:
     """Options that turn one grid size K into a back-end's own sizes: the DP takes
     min(K, 200) speed levels at K nodes; the others need none."""
@@ -42,7 +43,8 @@ class Sweep:
 
 
 QUICK = Sweep(problems=("m16ib-xz",), solvers=("convex", "dp", "sqp-sparse", "sqp-dense", "slsqp", "ipopt"),
-              sizes={"convex": (10, 20, 50, 100), "dp": (20, 50, 100), "sqp-sparse": (10, 20, 50), "sqp-dense": (10, 20),
+              sizes={"convex": (10, 20, 50, 100), "dp": (20, 50, 100), "sqp-sparse": (10, 20, 50),
+                     "sqp-dense": (10, 20),
                      "slsqp": (10, 20), "ipopt": (10, 20, 50)}, repeats=1, budget_s=30.0)
 DEFAULT = Sweep(problems=("m16ib-xz", "planar2-swing"),
                 solvers=("convex", "dp", "sqp-sparse", "sqp-dense", "slsqp", "ipopt"),
@@ -121,7 +123,8 @@ def run_chain(chain: Chain, progress=None, where: dict | None = None) -> list[di
             else:
                 row = run_one(chain.problem, chain.solver, K, repeat, chain.options)
                 if row["solve_s"] > chain.budget_s:
-                    skip_reason = f"skipped: K = {K} took {row['solve_s']:.1f} s, over the {chain.budget_s:.0f} s budget"
+                    skip_reason = (f"skipped: K = {K} took {row['solve_s']:.1f} s, over the "
+                                   f"{chain.budget_s:.0f} s budget")
             rows.append({**row, **where})
             if progress:
                 progress(f"{chain.problem} {chain.solver} K={K} #{repeat + 1}")

@@ -48,7 +48,7 @@ def moving_ends(problem: Problem) -> tuple[bool, bool]:
 def boundary_note(problem: Problem) -> str:
     """' while keeping ... at the moving start/end' for a failure message ('' without moving ends):
     a segment may be infeasible only because its ends must join the original."""
-    ends = [name for name, moves in zip(END_NAMES, moving_ends(problem)) if moves]
+    ends = [name for name, moves in zip(END_NAMES, moving_ends(problem), strict=False) if moves]
     if not ends:
         return ""
     return (f" while keeping the original's path speed at the moving {' and '.join(ends)} (the boundary rule; "

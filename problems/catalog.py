@@ -17,9 +17,9 @@ m16ib-xz, the paper's case study (section V, Fig. 1) rebuilt on our M-16iB model
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from functools import lru_cache
-from typing import Callable
+from functools import cache
 
 import numpy as np
 
@@ -89,7 +89,7 @@ def available_problems() -> list[str]:
     return sorted(CATALOG)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _cached(name: str) -> Problem:
     return CATALOG[name].build()
 

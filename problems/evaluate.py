@@ -98,7 +98,7 @@ def _finite_or_none(value):
 
 
 def _where_limited(ratio: np.ndarray, limit: np.ndarray) -> list[float | None]:
-    return [float(r) if np.isfinite(lim) else None for r, lim in zip(ratio, limit)]
+    return [float(r) if np.isfinite(lim) else None for r, lim in zip(ratio, limit, strict=False)]
 
 
 def evaluate(problem: Problem, retiming: Retiming, rate_hz: float = DEFAULT_RATE_HZ) -> Evaluation:

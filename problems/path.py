@@ -96,7 +96,7 @@ class JointPath:
         peak = float(speed.max())
         at_rest = [ends == "rest" or (ends == "auto" and float(speed[i].max()) < REST_SPEED_SHARE * peak)
                    for i in (0, -1)]
-        bc = tuple(_end_condition(s, q, end, rest) for end, rest in zip((0, -1), at_rest))
+        bc = tuple(_end_condition(s, q, end, rest) for end, rest in zip((0, -1), at_rest, strict=False))
         spline = make_interp_spline(s, q, k=SPLINE_DEGREE, bc_type=bc, axis=0)
         return cls(spline, duration, s, q, at_rest[0], at_rest[1])
 

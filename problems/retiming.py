@@ -12,7 +12,6 @@ from scipy.interpolate import PPoly
 
 from ..models.errors import ProblemError
 
-
 #: How close to its start or end value s must stay over a piece for the piece to count as a rest.
 REST_TOLERANCE = 1e-6
 

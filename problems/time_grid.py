@@ -4,9 +4,10 @@ K equal steps of dt = T / K. Knot states z_k = (s_k, sd_k, sdd_k), k = 0..K, and
 v_k, k = 0..K-1, with the exact third-order discretisation of eq. (8):
     z_{k+1} = A z_k + B v_k,  A = [[1, dt, dt^2/2], [0, 1, dt], [0, 0, 1]],  B = [dt^3/6, dt^2/2, dt],
 s_0 = 0, s_K = 1, sd >= 0; at an end where the original moves, the knot keeps the original's
-sd = 1 / T0 and sdd = 0 (the boundary rule, problems/boundaries.py: pinned_states). Inside step k the motion is the exact cubic (the paper's
-reconstruction) s(tau) = s_k + sd_k tau + sdd_k tau^2/2 + v_k tau^3/6, so every quantity at a
-point tau of the step is a function of (s, sd, sdd)(tau), each LINEAR in (z_k, v_k).
+sd = 1 / T0 and sdd = 0 (the boundary rule, problems/boundaries.py: pinned_states).
+Inside step k the motion is the exact cubic (the paper's reconstruction)
+s(tau) = s_k + sd_k tau + sdd_k tau^2/2 + v_k tau^3/6, so every quantity at a point tau of the
+step is a function of (s, sd, sdd)(tau), each LINEAR in (z_k, v_k).
 
 Limits hold at the knots and, with interior = m, at m points inside every step
 (tau = p dt / (m + 1)); m = 0 is the paper's knot-only formulation. Optional joint
@@ -30,9 +31,9 @@ from scipy.interpolate import PPoly
 
 from ..models.errors import ProblemError
 from .boundaries import moving_ends, pinned_path_speed
+from .evaluate import S_TOLERANCE
 from .problem import Problem
 from .retiming import Retiming
-from .evaluate import S_TOLERANCE
 from .s_grid import VERIFY_RATE_HZ, VERIFY_TOLERANCE, simpson_weights
 
 
@@ -153,7 +154,7 @@ class TimeGrid:
         parts.append((np.concatenate([steps, steps]), np.concatenate([4 * steps + 1, 4 * steps + 2]),
                       np.concatenate([np.full(K, -1.0), np.full(K, -self.dt / 2)]), np.zeros(K)))
         offsets = np.cumsum([0] + [part[3].size for part in parts])
-        rows = np.concatenate([part[0] + offset for part, offset in zip(parts, offsets)])
+        rows = np.concatenate([part[0] + offset for part, offset in zip(parts, offsets, strict=False)])
         G = sp.csr_matrix((np.concatenate([part[2] for part in parts]),
                            (rows, np.concatenate([part[1] for part in parts]))), shape=(offsets[-1], self.n_x))
         return G, np.concatenate([part[3] for part in parts])

@@ -105,7 +105,7 @@ class ConicModel:
         rhs.append(self.limit_bound)
         block(np.zeros(N - 1, dtype=int), i_y + ints, np.ones(N - 1), 1, self.cycle)
         start = i_v
-        for j, d in enumerate(self.damage):
+        for _j, d in enumerate(self.damage):
             k = d.offset.size
             block(np.zeros(k + 1, dtype=int), np.concatenate([start + np.arange(k), [i_t]]),
                   np.concatenate([np.ones(k), [-1.0]]), 1, -d.constant)

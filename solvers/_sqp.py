@@ -78,7 +78,8 @@ class TimeGridNLP:
         start_damage = self.grid.damage(x0)[0]
         self.d_ref = float(start_damage.max())
         if problem.objective == "sum" and not np.all(start_damage > 0.0):
-            idle = [problem.robot.joint_names[j] for j, d in zip(problem.life_joints, start_damage) if d <= 0.0]
+            idle = [problem.robot.joint_names[j]
+                    for j, d in zip(problem.life_joints, start_damage, strict=True) if d <= 0.0]
             raise SolverOptionError(f"the sum of lives is infinite: life joint(s) {', '.join(idle)} do not move "
                                     f"under load on this path; use objective 'worst' or drop them from life_joints")
         self.sum_ref = float(np.sum(self.d_ref / start_damage))
@@ -328,7 +329,7 @@ def _solve_qp_rows(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: floa
              (first_slack + slacks, n + slacks, -np.ones(n_slack))]
     if elastic_eq:
         parts += [(np.arange(n_eq), eq_cols, np.ones(n_eq)), (np.arange(n_eq), eq_cols + n_eq, -np.ones(n_eq))]
-    rows, cols, data = (np.concatenate(column) for column in zip(*parts))
+    rows, cols, data = (np.concatenate(column) for column in zip(*parts, strict=False))
     A = sp.csc_matrix((data, (rows, cols)), shape=(n_rows, n + n_slack))
     b = np.concatenate([eq_residual, -c[keep], -np.maximum(nlp.lb - y, -radius), np.minimum(nlp.ub - y, radius),
                         np.zeros(n_slack)])
@@ -484,7 +485,7 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
         rho = updated_penalty(rho, qp)
         penalty = max(10.0, 10.0 * rho)     # for the correction and the probe QPs
 
-        def merit(yy, ff, cc):
+        def merit(yy, ff, cc, rho=rho):   # this iteration's penalty
             return ff + rho * breach(nlp, yy, cc, options.merit_dead_zone)
 
         phi0 = merit(y, f, c)
@@ -494,7 +495,7 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
         violation_model = breach(nlp, y + d, c + J @ d, options.merit_dead_zone)
         slope = g @ d - rho * (violation_now - violation_model)
 
-        def trial(step):
+        def trial(step, y=y, worst=worst):   # from this iteration's point
             yy = np.clip(y + step, nlp.lb, nlp.ub)
             dd = nlp.damages(yy)
             ff = nlp.trial_objective(yy, dd, worst)

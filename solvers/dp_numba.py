@@ -343,7 +343,8 @@ class GriddedDP(Backend):
                 if path is None:
                     return RawResult(Status.INFEASIBLE, None, nit=passes, history=tuple(history),
                                      message=f"no sequence of the {levels.shape[1]} speed levels meets the limits "
-                                             f"within the cycle time {cycle:.4f} s{boundary_note(self.problem)} ({stage} grid); "
+                                             f"within the cycle time {cycle:.4f} s{boundary_note(self.problem)} "
+                                             f"({stage} grid); "
                                              f"raise levels or K")
                 b = self._b_of(levels, path)
                 bad, theta, worst_ratio = self.grid.worst_violations(b)

@@ -14,8 +14,9 @@ quadrature, bounds and linear rows, taken from one TimeGridNLP:
 The speed limit |f'| sd <= max is written as its two smooth halves. The path-dependent
 coefficients m(s), c(s), g(s), f'(s), f''(s), f^(3)(s) enter through one CasADi B-spline interpolant
 (cubic, on the projected dynamics' 16001 nodes), so CasADi's AD gives exact first and second
-derivatives; the per-point functions are mapped over the points (Function.map). The Coulomb term is piecewise constant in x (TimeGrid.coulomb_nm): it is a parameter,
-fixed at the start of a solve and re-solved (warm) until the signs at the solution agree.
+derivatives; the per-point functions are mapped over the points (Function.map). The Coulomb
+term is piecewise constant in x (TimeGrid.coulomb_nm): it is a parameter, fixed at the start
+of a solve and re-solved (warm) until the signs at the solution agree.
 
 Refinement differs from the SQP's in one respect, and why: a breach the dense check finds
 becomes a point pinned in s, not in time. The M-16iB path's torque has kinks in s (where the
@@ -126,7 +127,8 @@ class IpoptCasadi(StartedBackend):
         super().__init__(problem, K, **options)
         if not isinstance(self.options["ipopt"], dict):
             raise SolverOptionError(f"option 'ipopt' must be a dict of IPOPT options, got {self.options['ipopt']!r}")
-        self.nlp = TimeGridNLP(problem, K, self.options["interior"], "paper" if problem.objective == "sum" else "epigraph")
+        form = "paper" if problem.objective == "sum" else "epigraph"
+        self.nlp = TimeGridNLP(problem, K, self.options["interior"], form)
         self._coefficients = self._interpolant()
         self._pinned_s = np.empty(0)
         self._last = None
@@ -187,10 +189,11 @@ class IpoptCasadi(StartedBackend):
 
     def _build(self, pin_step: np.ndarray) -> None:
         """The CasADi NLP and its IPOPT solver for the grid's current points, in
-        z = (x, t, C, theta) (no t for the sum of lives): C (L x (K + 1)) is the damage accumulated up to each knot, scaled
-        by d_ref, the standard quadrature-state lifting (C_0 = 0, C_{k+1} = C_k + the step's
-        quadrature, C_K <= t). Without it every D_i is a dense Jacobian row, and CasADi's
-        colouring needs n_x directional derivatives per Jacobian. theta: the pinned points' offsets in their steps
+        z = (x, t, C, theta) (no t for the sum of lives): C (L x (K + 1)) is the damage
+        accumulated up to each knot, scaled by d_ref, the standard quadrature-state lifting
+        (C_0 = 0, C_{k+1} = C_k + the step's quadrature, C_K <= t). Without it every D_i is a
+        dense Jacobian row, and CasADi's colouring needs n_x directional derivatives per
+        Jacobian. theta: the pinned points' offsets in their steps
         pin_step (constants: as a parameter, the step selection made every pinned row dense).
         The x and t parts are the shared NLP's. Parameters: the Coulomb terms."""
         nlp, grid = self.nlp, self.nlp.grid
@@ -260,7 +263,8 @@ class IpoptCasadi(StartedBackend):
                      "linear_solver": "mumps"}
             if warm:
                 ipopt.update({"warm_start_init_point": "yes", "mu_init": WARM_MU_INIT, **{
-                    key: 1e-9 for key in ("warm_start_bound_push", "warm_start_bound_frac", "warm_start_slack_bound_push",
+                    key: 1e-9 for key in ("warm_start_bound_push", "warm_start_bound_frac",
+                                          "warm_start_slack_bound_push",
                                           "warm_start_slack_bound_frac", "warm_start_mult_bound_push")}})
             ipopt.update(self.options["ipopt"])
             options = {"expand": self.options["expand"], "print_time": False, "ipopt": ipopt}
@@ -278,7 +282,7 @@ class IpoptCasadi(StartedBackend):
             return None
         lam_g = np.zeros(sum(self._blocks))
         new_start, old_start = np.cumsum([0] + self._blocks[:-1]), np.cumsum([0] + last["blocks"][:-1])
-        for new0, old0, old_size in zip(new_start, old_start, last["blocks"]):
+        for new0, old0, old_size in zip(new_start, old_start, last["blocks"], strict=False):
             lam_g[new0:new0 + old_size] = last["lam_g"][old0:old0 + old_size]
         lam_x = np.zeros(self._lbz.size)
         lam_x[:last["lam_x"].size] = last["lam_x"]

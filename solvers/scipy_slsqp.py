@@ -34,7 +34,8 @@ class ScipySLSQP(StartedBackend):
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
-        self.nlp = TimeGridNLP(problem, K, self.options["interior"], "paper" if problem.objective == "sum" else "epigraph")
+        form = "paper" if problem.objective == "sum" else "epigraph"
+        self.nlp = TimeGridNLP(problem, K, self.options["interior"], form)
         self._unit_t = np.zeros(self.nlp.n)
         self._unit_t[-1] = 1.0
 
@@ -59,7 +60,7 @@ class ScipySLSQP(StartedBackend):
                        {"type": "ineq", "fun": lambda y: -nlp.inequalities(y)[0],
                         "jac": lambda y: -nlp.inequalities(y)[1].toarray()}]
         result = minimize(self._objective, y0, jac=True, method="SLSQP",
-                          bounds=list(zip(nlp.lb, nlp.ub)), constraints=constraints,
+                          bounds=list(zip(nlp.lb, nlp.ub, strict=False)), constraints=constraints,
                           callback=lambda y: self._record(history, y),
                           options={"maxiter": self.options["maxiter"], "ftol": self.options["ftol"]})
         y = result.x

@@ -26,7 +26,6 @@ from ._sqp import LoopOptions, TimeGridNLP, block_diagonal, positive_definite, r
 from ._start import TIME_GRID_SQP_RULES, StartedBackend
 from .base import RawResult
 
-
 #: Eigenvalue floor of the start Hessian's blocks; after the first step the damped BFGS update,
 #: not this floor, sets the curvature.
 HESSIAN_FLOOR = 1e-6
@@ -107,7 +106,12 @@ class DenseSQP(StartedBackend):
         blocks = positive_definite(self.nlp.lagrangian_blocks(y0, np.zeros(self.nlp.inequalities(y0)[0].size), worst),
                                    HESSIAN_FLOOR)
         bfgs = DampedBFGS(self.nlp, block_diagonal(self.nlp, blocks, HESSIAN_FLOOR).toarray())
-        raw = restarted_without_rests(self.nlp, y0, lambda y, ref: sqp_loop(self.nlp, y, bfgs, self.loop, reference=ref, deadline=self.deadline),
+
+        def loop(y, ref):
+            return sqp_loop(self.nlp, y, bfgs, self.loop, reference=ref, deadline=self.deadline)
+
+        raw = restarted_without_rests(self.nlp, y0, loop,
                                       self.options["refine_rounds"], self.options["rest_restarts"])
         return RawResult(raw.status, raw.retiming, objective=raw.objective, nit=raw.nit, message=raw.message,
-                         history=raw.history, extras={**raw.extras, "bfgs_updates": bfgs.updates, "bfgs_resets": bfgs.resets})
+                         history=raw.history,
+                         extras={**raw.extras, "bfgs_updates": bfgs.updates, "bfgs_resets": bfgs.resets})

@@ -23,7 +23,6 @@ from ._sqp import LoopOptions, TimeGridNLP, block_diagonal, positive_definite, r
 from ._start import TIME_GRID_SQP_RULES, StartedBackend
 from .base import RawResult, Rule
 
-
 #: The eigenvalue floor of the blocks. At a rest end of the path f' = f'' = 0, so the first
 #: and last steps' path accelerations and jerks move almost no torque and the Hessian reduced
 #: to the dynamics' null space has eigenvalues near 0 along them. A floor above those sets

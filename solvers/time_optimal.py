@@ -77,7 +77,8 @@ class _DriveLimits(LinearConstraint):
         # g, toppra's LP called x = 0 infeasible near a rest end for some limit values)
         acc = np.flatnonzero(np.isfinite(robot.accel_max_rad_s2))
         n_acc = acc.size
-        acc_a, acc_b = (d[:, acc] / robot.accel_max_rad_s2[acc] for d in (coeff.dq_ds, problem.path.d2q_ds2(gridpoints)))
+        acc_a, acc_b = (d[:, acc] / robot.accel_max_rad_s2[acc]
+                        for d in (coeff.dq_ds, problem.path.d2q_ds2(gridpoints)))
         a = np.hstack([coeff.m_drv, coeff.m_drv, acc_a])
         b = np.hstack([coeff.c_drv + viscous_b, coeff.c_drv + viscous_b, acc_b])
         c = np.hstack([coeff.g + fc * neighbours.max(axis=0) + viscous_c,
@@ -130,7 +131,7 @@ def _solve_time_optimal(problem: Problem, n_grid: int, max_iter: int, tol: float
     speed_at = [problem.path_speed_max if rest else pinned_path_speed(problem)
                 for rest in (problem.path.starts_at_rest, problem.path.ends_at_rest)]
     previous = np.inf
-    for iteration in range(1, max_iter + 1):
+    for iteration in range(1, max_iter + 1):  # noqa: B007 (the count is reported after the loop)
         algorithm = toppra.algorithm.TOPPRA([_DriveLimits(problem, speed)], path, gridpoints=grid.s,
                                             parametrizer="ParametrizeConstAccel")
         algorithm.compute_parameterization(*speed_at)

@@ -4,7 +4,7 @@ must be feasible and reach the convex optimum's worst-case life within a stated 
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 from pathlife.problems import Problem, evaluate, load_problem
 from pathlife.solvers import solve
@@ -14,7 +14,7 @@ from pathlife.solvers import solve
 REFERENCE_K = 200
 
 
-@lru_cache(maxsize=None)
+@cache
 def convex_optimum_kh(problem: Problem) -> float:
     """The evaluated worst life of the convex reference at REFERENCE_K (cached per problem)."""
     solution = solve(problem, "convex", K=REFERENCE_K)
@@ -24,7 +24,7 @@ def convex_optimum_kh(problem: Problem) -> float:
     return evaluation.worst_life_kh
 
 
-@lru_cache(maxsize=None)
+@cache
 def _catalog(problem_name: str) -> Problem:
     return load_problem(problem_name)
 

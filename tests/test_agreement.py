@@ -2,10 +2,9 @@
 cvxpy-style; the helper is tests/solver_agreement.py). A new back-end must add its settings here."""
 
 import pytest
+from solver_agreement import assert_agrees_with_convex
 
 from pathlife.solvers import available_solvers
-
-from solver_agreement import assert_agrees_with_convex
 
 #: (K, relative tolerance below the optimum, options) per back-end and case, with the reason.
 SETTINGS = {

@@ -139,7 +139,7 @@ def independent_torques(toml_path: Path, csv: np.ndarray, names: list[str]) -> t
     q, qd, qdd = ([csv[:, column[f"{p}{j + 1}_{u}"]] for j in range(n)] for p, u in
                   (("q", "rad"), ("qd", "rad_s"), ("qdd", "rad_s2")))
     q, qd, qdd = np.column_stack(q), np.column_stack(qd), np.column_stack(qdd)
-    tau_out = np.array([pin.rnea(model, data, *row) for row in zip(q, qd, qdd)])
+    tau_out = np.array([pin.rnea(model, data, *row) for row in zip(q, qd, qdd, strict=False)])
     joints = spec["joint"]
     reflected = np.array([j["gear_ratio"] ** 2 * j["rotor_inertia_kgm2"] for j in joints])
     fc = np.array([j["coulomb_friction_nm"] for j in joints])

@@ -54,7 +54,7 @@ def test_viscous_friction_is_handled_by_scp(planar_solution):
     """Each SCP step's restriction contains the previous iterate, so the objective never rises."""
     objectives = [h.objective for h in planar_solution.history]
     assert len(objectives) >= 2
-    assert all(b <= a * (1 + 1e-6) for a, b in zip(objectives, objectives[1:]))
+    assert all(b <= a * (1 + 1e-6) for a, b in zip(objectives, objectives[1:], strict=False))
 
 
 def test_more_cycle_time_never_shortens_the_life(planar):

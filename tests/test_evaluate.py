@@ -51,7 +51,7 @@ def test_a_motion_without_its_rests_fills_the_cycle_and_wears_less(xz):
     stretched = rested.without_rests(T)
     assert stretched.duration_s == pytest.approx(T)
     t = np.linspace(0.0, T, 9)
-    for got, want in zip(stretched.sample(t), xz.original_retiming().sample(t)):
+    for got, want in zip(stretched.sample(t), xz.original_retiming().sample(t), strict=False):
         assert got == pytest.approx(want, abs=1e-12)
     assert evaluate(xz, stretched).worst_life_kh > evaluate(xz, rested).worst_life_kh
     assert xz.original_retiming().without_rests(T) is None

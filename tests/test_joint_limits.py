@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from solver_agreement import assert_agrees_with_convex
 
 from pathlife.bench.cli import main
 from pathlife.models import ModelError, RobotModel
@@ -14,8 +15,6 @@ from pathlife.problems.time_grid import TimeGrid
 from pathlife.solvers import SolverOptionError, minimum_cycle_time, solve
 from pathlife.solvers._sqp import TimeGridNLP
 from pathlife.solvers._start import dp_start
-
-from solver_agreement import assert_agrees_with_convex
 
 PLANAR_TOML = Path(__file__).parents[1] / "models" / "planar2" / "planar2.toml"
 
@@ -119,7 +118,7 @@ def test_kinematic_gradients_and_hessians_match_finite_differences(accel_limited
         for k in range(grid.K):
             analytic[4 * k:4 * k + 4, 4 * k:4 * k + 4] = blocks[k]
 
-        def gradient(xx):
+        def gradient(xx, points=points, pick=pick):
             return grid.chain_sparse(grid.kinematic_values(xx, points)[pick + 1], points).toarray()[1::2].sum(axis=0)
         numeric_h = np.array([(gradient(x + h * e) - gradient(x - h * e)) / (2 * h) for e in np.eye(grid.n_x)]).T
         assert np.abs(analytic).max() > 0
@@ -140,7 +139,8 @@ def test_the_nlp_rows_and_their_lagrangian_blocks_include_the_new_limits(accel_l
     assert smooth.mean() > 0.95
     assert np.allclose(numeric[smooth], J.toarray()[smooth], rtol=1e-5, atol=1e-6 * abs(J).max())
     n_points, n = nlp.grid.step.size, robot.n_joints
-    first, last = 3 * n_points * n, 3 * n_points * n + 2 * n_points * n + 2 * nlp.grid.kinematic_points("jerk")[0].size * n
+    first = 3 * n_points * n
+    last = first + 2 * n_points * n + 2 * nlp.grid.kinematic_points("jerk")[0].size * n
     mu = np.zeros(c.size)
     mu[first:last] = rng.uniform(0.0, 1.0, last - first)
     blocks = nlp.lagrangian_blocks(y, mu, 0) - nlp.lagrangian_blocks(y, np.zeros(c.size), 0)

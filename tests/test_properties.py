@@ -24,7 +24,7 @@ def arm_urdf(lengths_m, masses_kg, axes) -> str:
     """A serial arm of revolute joints about the given axes ('y' or 'z'), links along x."""
     parts = ['<robot name="generated">', '<link name="base"/>']
     parent = "base"
-    for i, (length, mass, axis) in enumerate(zip(lengths_m, masses_kg, axes)):
+    for i, (length, mass, axis) in enumerate(zip(lengths_m, masses_kg, axes, strict=False)):
         inertia = mass * length ** 2 / 12 + 1e-4
         parts += [f'<link name="l{i}"><inertial><origin xyz="{length / 2} 0 0"/><mass value="{mass}"/>'
                   f'<inertia ixx="1e-4" ixy="0" ixz="0" iyy="{inertia}" iyz="0" izz="{inertia}"/></inertial></link>',

@@ -7,8 +7,7 @@ import pytest
 from pathlife.bench.cli import main
 from pathlife.models import ProblemError
 from pathlife.problems import load_problem
-from pathlife.solvers import (SOLVERS, SolverNotFound, SolverOptionError, Status, available_solvers,
-                              solve)
+from pathlife.solvers import SOLVERS, SolverNotFound, SolverOptionError, Status, available_solvers, solve
 
 
 def test_registry_lists_the_convex_reference():
@@ -43,7 +42,8 @@ def test_an_objective_a_back_end_does_not_optimise_is_refused(xz, solver):
     """The s-grid back-ends do not optimise the sum of lives (the convex one cannot: it is not
     concave; the DP's stage costs add damages, not lives): each says so instead of optimising the
     worst life under that name, and names the back-ends that do."""
-    with pytest.raises(SolverOptionError, match=f"solver '{solver}' optimises objective 'worst' only, not 'sum'.*sqp-sparse"):
+    refusal = f"solver '{solver}' optimises objective 'worst' only, not 'sum'.*sqp-sparse"
+    with pytest.raises(SolverOptionError, match=refusal):
         solve(xz.replace(objective="sum"), solver, K=10)
 
 

@@ -2,21 +2,26 @@
 
 import numpy as np
 import pytest
-
 from scipy.interpolate import make_interp_spline
+from solver_agreement import assert_agrees_with_convex
 
 from pathlife.models import RobotModel
 from pathlife.problems import Problem, evaluate, load_problem
 from pathlife.problems.path import JointPath
 from pathlife.problems.retiming import REST_TOLERANCE
 from pathlife.solvers import SolverOptionError, Status, solve
-from pathlife.solvers._sqp import (SCREEN_MARGIN, TimeGridNLP, _solve_qp_rows, block_diagonal, positive_definite,
-                                   solve_qp, stretched_rest)
+from pathlife.solvers._sqp import (
+    SCREEN_MARGIN,
+    TimeGridNLP,
+    _solve_qp_rows,
+    block_diagonal,
+    positive_definite,
+    solve_qp,
+    stretched_rest,
+)
 from pathlife.solvers._start import BROKEN_START_VIOLATION, dp_start, solved_from_start
 from pathlife.solvers.base import RawResult
 from pathlife.solvers.sqp_dense import DampedBFGS
-
-from solver_agreement import assert_agrees_with_convex
 
 
 @pytest.fixture(scope="module")
