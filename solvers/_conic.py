@@ -23,6 +23,7 @@ extra linear row per point.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass
 
 import clarabel
@@ -39,6 +40,9 @@ _STATUS = {
     "PrimalInfeasible": Status.INFEASIBLE,
     "AlmostPrimalInfeasible": Status.INFEASIBLE,
 }
+#: cvxpy's statuses in Clarabel's words (the cvxpy fallback, ConicModel._solve_through_cvxpy).
+_CVXPY_STATUS = {"optimal": "Solved", "optimal_inaccurate": "AlmostSolved", "infeasible": "PrimalInfeasible",
+                 "infeasible_inaccurate": "AlmostPrimalInfeasible", "user_limit": "MaxTime"}
 #: Which of two answers to keep, best first.
 _RANK = [Status.OPTIMAL, Status.OPTIMAL_INACCURATE, Status.INFEASIBLE, Status.ERROR]
 
@@ -165,7 +169,35 @@ class ConicModel:
                 best = answer
             if best.status is Status.OPTIMAL:
                 break
+        if not best.status.success and (deadline is None or not deadline.expired()):
+            answer = self._solve_through_cvxpy(deadline)
+            seconds, iterations = seconds + answer.solve_time_s, iterations + answer.iterations
+            if _RANK.index(answer.status) < _RANK.index(best.status):
+                best = answer
         return dataclasses.replace(best, solve_time_s=seconds, iterations=iterations)
+
+    def _solve_through_cvxpy(self, deadline: Deadline | None) -> ConicSolution:
+        """The last resort where every try on the power-cone form stopped short: the same model
+        through cvxpy (as_cvxpy: its exact SOC tower for |tau|^c), which Clarabel solves on models
+        where its power cones stall (seen: InsufficientProgress on a multi-motion cycle whose
+        lightly loaded joint has damage weights spanning many decades)."""
+        import cvxpy as cp
+
+        problem, beta = self.as_cvxpy()
+        limit = {} if deadline is None or not np.isfinite(deadline.remaining_s()) else {
+            "time_limit": deadline.remaining_s()}
+        try:
+            with warnings.catch_warnings():   # 10/3 is rational: cvxpy's SOC tower is exact
+                warnings.simplefilter("ignore", UserWarning)
+                problem.solve(solver=cp.CLARABEL, **limit)
+        except cp.error.SolverError:
+            return ConicSolution(self, "cvxpy: solver error", np.zeros(0), 0.0, 0)
+        stats = problem.solver_stats
+        status = _CVXPY_STATUS.get(problem.status, "cvxpy: " + str(problem.status))
+        x = np.zeros(self.n_core + 1)
+        if beta.value is not None:
+            x[:self.n_nodes], x[self.n_core] = beta.value, problem.value
+        return ConicSolution(self, status, x, float(stats.solve_time or 0.0), int(stats.num_iters or 0))
 
     # --- the same model in cvxpy (the readable statement; tests/test_convex.py) ---------------
     def as_cvxpy(self):
