@@ -25,6 +25,10 @@ ARMS = ("ur10", "panda")
 K = 20
 #: A bound on each solve, so a back-end that stalls ends with TIME_LIMIT instead of the run.
 TIME_LIMIT_S = 120
+#: The back-ends that must succeed on every case here: the convex reference, the DP on the same
+#: grid, and the paper's SQP (issue: it must converge where the others do). The others (the dense
+#: back-ends and IPOPT from the original timing) may stop at their limits, saying so.
+MUST_SUCCEED = {"convex", "dp", "sqp-sparse"}
 #: A joint moving at under this share of its peak speed is at a reversal or a rest, where
 #: Coulomb friction is set-valued.
 STILL_SHARE = 1e-4
@@ -101,8 +105,8 @@ def test_every_back_end_on_the_real_arms(arm, kind, solver, real_arm_motions, ex
     if code != 0:   # a non-success says so and keeps the original timing
         assert code == 1 and record["status"] != "optimal", record["message"]
         assert record["optimized"]["worst_life_kh"] == pytest.approx(record["original"]["worst_life_kh"])
-        if solver == "convex":
-            pytest.fail(f"the convex reference did not succeed: {record['status']}: {record['message']}")
+        if solver in MUST_SUCCEED:
+            pytest.fail(f"{solver} did not succeed on {arm} {kind}: {record['status']}: {record['message']}")
         pytest.xfail(f"{solver} on {arm} {kind}: {record['status']}: {record['message']}")
     verdict = record["optimized"]
     assert verdict["feasible"], verdict["violations"]
