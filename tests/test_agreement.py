@@ -20,7 +20,9 @@ SETTINGS = {
     ("sqp-sparse", "planar2-swing"): (40, 0.005, {}),
     ("slsqp", "planar2-swing"): (20, 0.005, {}),
     ("sqp-sparse", "m16ib-xz"): (50, 0.005, {}),
-    ("slsqp", "m16ib-xz"): (50, 0.01, {}),
+    # slsqp on m16ib-xz needs more than its default 500 iterations per run since the still J4
+    # lost its Coulomb chatter (the NLP is a little different; the optimum is the same)
+    ("slsqp", "m16ib-xz"): (50, 0.01, {"maxiter": 1000}),
     # the dense-BFGS SQP: measured 0.2 % (planar2, K = 20) and 0.63 % (m16ib, K = 50: 41.08 kh in
     # 37 s; at K = 20 the coarse grid left it 2.9 % below)
     ("sqp-dense", "planar2-swing"): (20, 0.005, {}),
