@@ -263,12 +263,10 @@ class QPResult:
 #: Clarabel's Ruiz equilibration: first longer and wider than its defaults (50 passes,
 #: scalings in [1e-8, 1e8]), then, if Clarabel fails on the QP that way, its defaults (10
 #: passes, [1e-4, 1e4]). The limit rows' gradients span many decades (a joint that barely moves
-#: next to one at its torque limit), and with the defaults Clarabel called box-bounded QPs
-#: DualInfeasible (sqp-sparse on m16ib-xz at K = 100, iteration 73; sqp-dense on m16ib-xz at
-#: K = 20). With the strong one sqp-sparse converges there (see the README's back-end table),
-#: but alone it failed on planar2 with acceleration limits at K = 40 (InsufficientProgress),
-#: which the defaults solve. Defaults first, then strong, lost the gains: the QPs the defaults
-#: do solve lead the iteration elsewhere (m16ib-xz K = 100 ended DualInfeasible again).
+#: next to one at its torque limit), and with the defaults Clarabel calls some box-bounded QPs
+#: of the embedded cases DualInfeasible. The strong one solves those, but alone it fails on
+#: others (InsufficientProgress, with acceleration limits), which the defaults solve. The
+#: other order loses the gains: the QPs the defaults do solve lead the iteration elsewhere.
 QP_EQUILIBRATIONS = ({"equilibrate_max_iter": 50, "equilibrate_min_scaling": 1e-8,
                       "equilibrate_max_scaling": 1e8}, {})
 
