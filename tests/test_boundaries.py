@@ -7,8 +7,8 @@ import tomllib
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 import pytest
+from independent_check import independent_torques
 from scipy.interpolate import PPoly
 
 from pathlife.bench.cli import main
@@ -128,25 +128,6 @@ def _planar2_segment_csv(path: Path, duration_s: float = 1.4, cut=(0.3, 0.8)) ->
     return path
 
 
-def independent_torques(toml_path: Path, csv: np.ndarray, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
-    """(tau_out, tau_drv) [N m] from the exported CSV alone: pinocchio RNEA on the robot's own URDF
-    and the drive data of its TOML (reflected inertia N^2 J_rotor, Coulomb fc sign(qd), viscous fv qd)."""
-    spec = tomllib.loads(toml_path.read_text())
-    model = pin.buildModelFromUrdf(str(toml_path.with_name(spec["robot"]["urdf"])))
-    data = model.createData()
-    column = {name: i for i, name in enumerate(names)}
-    n = model.nq
-    q, qd, qdd = ([csv[:, column[f"{p}{j + 1}_{u}"]] for j in range(n)] for p, u in
-                  (("q", "rad"), ("qd", "rad_s"), ("qdd", "rad_s2")))
-    q, qd, qdd = np.column_stack(q), np.column_stack(qd), np.column_stack(qdd)
-    tau_out = np.array([pin.rnea(model, data, *row) for row in zip(q, qd, qdd, strict=False)])
-    joints = spec["joint"]
-    reflected = np.array([j["gear_ratio"] ** 2 * j["rotor_inertia_kgm2"] for j in joints])
-    fc = np.array([j["coulomb_friction_nm"] for j in joints])
-    fv = np.array([j["viscous_friction_nm_s_per_rad"] for j in joints])
-    return tau_out, tau_out + reflected * qdd + fc * np.sign(qd) + fv * qd
-
-
 def test_the_cli_solves_a_moving_segment_and_the_csv_checks_out(tmp_path, capsys):
     """pathlife solve --robot --motion on a segment with moving ends: feasible, and RNEA on the
     exported 1 kHz CSV alone gives its torques and the verdict's torque ratios within 1e-3."""
@@ -162,7 +143,9 @@ def test_the_cli_solves_a_moving_segment_and_the_csv_checks_out(tmp_path, capsys
     lines = (out / "trajectory_1khz.csv").read_text().splitlines()
     names = lines[0].split(",")
     csv = np.loadtxt(lines[1:], delimiter=",")
-    tau_out, tau_drv = independent_torques(toml_path, csv, names)
+    tau_out, tau_no_coulomb, fc, _ = independent_torques(toml_path, names, csv)
+    qd_all = csv[:, [names.index(f"qd{j + 1}_rad_s") for j in range(tau_out.shape[1])]]
+    tau_drv = tau_no_coulomb + fc * np.sign(qd_all)
     limits = np.array([j["torque_max_nm"] for j in tomllib.loads(toml_path.read_text())["joint"]])
     for j in range(2):
         assert np.abs(tau_out[:, j] - csv[:, names.index(f"tau_out{j + 1}_nm")]).max() <= 1e-3 * limits[j]
