@@ -61,7 +61,7 @@ RESERVED_NAMES = {"batch_results.csv", ".batch.lock"}
 #: The libraries whose versions enter every job's key (they compute or judge the result).
 KEY_LIBRARIES = ("numpy", "scipy", "numba", "cvxpy", "clarabel", "pin", "casadi", "toppra", "pandas")
 #: pathlife's installed packages, whose source and data files enter the key.
-KEY_PACKAGES = ("models", "problems", "solvers", "bench", "batch")
+KEY_PACKAGES = ("models", "problems", "solvers", "runs", "batch")
 
 
 class JobError(PathlifeError):

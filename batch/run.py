@@ -1,4 +1,4 @@
-"""Running a batch: each job in a worker (bench/execute.py), outputs written atomically, a
+"""Running a batch: each job in a worker (runs/execute.py), outputs written atomically, a
 result marker written last; a re-run skips the jobs whose marker carries their current key.
 
 A job's folder after it finished: trajectory_1khz.csv, solution.json, [figures,] and
@@ -12,7 +12,7 @@ status is in the row): running it again would give the same answer.
 The batch folder holds batch_results.csv (one row per job, in the jobs file's order,
 rewritten atomically after every job) and, while a batch runs, .batch.lock (its host and
 pid): a second batch on the folder is refused; a lock left by a process that died is taken
-over. SIGINT or SIGTERM stops the batch in order (bench/execute.py's Stop): the table says
+over. SIGINT or SIGTERM stops the batch in order (runs/execute.py's Stop): the table says
 which jobs finished, a re-run resumes.
 """
 
@@ -31,9 +31,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..bench.execute import Execution, Stop, worker_identity
-from ..bench.outputs import partial_files, write_frame, write_json
 from ..models.errors import PathlifeError
+from ..runs.execute import Execution, Stop, worker_identity
+from ..runs.outputs import partial_files, write_frame, write_json
 from .jobs import Job
 
 RESULT_FILE = "result.json"
@@ -58,10 +58,10 @@ class BatchLocked(PathlifeError):
 def execute_job(job: Job) -> dict:
     """Build, solve, judge and write one job in this process; return its row. Raises on bad
     input (the parent records the message); what the job had written is removed then."""
-    from ..bench.outputs import write_solution_outputs
-    from ..bench.runner import result_row
     from ..problems.motion import WAYPOINT_BLEND_M
     from ..problems.source import problem_from_source
+    from ..runs.outputs import write_solution_outputs
+    from ..runs.row import result_row
     from ..solvers import below_minimum_cycle_time, solve
     with _ONE_AT_A_TIME:
         out = Path(job.out)

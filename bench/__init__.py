@@ -1,1 +1,1 @@
-"""Benchmark runner, reports and the `pathlife` command line."""
+"""Benchmark runner and its reports: problems x solvers x sizes, rendered as tables and figures."""

@@ -9,8 +9,8 @@ import numpy as np
 from ..models.errors import PathlifeError
 from ..problems import evaluate
 from ..problems.problem import Problem
+from ..runs.execute import Execution
 from ..solvers import minimum_cycle_time, solve
-from .execute import Execution
 from .runner import size_options
 
 

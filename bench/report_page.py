@@ -18,7 +18,7 @@ from pathlib import Path
 
 import markdown
 
-from .outputs import write_atomic
+from ..runs.outputs import write_atomic
 
 #: The Markdown tables the page shows, in order, each where the folder has it.
 TABLE_FILES = ("table2.md", "table3.md", "knot_only.md", "smoothness.md")

@@ -8,9 +8,9 @@ from pathlib import Path
 import pandas as pd
 
 from ..problems import load_problem
+from ..runs import figures
+from ..runs.outputs import write_atomic, write_frame
 from ..solvers import solve
-from . import figures
-from .outputs import write_atomic, write_frame
 from .pareto import pareto_rows
 from .report_page import write_report_page
 from .runner import Sweep, machine, size_options

@@ -2,12 +2,17 @@
 
     solve(problem, solver="convex", K=100, x0=None, **options) -> Solution
 
-SOLVERS maps registry names to back-end classes; it is filled here at import.
+SOLVERS maps registry names to back-end classes, each imported on first use (its module and
+the library it wraps: casadi, numba, clarabel, toppra), so importing this package, listing
+the names or answering `--help` loads none of them, and a back-end whose library is missing
+is reported as unavailable instead of breaking every other one.
 """
 
 from __future__ import annotations
 
+import importlib
 import time
+from collections.abc import Iterator, Mapping
 
 import numpy as np
 
@@ -26,16 +31,46 @@ from .base import (
     Status,
     option_problems,
 )
-from .convex_clarabel import ConvexClarabel
-from .dp_numba import GriddedDP
-from .ipopt_casadi import IpoptCasadi
-from .scipy_slsqp import ScipySLSQP
-from .sqp_dense import DenseSQP
-from .sqp_sparse import SparseSQP
-from .time_optimal import TimeOptimal, minimum_cycle_time
 
-SOLVERS: dict[str, type[Backend]] = {cls.name: cls for cls in (GriddedDP, SparseSQP, DenseSQP, ScipySLSQP,
-                                                                IpoptCasadi, ConvexClarabel)}
+
+class Registry(Mapping):
+    """Registry name -> back-end class, from "module:Class" within this package; a class is
+    imported when first looked up (`name in SOLVERS` and iterating the names import nothing)."""
+
+    def __init__(self, where: dict[str, str]):
+        self._where, self._loaded = dict(where), {}
+
+    def __getitem__(self, name: str) -> type[Backend]:
+        if name not in self._loaded:
+            module, class_name = self._where[name].split(":")
+            cls = getattr(importlib.import_module(f"{__name__}.{module}"), class_name)
+            if cls.name != name:   # the registry and the class must agree on the name users type
+                raise RuntimeError(f"registry entry {name!r} points to {cls.__name__}, named {cls.name!r}")
+            self._loaded[name] = cls
+        return self._loaded[name]
+
+    def __contains__(self, name) -> bool:   # Mapping's own would look the class up
+        return name in self._where
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._where)
+
+    def __len__(self) -> int:
+        return len(self._where)
+
+    def availability(self, name: str) -> tuple[bool, str]:
+        """(available, reason) of back-end `name`: its module imports (its library is installed)
+        and its own availability() agrees."""
+        try:
+            cls = self[name]
+        except ImportError as exc:
+            return False, f"its library is not installed ({exc})"
+        return cls.availability()
+
+
+SOLVERS = Registry({"dp": "dp_numba:GriddedDP", "sqp-sparse": "sqp_sparse:SparseSQP",
+                    "sqp-dense": "sqp_dense:DenseSQP", "slsqp": "scipy_slsqp:ScipySLSQP",
+                    "ipopt": "ipopt_casadi:IpoptCasadi", "convex": "convex_clarabel:ConvexClarabel"})
 
 #: The convex reference is the default: it is the global optimum of the s-grid problem and
 #: needs no start, while the point the sparse SQP reaches depends on its start and on K
@@ -43,25 +78,33 @@ SOLVERS: dict[str, type[Backend]] = {cls.name: cls for cls in (GriddedDP, Sparse
 DEFAULT_SOLVER = "convex"
 
 
+def __getattr__(name: str):
+    """toppra's time-optimal timing, imported on first use (module attribute hook, PEP 562)."""
+    if name in ("TimeOptimal", "minimum_cycle_time"):
+        from . import time_optimal
+        return getattr(time_optimal, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 def available_solvers() -> list[str]:
-    """Registry names of the back-ends that can run on this machine."""
-    return [name for name, cls in SOLVERS.items() if cls.availability()[0]]
+    """Registry names of the back-ends that can run on this machine (imports each back-end)."""
+    return [name for name in SOLVERS if SOLVERS.availability(name)[0]]
 
 
 def _backend(solver: str) -> type[Backend]:
     if solver not in SOLVERS:
         raise SolverNotFound(f"unknown solver {solver!r}; the registry has: {', '.join(SOLVERS)}")
-    cls = SOLVERS[solver]
-    ok, reason = cls.availability()
+    ok, reason = SOLVERS.availability(solver)
     if not ok:
         raise SolverNotFound(f"solver {solver!r} is not available here: {reason}")
-    return cls
+    return SOLVERS[solver]
 
 
 def check_options(solver: str, options: dict) -> type[Backend]:
     """The back-end class of `solver` if it is available and every option is one of its own,
     with a value its rule accepts (Backend.option_rules); else SolverNotFound or
-    SolverOptionError (a batch checks its jobs with this before running any)."""
+    SolverOptionError (a batch checks its jobs with this before running any). Imports that
+    back-end only."""
     cls = _backend(solver)
     unknown = sorted(set(options) - set(cls.default_options))
     if unknown:
@@ -73,11 +116,22 @@ def check_options(solver: str, options: dict) -> type[Backend]:
     return cls
 
 
+def check_supported(solver: str, cls: type[Backend], problem: Problem) -> None:
+    """SolverOptionError naming why `cls` cannot solve `problem` (Backend.supports) and the
+    available back-ends that can; nothing when it can."""
+    why = cls.supports(problem)
+    if why:
+        able = [name for name in available_solvers() if not SOLVERS[name].supports(problem)]
+        raise SolverOptionError(f"solver {solver!r} {why}; "
+                                + (f"use {', '.join(able)}" if able else "no back-end here can solve it yet"))
+
+
 def below_minimum_cycle_time(problem: Problem) -> str:
     """Why no back-end can meet the problem's cycle time ('' if it may): checked with toppra's
     T_min before any solve, whenever the cycle time is shorter than the original's."""
     if problem.cycle_time_s >= problem.original_cycle_time_s:
         return ""
+    from .time_optimal import minimum_cycle_time
     fastest = minimum_cycle_time(problem)
     if fastest is None:
         return "no timing of this path meets the limits (toppra found no feasible parametrisation)"
@@ -92,8 +146,9 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
     """Solve `problem` with back-end `solver` on a grid of size K.
 
     A cycle time below toppra's T_min returns INFEASIBLE before any back-end is set up.
-    Unknown options, values outside an option's rule (Backend.option_rules), and jerk limits
-    for a back-end that cannot impose them, raise SolverOptionError; a bad K raises
+    Unknown options, values outside an option's rule (Backend.option_rules), and a problem the
+    back-end cannot solve as posed (Backend.supports: its objective, jerk limits), raise
+    SolverOptionError; a bad K raises
     ProblemError, a request larger than the memory available SizeError (models/sizes.py),
     both before any allocation. Setup (transcription,
     canonicalisation, JIT) is timed apart from the solve. A success the common evaluator
@@ -101,15 +156,7 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
     time it fits) becomes ERROR. On any non-success status the retiming is the original timing.
     """
     cls = check_options(solver, options)
-    if problem.objective not in cls.objectives:
-        able = [name for name, c in SOLVERS.items() if problem.objective in c.objectives]
-        raise SolverOptionError(f"solver {solver!r} optimises objective {' or '.join(repr(o) for o in cls.objectives)} "
-                                f"only, not {problem.objective!r}; "
-                                + (f"use {', '.join(able)}" if able else "no back-end here optimises it yet"))
-    if problem.robot.has_jerk_limits and not cls.imposes_jerk_limits:
-        raise SolverOptionError(f"solver {solver!r} works on the s grid, which cannot impose the robot's jerk "
-                                f"limits (its sdd jumps at every node); use a time-grid back-end: "
-                                f"{', '.join(n for n, c in SOLVERS.items() if c.imposes_jerk_limits)}")
+    check_supported(solver, cls, problem)
     if isinstance(K, bool) or not isinstance(K, (int, np.integer)) or K < 2:
         raise ProblemError(f"the grid size must be an integer K >= 2, got {K!r}")
     check_solve_size(solver, problem.robot.n_joints, int(K), {**cls.default_options, **options},
@@ -157,7 +204,8 @@ def _objection(problem: Problem, judged: Evaluation, original: Evaluation) -> st
     return ""
 
 
-__all__ = ["DEFAULT_SOLVER", "SOLVERS", "Backend", "below_minimum_cycle_time", "check_options", "IterationRecord",
+__all__ = ["DEFAULT_SOLVER", "SOLVERS", "Backend", "below_minimum_cycle_time", "check_options", "check_supported",
+           "IterationRecord",
            "RawResult", "Solution",
            "SolverNotFound", "SolverOptionError", "Status", "TimeOptimal", "available_solvers",
            "minimum_cycle_time", "solve"]

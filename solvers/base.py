@@ -243,6 +243,18 @@ class Backend(ABC):
         """(available, reason); override when a back-end needs an optional package."""
         return True, ""
 
+    @classmethod
+    def supports(cls, problem: Problem) -> str:
+        """Why this back-end cannot solve `problem` as posed ('' if it can), from its capability
+        attributes: the objective it optimises and the limits it can impose. solve() refuses such
+        a problem before any set-up; the CLI lists what each back-end imposes from the same
+        attributes."""
+        if problem.objective not in cls.objectives:
+            return f"optimises objective {' or '.join(repr(o) for o in cls.objectives)} only, not {problem.objective!r}"
+        if problem.robot.has_jerk_limits and not cls.imposes_jerk_limits:
+            return f"cannot impose the robot's jerk limits on its {cls.transcription}"
+        return ""
+
     def __init__(self, problem: Problem, K: int, **options):
         """options: any of default_options (the others take their defaults; solve() refuses
         unknown ones before it sets a back-end up)."""

@@ -1,4 +1,4 @@
-"""An infeasible original is said so (problems/baseline.py, bench/report.py): the gain names its
+"""An infeasible original is said so (problems/baseline.py, cli/verdict.py): the gain names its
 baseline, and the original slowed until feasible is offered where it fits the cycle time."""
 
 import json
@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pathlife.bench.cli import main
+from pathlife.cli.entry import main
 from pathlife.problems import Problem, Retiming, evaluate, load_problem
 from pathlife.problems.baseline import DURATION_RTOL, slowed_original
 from pathlife.problems.motion import load_motion_csv

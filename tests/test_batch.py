@@ -16,9 +16,9 @@ import pytest
 
 from pathlife.batch.jobs import JobError, load_jobs
 from pathlife.batch.run import RESULT_FILE, RUNNING_FILE, run_batch
-from pathlife.bench.cli import main
-from pathlife.bench.execute import Execution
+from pathlife.cli.entry import main
 from pathlife.problems import load_problem
+from pathlife.runs.execute import Execution
 
 #: Columns that must not depend on where a job ran (times, hosts and pids may).
 RESULT_COLUMNS = ["job", "problem", "solver", "K", "status", "success", "feasible", "worst_life_kh", "worst_joint",
@@ -115,7 +115,7 @@ def test_killing_a_worker_mid_batch_loses_no_job_and_does_none_twice(tmp_path):
     a re-run finishes exactly those, and the jobs finished before keep their first result."""
     jobs_file = write_jobs(tmp_path, n_good=12)
     out = tmp_path / "out"
-    command = [sys.executable, "-m", "pathlife.bench.cli", "batch", str(jobs_file), "--out", str(out), "--workers", "2"]
+    command = [sys.executable, "-m", "pathlife.cli", "batch", str(jobs_file), "--out", str(out), "--workers", "2"]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     victim, deadline = None, time.time() + 120
     while victim is None and time.time() < deadline and process.poll() is None:

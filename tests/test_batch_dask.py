@@ -20,8 +20,8 @@ from test_batch import write_jobs
 
 from pathlife.batch.jobs import load_jobs
 from pathlife.batch.run import RESULT_FILE, RUNNING_FILE, TABLE_FILE, run_batch
-from pathlife.bench.cli import main
-from pathlife.bench.execute import Execution
+from pathlife.cli.entry import main
+from pathlife.runs.execute import Execution
 
 pytest.importorskip("distributed")
 pytestmark = pytest.mark.slow
@@ -59,7 +59,7 @@ def cluster(tmp_path):
 
 def _start_batch(jobs_file, out, cluster):
     address, _, processes = cluster
-    command = [sys.executable, "-m", "pathlife.bench.cli", "batch", str(jobs_file), "--out", str(out),
+    command = [sys.executable, "-m", "pathlife.cli", "batch", str(jobs_file), "--out", str(out),
                "--scheduler", address, "--worker-timeout", str(WORKER_TIMEOUT_S)]
     processes.append(subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
     return processes[-1]
@@ -164,8 +164,8 @@ def test_results_the_client_cannot_see_are_reported(tmp_path):
 
 
 def test_the_cli_warns_about_invisible_results(tmp_path, capsys, monkeypatch):
-    import pathlife.bench.cli as cli
-    monkeypatch.setattr(cli, "Execution", _ElsewhereExecution)
+    import pathlife.runs.execute as execute
+    monkeypatch.setattr(execute, "Execution", _ElsewhereExecution)  # the batch command imports it when run
     jobs = tmp_path / "jobs.toml"
     jobs.write_text("[[job]]\nname = 'a'\nproblem = 'planar2-swing'\nK = 10\n")
     assert main(["batch", str(jobs), "--out", str(tmp_path / "out"), "--workers", "1"]) == 0

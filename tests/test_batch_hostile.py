@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from pathlife.bench.cli import main
+from pathlife.cli.entry import main
 from pathlife.solvers import SOLVERS
 
 MODELS = Path(__file__).parents[1] / "models"

@@ -13,8 +13,8 @@ import pathlife.batch.jobs as jobs_module
 import pathlife.problems.source as source
 from pathlife.batch.jobs import load_jobs
 from pathlife.batch.run import NOT_RUN, TABLE_FILE, execute_job, run_batch
-from pathlife.bench.execute import Execution
-from pathlife.bench.outputs import partial_files, write_json
+from pathlife.runs.execute import Execution
+from pathlife.runs.outputs import partial_files, write_json
 
 
 @pytest.fixture

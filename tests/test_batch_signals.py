@@ -19,14 +19,14 @@ from test_batch import write_jobs
 
 from pathlife.batch.jobs import load_jobs
 from pathlife.batch.run import LOCK_FILE, RESULT_FILE, TABLE_FILE, run_batch
-from pathlife.bench.cli import main
-from pathlife.bench.execute import GRACE_S, Execution
+from pathlife.cli.entry import main
+from pathlife.runs.execute import GRACE_S, Execution
 
 pytestmark = pytest.mark.slow
 
 
 def _start_batch(jobs_file: Path, out: Path) -> subprocess.Popen:
-    command = [sys.executable, "-m", "pathlife.bench.cli", "batch", str(jobs_file), "--out", str(out), "--workers", "1"]
+    command = [sys.executable, "-m", "pathlife.cli", "batch", str(jobs_file), "--out", str(out), "--workers", "1"]
     return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
 
 

@@ -1,8 +1,8 @@
 import pandas as pd
 
-from pathlife.bench.cli import main
 from pathlife.bench.runner import Sweep, loglog_slope, run_sweep
 from pathlife.bench.tables import speedup_vs_peer
+from pathlife.cli.entry import main
 
 
 def test_sweep_gives_one_tidy_row_per_run():
@@ -52,8 +52,8 @@ def test_bench_cli_writes_the_reports(tmp_path, capsys):
 def test_a_parallel_sweep_gives_the_serial_results_and_records_where_it_ran(tmp_path):
     """Two local workers, one (problem, solver) chain each: the same lives as one at a time, every
     row marked parallel with its worker's pid, and the reports' index says the runs were parallel."""
-    from pathlife.bench.execute import Execution
     from pathlife.bench.reports import _how_run
+    from pathlife.runs.execute import Execution
     sweep = Sweep(problems=("planar2-swing",), solvers=("convex", "dp"), sizes={"convex": (10, 20), "dp": (10, 20)},
                   repeats=1)
     serial = run_sweep(sweep)
@@ -67,9 +67,9 @@ def test_a_parallel_sweep_gives_the_serial_results_and_records_where_it_ran(tmp_
 
 
 def test_pareto_in_parallel_gives_the_serial_curve():
-    from pathlife.bench.execute import Execution
     from pathlife.bench.pareto import pareto_rows
     from pathlife.problems import load_problem
+    from pathlife.runs.execute import Execution
     problem = load_problem("planar2-swing")
     serial = pareto_rows(problem, "convex", 20, 4)
     parallel = pareto_rows(problem, "convex", 20, 4, execution=Execution(workers=2))

@@ -11,7 +11,7 @@ import pytest
 from independent_check import independent_torques
 from scipy.interpolate import PPoly
 
-from pathlife.bench.cli import main
+from pathlife.cli.entry import main
 from pathlife.problems import Problem, Retiming, evaluate, load_problem
 from pathlife.problems.boundaries import original_end_motion
 from pathlife.problems.path import JointPath

@@ -1,6 +1,6 @@
 import json
 
-from pathlife.bench.cli import main
+from pathlife.cli.entry import main
 
 
 def test_evaluate_json(capsys):

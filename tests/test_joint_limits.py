@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from solver_agreement import assert_agrees_with_convex
 
-from pathlife.bench.cli import main
+from pathlife.cli.entry import main
 from pathlife.models import ModelError, RobotModel
 from pathlife.problems import Problem, evaluate, load_problem
 from pathlife.problems.time_grid import TimeGrid

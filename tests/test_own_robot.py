@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pathlife.bench.cli import main
+from pathlife.cli.entry import main
 from pathlife.models import RobotModel
 from pathlife.problems import Problem, evaluate
 from pathlife.problems.motion import load_motion_csv

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pinocchio as pin
 
-from pathlife.bench.cli import main
+from pathlife.cli.entry import main
 from pathlife.problems import Problem, evaluate
 from pathlife.problems.motion import load_motion_csv
 

@@ -15,7 +15,7 @@ import pytest
 from conftest import MOTION_KINDS
 from independent_check import independent_torques
 
-from pathlife.bench.cli import main
+from pathlife.cli.entry import main
 from pathlife.solvers import available_solvers
 
 ARMS = ("ur10", "panda")

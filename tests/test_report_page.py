@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from pathlife.bench.cli import main
 from pathlife.bench.report_page import EMBED_BUDGET_BYTES, report_page_html, write_report_page
+from pathlife.cli.entry import main
 
 REPORTS = Path(__file__).parents[1] / "reports"
 CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",

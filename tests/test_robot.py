@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 from test_bad_input import motion_rows, run_bad, write_csv
 
-from pathlife.bench.cli import main
+from pathlife.cli.entry import main
 from pathlife.models import ModelError, RobotModel
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import pinocchio as pin
 import pytest
 
-from pathlife.bench.entry import main
+from pathlife.cli.entry import main
 from pathlife.models import ModelError, RobotModel
 from pathlife.models.robot_file import DRIVE_FIELDS, REDUCER_FIELDS
 
@@ -196,7 +196,7 @@ def test_robot_init_imports_no_solver(example_robot_data, tmp_path):
     slow (its time is measured by hand, not asserted on a shared machine)."""
     probe = ("import sys; sys.argv = ['pathlife', 'robot', 'init', '--from', 'panda', '--tool', "
              "'panda_hand_tcp', '-o', sys.argv[1]]\n"
-             "from pathlife.bench.entry import main\n"
+             "from pathlife.cli.entry import main\n"
              "code = main()\n"
              "heavy = sorted(m for m in ('casadi', 'numba', 'cvxpy', 'toppra', 'pandas') if m in sys.modules)\n"
              "print(heavy); sys.exit(code)")

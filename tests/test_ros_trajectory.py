@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import yaml
 
-from pathlife.bench.cli import main
+from pathlife.cli.entry import main
 from pathlife.models import RobotModel
 from pathlife.problems import Problem, evaluate
 from pathlife.problems.ros_trajectory import (
@@ -178,13 +178,13 @@ def test_an_export_that_breaks_a_limit_as_replayed_exits_1(tmp_path, capsys, mon
     torque limit when replayed, so the command says so and exits 1."""
     import dataclasses
 
-    import pathlife.bench.cli as cli
+    import pathlife.problems.ros_trajectory as ros_trajectory
 
     def twice_as_fast(problem, retiming, rate_hz):
         t = timed_trajectory(problem, retiming, rate_hz)
         return dataclasses.replace(t, time_s=t.time_s / 2, velocities_rad_s=2 * t.velocities_rad_s,
                                    accelerations_rad_s2=4 * t.accelerations_rad_s2)
-    monkeypatch.setattr(cli, "timed_trajectory", twice_as_fast)
+    monkeypatch.setattr(ros_trajectory, "timed_trajectory", twice_as_fast)  # as the command imports it
     out = tmp_path / "retimed.yaml"
     code = main(["solve", "--problem", "planar2-swing", "--solver", "convex", "--K", "20", "--export-ros", str(out)])
     printed = capsys.readouterr().out

@@ -4,7 +4,7 @@ import re
 import numpy as np
 import pytest
 
-from pathlife.bench.cli import main
+from pathlife.cli.entry import main
 from pathlife.models import ProblemError
 from pathlife.problems import load_problem
 from pathlife.solvers import SOLVERS, SolverNotFound, SolverOptionError, Status, available_solvers, solve

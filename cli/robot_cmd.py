@@ -8,11 +8,10 @@ import json
 import sys
 from pathlib import Path
 
-from ..models.errors import ModelError
-
 
 def _cmd_init(args) -> int:
     from ..models import robot_file
+    from ..models.errors import ModelError
     if (args.urdf is None) == (args.from_name is None):
         raise ModelError("robot init: give a URDF file or --from NAME (a robot of example-robot-data), one of them")
     toml_folder = Path(args.output).parent if args.output else Path.cwd()
@@ -56,10 +55,12 @@ def _cmd_check(args) -> int:
     return 1 if result.flags else 0
 
 
-def add_parser(sub) -> None:
-    """The `robot` command and its `init` and `check` subcommands, on `sub` (argparse subparsers)."""
-    robot = sub.add_parser("robot", help="write a robot TOML from a URDF; check one",
-                           description="Robot files (schema: models/README.md).")
+HELP = "write a robot TOML from a URDF; check one"
+DESCRIPTION = "Robot files (schema: models/README.md)."
+
+
+def add_arguments(robot: argparse.ArgumentParser) -> None:
+    """The `robot` command's `init` and `check` subcommands, on its parser."""
     commands = robot.add_subparsers(dest="robot_command", required=True, metavar="COMMAND")
     p = commands.add_parser("init", help="a commented robot TOML from a URDF, datasheet values as placeholders",
                             description="Write a robot TOML from a URDF: driven joints (revolute joints on the "

@@ -1,14 +1,8 @@
-"""Plain-text rendering of evaluations for the terminal."""
+"""The verdict on the terminal: one evaluation as a per-joint table, the robot line, the gain lines."""
 
 from __future__ import annotations
 
 from ..problems.evaluate import Evaluation, joint_label
-
-
-def robot_record(robot) -> dict:
-    """Which robot a verdict is about: its name and where it was loaded from (the TOML's path,
-    or "embedded NAME"), so a verdict never leaves the robot to be guessed."""
-    return {"name": robot.name, "source": robot.source}
 
 
 def robot_line(robot) -> str:

@@ -14,7 +14,6 @@ import pandas as pd
 from ..models.errors import PathlifeError
 from ..problems.baseline import slowed_original
 from ..problems.evaluate import Evaluation
-from .report import robot_record
 
 #: Marks the temporary files write_atomic makes (".<name>.partial-<random><suffix>"), so
 #: what a killed writer left behind can be found and removed (partial_files).
@@ -59,6 +58,12 @@ def check_output_folder(folder: str | Path, flag: str = "--out") -> None:
     except OSError as exc:
         raise PathlifeError(f"{flag} {folder}: cannot write in {existing} ({exc.strerror}); give a writable "
                             f"folder") from None
+
+
+def robot_record(robot) -> dict:
+    """Which robot a verdict is about: its name and where it was loaded from (the TOML's path,
+    or "embedded NAME"), so a verdict never leaves the robot to be guessed."""
+    return {"name": robot.name, "source": robot.source}
 
 
 def write_json(path: Path, data) -> Path:

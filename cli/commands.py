@@ -1,4 +1,6 @@
-"""The `pathlife` command line. Bad input exits with code 2 and a one-line message."""
+"""The `pathlife` commands: for each, its help, its arguments and what it runs. Every import
+beyond argparse happens inside the command that needs it (cli/entry.py builds only the named
+command's arguments), so no command pays for another's libraries."""
 
 from __future__ import annotations
 
@@ -6,28 +8,16 @@ import argparse
 import json
 import signal
 import sys
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import pandas as pd
+from . import robot_cmd
 
-from ..batch.jobs import load_jobs
-from ..batch.run import TABLE_FILE, batch_lock, finished_row, run_batch
-from ..models.errors import PathlifeError
-from ..models.sizes import check_evaluation_size
-from ..problems import CATALOG, OBJECTIVES, evaluate, load_problem
-from ..problems.motion import WAYPOINT_BLEND_M
-from ..problems.problem import Problem
-from ..problems.ros_trajectory import EXPORT_RATE_HZ, replay_export, timed_trajectory, write_joint_trajectory
-from ..problems.source import problem_from_source
-from ..solvers import DEFAULT_SOLVER, SOLVERS, below_minimum_cycle_time, minimum_cycle_time, solve
-from . import figures, robot_cmd
-from .entry import run
-from .execute import Execution
-from .outputs import check_output_folder, solution_record, write_atomic, write_frame, write_solution_outputs
-from .pareto import pareto_rows
-from .report import evaluation_table, gain_lines, robot_line, robot_record
-from .reports import write_reports
-from .runner import DEFAULT, QUICK, Sweep, run_sweep
+if TYPE_CHECKING:
+    from ..problems.problem import Problem
+    from ..runs.execute import Execution
 
 
 def _progress(message: str) -> None:
@@ -36,6 +26,7 @@ def _progress(message: str) -> None:
 
 def _problem(args) -> Problem:
     """The problem the arguments name (problems/source.py)."""
+    from ..problems.source import problem_from_source
     return problem_from_source(problem=args.problem, motion=args.motion, waypoints=args.waypoints,
                                robot=args.robot, q_start=args.q_start, blend_m=args.blend_m,
                                cycle_time_s=getattr(args, "cycle_time", None),
@@ -44,6 +35,7 @@ def _problem(args) -> Problem:
 
 def _solver_options(pairs: list[str] | None) -> dict:
     """--option KEY=VALUE pairs; VALUE is read as JSON when it parses (numbers, true, lists), else text."""
+    from ..models.errors import PathlifeError
     options = {}
     for pair in pairs or ():
         key, sep, value = pair.partition("=")
@@ -68,21 +60,39 @@ def _positive_hz(text: str) -> float:
 
 
 def _cmd_problems(args) -> int:
+    from ..problems.catalog import CATALOG
     for name in sorted(CATALOG):
         print(f"{name:<14} {CATALOG[name].description}")
     return 0
 
 
 def _cmd_solvers(args) -> int:
-    for name, cls in SOLVERS.items():
-        ok, reason = cls.availability()
-        print(f"{name:<12} {'available' if ok else 'NOT available: ' + reason:<12} {cls.transcription:<10} "
-              f"{cls.description}")
+    """Each back-end: available here or why not, its transcription, the objectives it optimises,
+    whether it imposes jerk limits, its options; with a problem named, whether it can solve
+    that problem (Backend.supports, the check solve() makes)."""
+    from ..solvers import SOLVERS
+    problem = _problem(args) if any((args.problem, args.motion, args.waypoints)) else None
+    for name in SOLVERS:
+        ok, reason = SOLVERS.availability(name)
+        if not ok:
+            print(f"{name:<12} NOT available: {reason}")
+            continue
+        cls = SOLVERS[name]
+        print(f"{name:<12} {'available':<12} {cls.transcription:<10} {cls.description}")
+        print(f"{'':<12} objectives: {', '.join(cls.objectives)}; jerk limits: "
+              f"{'imposed' if cls.imposes_jerk_limits else 'not imposed (refused)'}")
         print(f"{'':<12} options: " + ", ".join(f"{key}={value!r}" for key, value in cls.default_options.items()))
+        if problem is not None:
+            why = cls.supports(problem)
+            print(f"{'':<12} {problem.name}: " + (f"refused: it {why}" if why else "can solve it"))
     return 0
 
 
 def _cmd_evaluate(args) -> int:
+    from ..models.sizes import check_evaluation_size
+    from ..problems.evaluate import evaluate
+    from ..runs.outputs import robot_record
+    from .verdict import evaluation_table, robot_line
     problem = _problem(args)
     check_evaluation_size(problem.robot.n_joints, max(problem.cycle_time_s, problem.original_cycle_time_s),
                           args.rate_hz)
@@ -97,6 +107,10 @@ def _cmd_evaluate(args) -> int:
 
 
 def _cmd_tmin(args) -> int:
+    from ..models.errors import PathlifeError
+    from ..runs.outputs import robot_record
+    from ..solvers import minimum_cycle_time
+    from .verdict import robot_line
     problem = _problem(args)
     fastest = minimum_cycle_time(problem)
     if fastest is None:
@@ -116,6 +130,10 @@ def _cmd_tmin(args) -> int:
 
 
 def _cmd_solve(args) -> int:
+    from ..models.errors import PathlifeError
+    from ..runs.outputs import check_output_folder, solution_record, write_solution_outputs
+    from ..solvers import below_minimum_cycle_time, solve
+    from .verdict import evaluation_table, gain_lines, robot_line
     if args.out:
         check_output_folder(args.out)
     problem = _problem(args)
@@ -160,6 +178,8 @@ def _export_ros(args, problem: Problem, solution) -> dict | None:
     """--export-ros: the re-timed motion written as a JointTrajectory (never a failed solve's),
     then judged as a controller runs it (problems/ros_trajectory.py, replay_export); None when
     nothing was written."""
+    from ..problems.ros_trajectory import replay_export, timed_trajectory, write_joint_trajectory
+    from ..runs.outputs import write_atomic
     if not (args.export_ros and solution.success):
         return None
     export = Path(args.export_ros)
@@ -171,6 +191,13 @@ def _export_ros(args, problem: Problem, solution) -> dict | None:
 
 
 def _cmd_pareto(args) -> int:
+    import pandas as pd
+
+    from ..bench.pareto import pareto_rows
+    from ..problems.evaluate import evaluate
+    from ..runs import figures
+    from ..runs.outputs import write_frame
+    from .verdict import robot_line
     problem = _problem(args)
     rows = pareto_rows(problem, args.solver, args.K, args.points, args.max_factor, _progress, _execution(args))
     original = evaluate(problem, problem.original_retiming())
@@ -187,6 +214,11 @@ def _cmd_pareto(args) -> int:
 
 
 def _cmd_bench(args) -> int:
+    from ..bench.reports import write_reports
+    from ..bench.runner import DEFAULT, QUICK, Sweep, run_sweep
+    from ..models.errors import PathlifeError
+    from ..problems.catalog import load_problem
+    from ..solvers import SOLVERS
     base = QUICK if args.quick else DEFAULT
     solvers = tuple(args.solvers) if args.solvers else base.solvers
     for name in solvers:
@@ -223,6 +255,7 @@ def _cmd_bench(args) -> int:
 
 def _execution(args) -> Execution | None:
     """The execution the arguments ask for; None (here, one at a time) when they ask for none."""
+    from ..runs.execute import Execution
     if args.workers is None and args.scheduler is None:
         return None
     return Execution(workers=args.workers, scheduler=args.scheduler,
@@ -236,6 +269,10 @@ def _execution_arguments(p: argparse.ArgumentParser, default: str = "default: th
 
 
 def _cmd_batch(args) -> int:
+    from ..batch.jobs import load_jobs
+    from ..batch.run import TABLE_FILE, batch_lock, finished_row, run_batch
+    from ..runs.execute import Execution
+    from ..runs.outputs import check_output_folder
     out = Path(args.out)
     check_output_folder(out)
     jobs = load_jobs(args.jobs, out)
@@ -272,6 +309,7 @@ def _cmd_batch(args) -> int:
 
 
 def _source_arguments(p: argparse.ArgumentParser) -> None:
+    from ..problems.motion import WAYPOINT_BLEND_M
     p.add_argument("--problem", metavar="NAME", help="a case from `pathlife problems`")
     p.add_argument("--motion", metavar="FILE", help="your own motion: a CSV with columns t, q1..qn (s, rad), >= 50 "
                                                      "Hz, or a ROS JointTrajectory .yaml (joints matched by name)")
@@ -285,38 +323,32 @@ def _source_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"--waypoints: corner blend distance, m (default {WAYPOINT_BLEND_M})")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="pathlife",
-        description="Re-time a robot's fixed path for the longest worst-case reducer life "
-                    "at the same cycle time.")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-
-    p = sub.add_parser("problems", help="list the embedded cases", description="List the embedded cases.")
+def _problems_arguments(p: argparse.ArgumentParser) -> None:
     p.set_defaults(func=_cmd_problems)
 
-    p = sub.add_parser("solvers", help="list the back-ends", description="List the back-ends and whether "
-                                                                          "each can run here.")
+
+def _solvers_arguments(p: argparse.ArgumentParser) -> None:
+    _source_arguments(p)
     p.set_defaults(func=_cmd_solvers)
 
-    p = sub.add_parser("evaluate", help="judge the original trajectory of a case",
-                       description="Evaluate the original trajectory (s = t/T) with the common "
-                                   "evaluator: lives per joint, limit ratios, feasibility.")
+
+def _evaluate_arguments(p: argparse.ArgumentParser) -> None:
     _source_arguments(p)
     p.add_argument("--rate-hz", type=float, default=1000.0, help="resampling rate (default 1000)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(func=_cmd_evaluate)
 
-    p = sub.add_parser("tmin", help="minimum feasible cycle time (toppra)",
-                       description="The least cycle time any timing of the path can have under the "
-                                   "drive-torque and speed limits (toppra).")
+
+def _tmin_arguments(p: argparse.ArgumentParser) -> None:
     _source_arguments(p)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_tmin)
 
-    p = sub.add_parser("solve", help="re-time a case for the longest worst-case life",
-                       description="Solve one case with one back-end; judge the result with the 1 kHz "
-                                   "evaluator. Exit code 0 on success, 1 if the solver did not succeed.")
+
+def _solve_arguments(p: argparse.ArgumentParser) -> None:
+    from ..problems.problem import OBJECTIVES
+    from ..problems.ros_trajectory import EXPORT_RATE_HZ
+    from ..solvers import DEFAULT_SOLVER, SOLVERS
     _source_arguments(p)
     p.add_argument("--solver", default=DEFAULT_SOLVER, choices=sorted(SOLVERS))
     p.add_argument("--K", type=int, default=100, help="grid size (default 100)")
@@ -338,9 +370,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"--export-ros: points per second (default {EXPORT_RATE_HZ:g})")
     p.set_defaults(func=_cmd_solve)
 
-    p = sub.add_parser("pareto", help="worst-case life against cycle time",
-                       description="Sweep the cycle time from T_min to max-factor x the original and "
-                                   "solve each; CSV and PNG.")
+
+def _pareto_arguments(p: argparse.ArgumentParser) -> None:
+    from ..solvers import SOLVERS
     _source_arguments(p)
     p.add_argument("--solver", default="convex", choices=sorted(SOLVERS))
     p.add_argument("--K", type=int, default=100)
@@ -350,12 +382,9 @@ def build_parser() -> argparse.ArgumentParser:
     _execution_arguments(p, "solve the cycle times in parallel; default: one at a time")
     p.set_defaults(func=_cmd_pareto)
 
-    p = sub.add_parser("batch", help="re-plan many motions: a TOML or CSV of jobs, in parallel",
-                       description="Run every job of a jobs file (batch/jobs.py documents the fields) on local "
-                                   "worker processes or a Dask cluster; finished jobs are skipped on a re-run, "
-                                   "failed ones retried. One row per job in OUT/batch_results.csv (rewritten after "
-                                   "every job); each job's outputs in its folder. Exit code 1 if a job failed, 2 "
-                                   "for bad input, 130 / 143 when stopped by SIGINT / SIGTERM (a re-run resumes).")
+
+def _batch_arguments(p: argparse.ArgumentParser) -> None:
+    from ..runs.execute import Execution
     p.add_argument("jobs", metavar="JOBS", help="a .toml ([[job]] tables) or .csv (one row per job) jobs file")
     p.add_argument("--out", default="batch", metavar="DIR", help="the table and the job folders (default batch/)")
     p.add_argument("--force", action="store_true", help="run every job again, finished or not")
@@ -365,10 +394,8 @@ def build_parser() -> argparse.ArgumentParser:
     _execution_arguments(p)
     p.set_defaults(func=_cmd_batch)
 
-    p = sub.add_parser("bench", help="benchmark the back-ends; write tables and figures to reports/",
-                       description="Problems x solvers x sizes x repeats, one run at a time, judged at 1 kHz; "
-                                   "writes runs.csv, table2.md, table3.md, figures, an index (README.md) and "
-                                   "index.html, all of it on one page that opens offline.")
+
+def _bench_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quick", action="store_true", help="a reduced sweep (about 2 minutes on 2 cores)")
     p.add_argument("--problems", nargs="+", metavar="NAME")
     p.add_argument("--solvers", nargs="+", metavar="NAME")
@@ -379,13 +406,45 @@ def build_parser() -> argparse.ArgumentParser:
     _execution_arguments(p, "run (problem, solver) chains in parallel, one per worker process; default: one "
                             "run at a time")
     p.set_defaults(func=_cmd_bench)
-    robot_cmd.add_parser(sub)
-    return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    return run(build_parser(), argv)
+@dataclass(frozen=True)
+class Command:
+    """One `pathlife` command: its one-line help, its description, and add_arguments(parser),
+    which adds its arguments (importing what their defaults and choices need) and its function."""
+
+    help: str
+    description: str
+    add_arguments: Callable[[argparse.ArgumentParser], None]
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+COMMANDS: dict[str, Command] = {
+    "problems": Command("list the embedded cases", "List the embedded cases.", _problems_arguments),
+    "solvers": Command("list the back-ends", "List the back-ends, whether each can run here, what it "
+                                             "imposes and its options; with a problem (--problem, or "
+                                             "--motion/--waypoints and --robot), whether each can solve it.",
+                       _solvers_arguments),
+    "evaluate": Command("judge the original trajectory of a case",
+                        "Evaluate the original trajectory (s = t/T) with the common evaluator: lives per "
+                        "joint, limit ratios, feasibility.", _evaluate_arguments),
+    "tmin": Command("minimum feasible cycle time (toppra)",
+                    "The least cycle time any timing of the path can have under the drive-torque and speed "
+                    "limits (toppra).", _tmin_arguments),
+    "solve": Command("re-time a case for the longest worst-case life",
+                     "Solve one case with one back-end; judge the result with the 1 kHz evaluator. Exit code "
+                     "0 on success, 1 if the solver did not succeed.", _solve_arguments),
+    "pareto": Command("worst-case life against cycle time",
+                      "Sweep the cycle time from T_min to max-factor x the original and solve each; CSV and "
+                      "PNG.", _pareto_arguments),
+    "batch": Command("re-plan many motions: a TOML or CSV of jobs, in parallel",
+                     "Run every job of a jobs file (batch/jobs.py documents the fields) on local worker "
+                     "processes or a Dask cluster; finished jobs are skipped on a re-run, failed ones retried. "
+                     "One row per job in OUT/batch_results.csv (rewritten after every job); each job's outputs "
+                     "in its folder. Exit code 1 if a job failed, 2 for bad input, 130 / 143 when stopped by "
+                     "SIGINT / SIGTERM (a re-run resumes).", _batch_arguments),
+    "bench": Command("benchmark the back-ends; write tables and figures to reports/",
+                     "Problems x solvers x sizes x repeats, one run at a time, judged at 1 kHz; writes runs.csv, "
+                     "table2.md, table3.md, figures, an index (README.md) and index.html, all of it on one page "
+                     "that opens offline.", _bench_arguments),
+    "robot": Command(robot_cmd.HELP, robot_cmd.DESCRIPTION, robot_cmd.add_arguments),
+}
