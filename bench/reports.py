@@ -1,4 +1,6 @@
-"""`pathlife bench` output: the tidy CSV, the tables, the figures and an index, in one folder."""
+"""`pathlife bench` output: the tidy CSV, the tables, the figures and an index, in one folder,
+rendered from what the runner measured (bench/runner.py, Measurements): nothing here solves or
+evaluates."""
 
 from __future__ import annotations
 
@@ -7,28 +9,15 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..problems import load_problem
 from ..runs import figures
 from ..runs.outputs import write_atomic, write_frame
-from ..solvers import solve
-from .pareto import pareto_rows
 from .report_page import write_report_page
-from .runner import Sweep, machine, size_options
-from .tables import knot_only_table, table2, table3
-
-DEFAULT_TABLE2_K = 100
+from .runner import Measurements, Sweep, machine
+from .tables import knot_only_table, not_measured, table2, table3
 
 
 def _write_text(path: Path, text: str) -> Path:
     return write_atomic(path, lambda tmp: tmp.write_text(text))
-
-
-def _best(frame: pd.DataFrame, problem_name: str, K: int) -> str | None:
-    """The back-end with the longest evaluated worst life at K (feasible runs only)."""
-    ok = frame[(frame.problem == problem_name) & (frame.K == K) & frame["feasible"].astype(bool)]
-    if ok.empty:
-        return None
-    return str(ok.groupby("solver")["worst_life_kh"].median().idxmax())
 
 
 def _how_run(frame: pd.DataFrame) -> str:
@@ -43,37 +32,40 @@ def _how_run(frame: pd.DataFrame) -> str:
             f"compare times only with runs made the same way.")
 
 
-def write_reports(frame: pd.DataFrame, sweep: Sweep, out: Path, label: str, pareto_points: int = 16) -> list[Path]:
+def write_reports(measured: Measurements, sweep: Sweep, out: Path, label: str) -> list[Path]:
+    """runs.csv, table2.md, knot_only.md (with sqp-sparse swept), table3.md, the figures of
+    each case's best solution, its Pareto CSV and PNG, the index and the page, in `out`."""
     out = Path(out)
+    frame, K2 = measured.runs, measured.table2_K
     written = [write_frame(out / "runs.csv", frame)]
     t2, t3 = [], []
-    sizes_all = sorted(frame.K.unique())
-    K2 = DEFAULT_TABLE2_K if DEFAULT_TABLE2_K in sizes_all else int(max(sizes_all))
     for name in sweep.problems:
-        t2.append(table2(frame, name, K2))
-        t3.append(table3(frame, name))
-        best = _best(frame, name, K2)
-        if best is None:
+        if name in measured.not_measured:
+            t2.append(not_measured(name, measured.not_measured[name]))
+            t3.append(not_measured(name, measured.not_measured[name]))
             continue
-        problem = load_problem(name)
-        sol = solve(problem, best, K=K2, **size_options(best, K2))
-        original, optimised = sol.evaluate_original(), sol.evaluate()
+        t2.append(table2(frame, name, K2, measured.originals[name]))
+        t3.append(table3(frame, name, measured.peer_configuration))
+        sol = measured.best.get(name)
+        if sol is None:
+            continue
+        problem, original, optimised = sol.problem, sol.original_evaluation, sol.evaluation   # judged in solve()
         written += [figures.joint_trajectories(original, optimised, out / f"fig3_joints_{name}.png"),
                     figures.tcp_positions(problem, original, optimised, out / f"fig4_tcp_{name}.png"),
                     figures.point_to_point(problem, original, optimised, out / f"fig5_mapping_{name}.png"),
                     figures.costs(problem, original, optimised, out / f"fig6_7_costs_{name}.png"),
                     figures.torques_against_limits(problem, original, optimised, out / f"torques_{name}.png"),
                     figures.cpu_vs_k(frame, name, out / f"cpu_vs_K_{name}.png")]
-        if pareto_points >= 2:
-            rows = pareto_rows(problem, "convex" if "convex" in sweep.solvers else best, K2, pareto_points)
+        rows = measured.pareto.get(name)
+        if rows:
             written.append(write_frame(out / f"pareto_{name}.csv", pd.DataFrame(rows)))
             written.append(figures.pareto(rows, problem.original_cycle_time_s, original.worst_life_kh,
                                           out / f"pareto_{name}.png", f"{name}: worst-case life vs cycle time"))
     written.append(_write_text(out / "table2.md", "# Table II: reducer lives\n\n" + "\n\n".join(t2) + "\n"))
-    if "sqp-sparse" in sweep.solvers:
-        sizes = (10, 20) if label == "quick" else (10, 20, 50, 100)
-        written.append(_write_text(out / "knot_only.md", "# Knot-only vs verified\n\n"
-                                   + "\n\n".join(knot_only_table(name, sizes) for name in sweep.problems) + "\n"))
+    if measured.knot_only:
+        written.append(_write_text(out / "knot_only.md", "# Knot-only vs verified\n\n" + "\n\n".join(
+            knot_only_table(name, measured.originals[name], rows) for name, rows in measured.knot_only.items())
+            + "\n"))
     written.append(_write_text(out / "table3.md", "# Table III: CPU time against grid size\n\n"
                                + "\n\n".join(t3) + "\n"))
     m = machine()
@@ -86,10 +78,11 @@ def write_reports(frame: pd.DataFrame, sweep: Sweep, out: Path, label: str, pare
         "Regenerate: `pathlife bench` (full, about 30 min) or `pathlife bench --quick` (about 2 min).", "",
         "| file | what it holds |", "|---|---|",
         "| `runs.csv` | one row per run: problem, solver, K, repeat, status, lives per joint, worst life, gain, "
-        "max torque and speed ratios, cycle time, setup_s, solve_s, solve_cpu_s, nit, message |",
+        "max torque and speed ratios, cycle time, setup_s, solve_s, solve_cpu_s, verify_s, nit, message |",
         "| `table2.md` | the paper's Table II for us: lives per joint, original vs each back-end |",
-        "| `table3.md` | the paper's Table III for us: solve time vs K per back-end, log-log slopes, the speed-up "
-        "against IPOPT at each K |",
+        "| `table3.md` | the paper's Table III for us: solve time vs K per back-end, log-log slopes, the time "
+        "split into set-up, solve and verification, the speed-up against the peer (IPOPT, its configuration "
+        "named) at each K, and where a back-end is slower |",
         "| `knot_only.md` | the paper's knot-only formulation: what it claims vs what the 1 kHz evaluator measures |",
         "| `fig3_joints_*.png` | joint trajectories, original vs life-optimal (best back-end) |",
         "| `fig4_tcp_*.png`, `fig5_mapping_*.png` | TCP positions over time; where the TCP is at the same instants |",

@@ -2,16 +2,21 @@
 
 Per run (benchopt's shape): the back-end's setup (transcription, JIT, canonicalisation) is
 timed apart as setup_s; the solve is timed (wall and process CPU) as solve_s / solve_cpu_s;
-then the common 1 kHz evaluator judges the retiming and fills the row. A warm-up solve on a
-tiny grid per (problem, solver) runs first, untimed, so JIT compilation never lands in a row.
-A back-end whose solve at some size exceeds the time budget is skipped at the larger sizes,
-with the reason in the row. The result is one tidy pandas DataFrame, one row per run.
+then the common 1 kHz evaluator judges the retiming and fills the row, its own time measured
+here as verify_s. A warm-up solve on a tiny grid per (problem, solver) runs first, untimed, so
+JIT compilation never lands in a row. A back-end whose solve at some size exceeds the time
+budget is skipped at the larger sizes, and a case whose data is not here (bench/cases.py) at
+every size, with the reason in the row. The result is one tidy pandas DataFrame, one row per
+run; `measure` adds what the reports show beyond it (the originals' verdicts, the best
+solution of each case for the figures, the Pareto sweep, the knot-only comparison, the
+peer's configuration), so the reports only render.
 """
 
 from __future__ import annotations
 
 import math
 import platform
+import time
 from dataclasses import dataclass, field
 from functools import partial
 
@@ -20,10 +25,11 @@ import numpy as np
 import pandas as pd
 
 from ..models.errors import PathlifeError
-from ..problems import load_problem
+from ..problems.evaluate import Evaluation, evaluate
 from ..runs.execute import Execution, worker_identity
 from ..runs.row import result_row
-from ..solvers import SOLVERS, solve
+from ..solvers import SOLVERS, Solution, solve
+from .cases import bench_problem, known, unavailable
 
 
 def size_options(solver: str, K: int) -> dict:
@@ -42,11 +48,14 @@ class Sweep:
     options: dict[str, dict] = field(default_factory=dict)  # per solver, extra options
 
 
+#: The outside peer every back-end's speed is measured against.
+PEER = "ipopt"
+
 QUICK = Sweep(problems=("m16ib-xz",), solvers=("convex", "dp", "sqp-sparse", "sqp-dense", "slsqp", "ipopt"),
               sizes={"convex": (10, 20, 50, 100), "dp": (20, 50, 100), "sqp-sparse": (10, 20, 50),
                      "sqp-dense": (10, 20),
                      "slsqp": (10, 20), "ipopt": (10, 20, 50)}, repeats=1, budget_s=30.0)
-DEFAULT = Sweep(problems=("m16ib-xz", "planar2-swing"),
+DEFAULT = Sweep(problems=("m16ib-xz", "planar2-swing", "ur10-rest-to-rest", "panda-rest-to-rest"),
                 solvers=("convex", "dp", "sqp-sparse", "sqp-dense", "slsqp", "ipopt"),
                 sizes={"convex": (10, 20, 30, 50, 100, 200, 500, 1000), "dp": (10, 20, 30, 50, 100, 200, 500),
                        "sqp-sparse": (10, 20, 30, 50, 100, 200, 500, 1000), "sqp-dense": (10, 20, 30, 50, 100, 200),
@@ -62,11 +71,15 @@ def machine() -> dict:
 
 
 def run_one(problem_name: str, solver: str, K: int, repeat: int, options: dict | None = None) -> dict:
-    """One solve, judged by the evaluator, as one tidy row."""
-    problem = load_problem(problem_name)
+    """One solve, judged by the evaluator, as one tidy row; verify_s is the evaluator's time on
+    the solution's retiming, measured here (solve() judged it untimed)."""
+    problem = bench_problem(problem_name)
     opts = {**size_options(solver, K), **(options or {})}
     solution = solve(problem, solver, K=K, **opts)
-    return result_row(problem, solution, opts, {"repeat": repeat})
+    start = time.perf_counter()
+    evaluate(problem, solution.retiming)
+    verify_s = time.perf_counter() - start
+    return {**result_row(problem, solution, opts, {"repeat": repeat}), "verify_s": verify_s}
 
 
 @dataclass(frozen=True)
@@ -87,8 +100,11 @@ def run_chain(chain: Chain, progress=None, where: dict | None = None) -> list[di
     added to every row; progress(label) after each run."""
     where = {**(where if where is not None else {**worker_identity(), "parallel_workers": 1}),
              "numba_threads": numba.get_num_threads()}
-    run_one(chain.problem, chain.solver, 10, -1, chain.options)  # warm-up (JIT, imports), not recorded
-    rows, skip_reason = [], None
+    missing = unavailable(chain.problem)
+    skip_reason = f"skipped: {missing}" if missing else None
+    if skip_reason is None:
+        run_one(chain.problem, chain.solver, 10, -1, chain.options)  # warm-up (JIT, imports), not recorded
+    rows = []
     for K in sorted(chain.sizes):
         for repeat in range(chain.repeats):
             if skip_reason is not None:
@@ -114,9 +130,7 @@ def run_sweep(sweep: Sweep, progress=None, execution: Execution | None = None) -
     progress(done, total, label) after each run; with it, one (problem, solver) chain per worker
     process at a time (never two timed runs in one process), progress after each chain. Every
     row records its host, pid and the number of parallel workers."""
-    for name in sweep.solvers:
-        if name not in SOLVERS:
-            raise PathlifeError(f"unknown solver {name!r}; the registry has: {', '.join(SOLVERS)}")
+    check_sweep(sweep)
     chains = [Chain(p, s, tuple(sweep.sizes.get(s, ())), sweep.repeats, sweep.budget_s, sweep.options.get(s))
               for p in sweep.problems for s in sweep.solvers if sweep.sizes.get(s)]
     total = sum(len(c.sizes) for c in chains) * sweep.repeats
@@ -137,6 +151,100 @@ def run_sweep(sweep: Sweep, progress=None, execution: Execution | None = None) -
         if progress:
             progress(done, total, f"{chains[index].problem} {chains[index].solver} (all sizes)")
     return pd.DataFrame([row for index in sorted(by_chain) for row in by_chain[index]])
+
+
+def check_sweep(sweep: Sweep) -> None:
+    """PathlifeError for an unknown solver or case, before any run (not after an hour)."""
+    for name in sweep.solvers:
+        if name not in SOLVERS:
+            raise PathlifeError(f"unknown solver {name!r}; the registry has: {', '.join(SOLVERS)}")
+    for name in sweep.problems:
+        if not known(name):
+            bench_problem(name)      # raises, naming the cases there are
+
+
+@dataclass
+class Measurements:
+    """What `pathlife bench` measured, for the reports to render: the runs, and per case that
+    could run, the original timing's verdict, the best back-end's solution at table2_K (for the
+    figures), the Pareto rows, the knot-only rows; why the others could not (bench/cases.py);
+    the peer's configuration."""
+
+    runs: pd.DataFrame
+    table2_K: int
+    originals: dict[str, Evaluation]
+    best: dict[str, Solution]
+    pareto: dict[str, list[dict]]
+    knot_only: dict[str, list[dict]]
+    not_measured: dict[str, str]
+    peer_configuration: str
+
+
+#: Table II's grid size when the sweep ran it (else the largest size run).
+TABLE2_K = 100
+
+
+def measure(sweep: Sweep, progress=None, execution: Execution | None = None, pareto_points: int = 16,
+            knot_only_sizes: tuple[int, ...] = (10, 20, 50, 100)) -> Measurements:
+    """The sweep's runs (run_sweep), then per available case its original's verdict, the best
+    back-end's solution at table2_K, the life against cycle time (pareto_points >= 2: with the
+    convex reference if swept, else the best), and with sqp-sparse swept the knot-only rows."""
+    from .pareto import pareto_rows
+    frame = run_sweep(sweep, progress, execution)
+    sizes = sorted(frame.K.unique())
+    K2 = TABLE2_K if TABLE2_K in sizes else int(max(sizes))
+    done = Measurements(frame, K2, {}, {}, {}, {}, {}, peer_configuration(sweep))
+    for name in sweep.problems:
+        if unavailable(name):
+            done.not_measured[name] = unavailable(name)
+            continue
+        problem = bench_problem(name)
+        done.originals[name] = evaluate(problem, problem.original_retiming())
+        best = best_solver(frame, name, K2)
+        if best is not None:
+            done.best[name] = solve(problem, best, K=K2, **size_options(best, K2))
+            if pareto_points >= 2:
+                done.pareto[name] = pareto_rows(problem, "convex" if "convex" in sweep.solvers else best, K2,
+                                                pareto_points)
+        if "sqp-sparse" in sweep.solvers:
+            done.knot_only[name] = [knot_only_row(problem, K) for K in knot_only_sizes]
+    return done
+
+
+def best_solver(frame: pd.DataFrame, problem_name: str, K: int) -> str | None:
+    """The back-end with the longest evaluated worst life at K (feasible runs only)."""
+    ok = frame[(frame.problem == problem_name) & (frame.K == K) & frame["feasible"].astype(bool)]
+    if ok.empty:
+        return None
+    return str(ok.groupby("solver")["worst_life_kh"].median().idxmax())
+
+
+def peer_configuration(sweep: Sweep) -> str:
+    """How the peer was set up for these runs: its class's own account where it gives one
+    (`configuration(options)`), else its default options."""
+    if PEER not in sweep.solvers or not SOLVERS.availability(PEER)[0]:
+        return ""
+    cls, options = SOLVERS[PEER], sweep.options.get(PEER) or {}
+    describe = getattr(cls, "configuration", None)
+    if describe is not None:
+        return describe(options)
+    return f"{cls.description}; options " + ", ".join(f"{k}={v!r}" for k, v in
+                                                      {**cls.default_options, **options}.items())
+
+
+def knot_only_row(problem, K: int) -> dict:
+    """The paper's formulation (limits and cost at the knots only, sqp-sparse interior = 0)
+    against what the 1 kHz evaluator measures on the same trajectory, and the verified
+    default (interior points) at the same K."""
+    knot = solve(problem, "sqp-sparse", K=K, interior=0, refine_rounds=0)
+    claimed = problem.cycle_time_s / float(np.max(knot.extras["grid_damage"])) / 1000.0
+    measured = evaluate(problem, knot.retiming if knot.success else knot.extras["last_retiming"])
+    verified = solve(problem, "sqp-sparse", K=K)
+    checked = evaluate(problem, verified.retiming)
+    return {"K": K, "claimed_kh": claimed, "measured_kh": measured.worst_life_kh,
+            "measured_torque_ratio": max(measured.max_torque_ratio), "verified_status": verified.status.value,
+            "verified_success": verified.success, "verified_kh": checked.worst_life_kh,
+            "verified_torque_ratio": max(checked.max_torque_ratio)}
 
 
 def loglog_slope(frame: pd.DataFrame) -> float:

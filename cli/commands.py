@@ -215,21 +215,14 @@ def _cmd_pareto(args) -> int:
 
 def _cmd_bench(args) -> int:
     from ..bench.reports import write_reports
-    from ..bench.runner import DEFAULT, QUICK, Sweep, run_sweep
-    from ..models.errors import PathlifeError
-    from ..problems.catalog import load_problem
-    from ..solvers import SOLVERS
+    from ..bench.runner import DEFAULT, QUICK, Sweep, check_sweep, measure
     base = QUICK if args.quick else DEFAULT
     solvers = tuple(args.solvers) if args.solvers else base.solvers
-    for name in solvers:
-        if name not in SOLVERS:
-            raise PathlifeError(f"unknown solver {name!r}; the registry has: {', '.join(SOLVERS)}")
     sizes = {s: tuple(args.sizes) if args.sizes else base.sizes.get(s, (20, 50, 100)) for s in solvers}
     sweep = Sweep(problems=tuple(args.problems) if args.problems else base.problems, solvers=solvers,
                   sizes=sizes, repeats=args.repeats if args.repeats else base.repeats,
                   budget_s=args.budget if args.budget else base.budget_s)
-    for name in sweep.problems:
-        load_problem(name)  # bad names fail now, not after an hour
+    check_sweep(sweep)   # bad names fail now, not after an hour
     try:
         from tqdm import tqdm
         bar = tqdm(total=sum(len(v) for v in sizes.values()) * len(sweep.problems) * sweep.repeats,
@@ -244,9 +237,9 @@ def _cmd_bench(args) -> int:
     execution = _execution(args)
     if execution is not None:
         _progress(f"bench on {execution.describe()}: one (problem, solver) chain per worker at a time")
-    frame = run_sweep(sweep, progress, execution)
-    written = write_reports(frame, sweep, Path(args.out), "quick" if args.quick else "full",
-                            pareto_points=8 if args.quick else 16)
+    measured = measure(sweep, progress, execution, pareto_points=8 if args.quick else 16,
+                       knot_only_sizes=(10, 20) if args.quick else (10, 20, 50, 100))
+    written = write_reports(measured, sweep, Path(args.out), "quick" if args.quick else "full")
     print((Path(args.out) / "table2.md").read_text())
     print((Path(args.out) / "table3.md").read_text())
     print(f"wrote {len(written)} files to {args.out}/")

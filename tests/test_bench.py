@@ -1,8 +1,14 @@
+import ast
+from pathlib import Path
+
 import pandas as pd
 
-from pathlife.bench.runner import Sweep, loglog_slope, run_sweep
+import pathlife.bench.cases as cases
+from pathlife.bench.reports import write_reports
+from pathlife.bench.runner import Sweep, loglog_slope, measure, peer_configuration, run_sweep
 from pathlife.bench.tables import speedup_vs_peer
 from pathlife.cli.entry import main
+from pathlife.solvers import SOLVERS
 
 
 def test_sweep_gives_one_tidy_row_per_run():
@@ -36,6 +42,66 @@ def test_speedup_against_ipopt_is_the_ratio_of_medians_and_blank_on_failure():
                           "success": [True] * 5 + [False]})
     table = speedup_vs_peer(frame)
     assert "| 10 | 3.00 |" in table and "| 20 | — |" in table
+    assert "Every back-end is at least as fast as ipopt" in table
+
+
+def test_a_back_end_slower_than_the_peer_is_said_so_with_its_sizes():
+    frame = pd.DataFrame({"solver": ["ipopt"] * 2 + ["dp"] * 2, "K": [10, 20, 10, 20],
+                          "solve_s": [2.0, 1.0, 1.0, 4.0], "status": ["optimal"] * 4, "success": [True] * 4})
+    table = speedup_vs_peer(frame, "IPOPT with MUMPS")
+    assert "against ipopt (IPOPT with MUMPS)" in table
+    assert "dp is SLOWER than ipopt at K = 20 (0.25x)." in table and "K = 10 (" not in table
+
+
+def test_the_peer_is_named_by_its_own_configuration_where_it_gives_one(monkeypatch):
+    sweep = Sweep(problems=("planar2-swing",), solvers=("convex", "ipopt"), sizes={}, options={"ipopt": {"K": 1}})
+    peer = SOLVERS["ipopt"]
+    if hasattr(peer, "configuration"):
+        monkeypatch.delattr(peer, "configuration")
+    assert peer_configuration(sweep).startswith(peer.description + "; options ")
+    monkeypatch.setattr(peer, "configuration", classmethod(lambda cls, options: f"tuned {sorted(options)}"),
+                        raising=False)
+    assert peer_configuration(sweep) == "tuned ['K']"
+
+
+def test_the_reports_only_render():
+    """bench/reports.py and bench/tables.py call no solve, evaluate or sweep: the runner
+    measures, they render (read from the source, so an added call cannot slip in)."""
+    measuring = {"solve", "evaluate", "pareto_rows", "run_sweep", "measure", "run_one", "load_problem",
+                 "bench_problem"}
+    for module in ("reports", "tables"):
+        tree = ast.parse((Path(cases.__file__).parent / f"{module}.py").read_text())
+        called = {node.func.attr if isinstance(node.func, ast.Attribute) else getattr(node.func, "id", "")
+                  for node in ast.walk(tree) if isinstance(node, ast.Call)}
+        assert not called & measuring, (module, called & measuring)
+
+
+def test_table3_covers_a_real_arm_splits_the_time_and_names_the_peer(tmp_path, example_robot_data):
+    """A tiny sweep over the embedded planar arm and the UR10: table3 has both, the set-up /
+    solve / verification split for every back-end, the peer named, the speed-ups with the
+    slower sizes in words; the runs carry the evaluator's time measured by the runner."""
+    sweep = Sweep(problems=("planar2-swing", "ur10-rest-to-rest"), solvers=("convex", "ipopt"),
+                  sizes={"convex": (10, 20), "ipopt": (10, 20)}, repeats=1)
+    measured = measure(sweep, pareto_points=0)
+    assert (measured.runs["verify_s"] > 0).all() and not measured.not_measured
+    write_reports(measured, sweep, tmp_path, "quick")
+    table3 = (tmp_path / "table3.md").read_text()
+    for name in sweep.problems:
+        assert f"### {name}: solve time" in table3
+    assert table3.count("Time split, set-up / solve / verification") == 2
+    assert f"Speed-up against ipopt ({measured.peer_configuration})" in table3
+    assert table3.count("SLOWER than ipopt") + table3.count("at least as fast as ipopt") == 2
+    assert "| ur10-rest-to-rest" not in table3 and "J6" in (tmp_path / "table2.md").read_text()
+
+
+def test_a_real_arm_whose_files_are_missing_is_skipped_with_the_reason(tmp_path, monkeypatch):
+    monkeypatch.setattr(cases, "DATA", tmp_path)
+    sweep = Sweep(problems=("ur10-rest-to-rest",), solvers=("convex",), sizes={"convex": (10, 20)}, repeats=1)
+    measured = measure(sweep, pareto_points=0)
+    assert (measured.runs.status == "skipped").all()
+    assert "run the bench from a clone of the repository" in measured.not_measured["ur10-rest-to-rest"]
+    write_reports(measured, sweep, tmp_path / "out", "quick")
+    assert "Not measured here: its files are not here" in (tmp_path / "out" / "table3.md").read_text()
 
 
 def test_bench_cli_writes_the_reports(tmp_path, capsys):
