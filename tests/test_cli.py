@@ -1,5 +1,7 @@
 import json
 
+import pytest
+
 from pathlife.cli.entry import main
 
 
@@ -32,6 +34,29 @@ def test_bad_input_exits_2_with_one_line(capsys):
 def test_solvers_lists_the_registry(capsys):
     assert main(["solvers"]) == 0
     assert "convex" in capsys.readouterr().out
+
+
+def test_solvers_says_which_back_ends_can_solve_a_problem(capsys):
+    """With a problem, each back-end's line says whether it can solve it: Backend.supports, the
+    check solve() makes, here refusing the s-grid back-ends a sum-of-lives objective."""
+    from pathlife.problems import load_problem
+    from pathlife.solvers import SOLVERS
+    summed = load_problem("planar2-swing").replace(objective="sum")
+    assert "optimises objective 'worst' only, not 'sum'" in SOLVERS["convex"].supports(summed)
+    assert SOLVERS["sqp-sparse"].supports(summed) == ""
+    assert all(SOLVERS[name].supports(load_problem("planar2-swing")) == "" for name in SOLVERS)
+    assert main(["solvers", "--problem", "planar2-swing"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("planar2-swing: can solve it") == len(SOLVERS) and "objectives: worst, sum" in out
+
+
+def test_a_typo_in_the_command_exits_2_naming_the_commands(capsys):
+    """The top-level parser knows every command without building their arguments."""
+    with pytest.raises(SystemExit) as stopped:
+        main(["slove"])
+    assert stopped.value.code == 2
+    err = capsys.readouterr().err
+    assert "invalid choice: 'slove'" in err and "solve" in err
 
 
 def test_tmin_json(capsys):
