@@ -246,14 +246,15 @@ class ConicSolution:
         return float(self.x[self.model.n_core])
 
 
-#: Clarabel's tries on each model, in order (each with the back-end's `clarabel` option on top):
-#: its defaults, and where they end short of Solved (seen: InsufficientProgress on some grid
-#: sizes of m16ib-xz), once more without its equilibration (the model is scaled by hand), which
-#: solves those but on its own ends AlmostSolved on other sizes; and last with a stronger
-#: equilibration (more passes, wider scalings), which solves models of other robots where both
-#: end AlmostSolved (seen on a UR10). Each later try runs only where the earlier ones stopped short.
-TRIES = ({}, {"equilibrate_enable": False},
-         {"equilibrate_max_iter": 50, "equilibrate_min_scaling": 1e-8, "equilibrate_max_scaling": 1e8})
+#: Clarabel's tries on each model, in order (each with the back-end's `clarabel` option on top).
+#: First a stronger equilibration than its default (more passes, wider scalings): the scaled
+#: model still spans decades (interval times and damage terms shrink with ds), and with the
+#: default passes Clarabel ends InsufficientProgress or AlmostSolved on the larger grids of
+#: m16ib-xz and on a UR10, each a wasted solve before the next try. Where it stops short: its
+#: defaults, then without equilibration (the model is scaled by hand), which solved the sizes
+#: where both others stalled. Each later try runs only where the earlier ones stopped short.
+TRIES = ({"equilibrate_max_iter": 50, "equilibrate_min_scaling": 1e-8, "equilibrate_max_scaling": 1e8},
+         {}, {"equilibrate_enable": False})
 
 
 def clarabel_settings(options: dict | None, verbose: bool) -> tuple[clarabel.DefaultSettings, ...]:

@@ -23,6 +23,8 @@ The conic program is assembled directly as Clarabel's sparse data (solvers/_coni
 r <= sqrt(b) and the interval times. The damage rows are built once in set-up; each SCP step
 and refinement round rebuilds only the limit rows (sparse assembly, no canonicalisation).
 ConicModel.as_cvxpy states the same model in cvxpy, the readable form a test holds it to.
+Points per interval (option interior, by default interior_points(K)): chosen by the life the
+1 kHz evaluator judges against the number of points, not by the quadrature's own error.
 Viscous friction adds fv f' sqrt(b) to tau_drv: on the side of a limit where that term is
 concave it is replaced by its tangent at the last iterate (an upper bound of sqrt), on the
 other side by r (a lower bound): a conservative restriction, re-solved until the objective
@@ -50,6 +52,18 @@ from .time_optimal import minimum_cycle_time
 #: path-speed cap allows, counts as constant: a joint that barely moves would otherwise hand
 #: Clarabel near-empty rows, which it does not survive (seen: one 1e-12 row stalled K = 200).
 NEGLIGIBLE = 1e-6
+
+
+#: From this many nodes on, one interior point (Simpson on the start, middle and end of each
+#: interval) gives the same judged life as finer rules to within the solver's own noise (about
+#: 1e-4 relative, on m16ib-xz and planar2-swing), at a fraction of the cones; coarser grids
+#: keep three interior points, where one point misjudged the life by percents.
+FINE_GRID_NODES = 100
+
+
+def interior_points(n_nodes: int) -> int:
+    """The default number of interior points per interval on a grid of n_nodes nodes."""
+    return 1 if n_nodes >= FINE_GRID_NODES else 3
 
 
 class _Rows:
@@ -83,16 +97,16 @@ class ConvexClarabel(Backend):
     description = "convex s-grid reference (Clarabel, power cones; SCP for viscous friction)"
     transcription = "s grid"
     imposes_jerk_limits = False
-    default_options = {"interior": 3, "scp_max_iter": 30, "scp_tol": 1e-6,
+    default_options = {"interior": None, "scp_max_iter": 30, "scp_tol": 1e-6,
                        "refine_rounds": 6, "time_margin": 1e-7, "clarabel": None, "verbose": False}
-    option_rules = {"interior": Rule("int", low=1, odd=True), "scp_max_iter": Rule("int", low=1),
+    option_rules = {"interior": Rule("int", low=1, odd=True, none=True), "scp_max_iter": Rule("int", low=1),
                     "scp_tol": Rule("float", low=0), "refine_rounds": Rule("int", low=0),
                     "time_margin": Rule("float", low=0, high=0.5),
                     "clarabel": Rule("table", none=True, table_of="Clarabel settings"), "verbose": Rule("bool")}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
-        self.grid = SGrid(problem, K, self.options["interior"])
+        self.grid = SGrid(problem, K, self.options["interior"] or interior_points(K))
         self.b_ref = 1.0 / problem.original_cycle_time_s ** 2
         self.checks = self._setup_checks = self.grid.regular_points()
         self._b_tangent = self.grid.original_b()

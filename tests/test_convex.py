@@ -122,3 +122,14 @@ def test_s_grid_retiming_is_exact(planar):
     s, sd, _ = retiming.sample(retiming.s_of_t.x)
     assert s == pytest.approx(grid.s, abs=1e-12)
     assert sd ** 2 == pytest.approx(b, rel=1e-9)
+
+
+def test_the_default_points_per_interval_judge_the_life_as_finer_ones_do(planar):
+    """interior_points(K) is chosen by the judged life: on a fine grid one interior point
+    gives the life five points give, at 1 kHz, to 1e-4 relative."""
+    from pathlife.solvers.convex_clarabel import FINE_GRID_NODES
+    default = solve(planar, "convex", K=FINE_GRID_NODES)
+    finer = solve(planar, "convex", K=FINE_GRID_NODES, interior=5)
+    assert default.success and finer.success
+    assert default.evaluate().feasible
+    assert default.evaluate().worst_life_kh == pytest.approx(finer.evaluate().worst_life_kh, rel=1e-4)
