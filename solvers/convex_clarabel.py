@@ -28,7 +28,8 @@ Points per interval (option interior, by default interior_points(K)): chosen by 
 Viscous friction adds fv f' sqrt(b) to tau_drv: on the side of a limit where that term is
 concave it is replaced by its tangent at the last iterate (an upper bound of sqrt), on the
 other side by r (a lower bound): a conservative restriction, re-solved until the objective
-stops falling (sequential convex programming; the iterations are reported as nit).
+stops falling or is exact at its solution (sequential convex programming; the iterations are
+reported as nit).
 After the SCP settles, every interval is checked densely (SGrid.worst_violations); an
 interval that breaks a limit between its check points gets its worst point added as a new
 check point and the SCP resumes (at most refine_rounds times).
@@ -261,9 +262,28 @@ class ConvexClarabel(Backend):
                     "clarabel_solve_s": self._clarabel_s,
                     "check_points": len(self.checks), "dense_limit_ratio": worst_ratio})
 
+    def _tangent_gap(self, b_tangent: np.ndarray, b: np.ndarray) -> float:
+        """How far the restriction built at b_tangent is from the exact limits at its solution b,
+        as a share of each limit: max over check points and channels of
+        |fv f'| sqrt(b_ref) / limit * (sqrt x - sqrt x_bar)^2 / (2 sqrt x_bar), x = b_p / b_ref,
+        the tangent's excess over sqrt at x. The next SCP step (tangent at b) differs from this
+        one only by that slack, so once it is below scp_tol the step would not change the answer
+        and is not taken (it was the confirming solve of every SCP run); the SCP trusts it only
+        on a fully solved step."""
+        ch, b_ref = self.checks, self.b_ref
+
+        def scaled(values):
+            return ((1.0 - ch.theta) * values[ch.interval] + ch.theta * values[ch.interval + 1]) / b_ref
+
+        x_bar = np.maximum(scaled(b_tangent), 1e-6)   # the floor conic_model puts on the tangent point
+        excess = (np.sqrt(scaled(b)) - np.sqrt(x_bar)) ** 2 / (2.0 * np.sqrt(x_bar))
+        share = np.abs(ch.viscous) * np.sqrt(b_ref) / self.grid.limits
+        return float(np.max(share * excess[:, None], initial=0.0))
+
     def _scp(self, b_tangent: np.ndarray, history: list) -> tuple[Status, np.ndarray, int, str]:
         """Sequential convex programming from the tangent point b_tangent. Every iterate is
-        feasible and the objective never rises; stop when it changes by less than scp_tol."""
+        feasible and the objective never rises; stop when it changes by less than scp_tol, or when
+        the restriction is within scp_tol of every limit at the iterate (_tangent_gap)."""
         previous = np.inf
         for it in range(1, self.options["scp_max_iter"] + 1):
             self._b_tangent = b_tangent
@@ -280,8 +300,10 @@ class ConvexClarabel(Backend):
                 return status, b_tangent, it, message
             value = solution.objective
             history.append(IterationRecord(value, 0.0))
-            b_tangent = np.maximum(solution.beta, 0.0) * self.b_ref
-            if not np.any(self.grid.viscous) or abs(previous - value) <= self.options["scp_tol"] * abs(value):
+            b_next = np.maximum(solution.beta, 0.0) * self.b_ref
+            tight = status is Status.OPTIMAL and self._tangent_gap(b_tangent, b_next) <= self.options["scp_tol"]
+            b_tangent = b_next
+            if not np.any(self.grid.viscous) or tight or abs(previous - value) <= self.options["scp_tol"] * abs(value):
                 return status, b_tangent, it, f"SCP converged in {it} iteration(s)"
             previous = value
         return Status.MAX_ITER, b_tangent, it, f"SCP did not settle in {it} iterations"

@@ -26,7 +26,11 @@ Threads: only the tabulation (_band, _tabulate: every transition's check points,
 per solve) runs parallel over intervals, one thread region per call. The sweeps are serial:
 a parallel sweep needs a region per node (the backward recursion orders the nodes), and
 under a second busy process each region waits for a descheduled thread, which made a solve
-many times slower than on one thread. A sweep reads, per (node, level), only the admissible
+many times slower than on one thread. The thread count and the threading layer are left
+to numba (all cores; its first available of TBB, OpenMP and its workqueue): with the sweeps serial, one
+or two threads and either layer took the same time under a competing busy process (a few
+large regions per solve lose at most a time slice each to a descheduled thread), and
+pinning one layer would impose it on every numba user in the process. A sweep reads, per (node, level), only the admissible
 band's entries, and w.D summed once per joint weights (_weighted).
 """
 

@@ -83,10 +83,39 @@ def test_dp_solve_planar_30x30(benchmark, planar):
     assert solution.success
 
 
+@pytest.fixture(scope="module")
+def dp_xz_100x100(xz):
+    """The DP on m16ib-xz at K = 100 with 100 levels, set up (tables built, kernels compiled)."""
+    return GriddedDP(xz, 100, **{**GriddedDP.default_options, "levels": 100})
+
+
 @pytest.mark.benchmark(group="dp")
-def test_dp_sweep_kernel_100x100(benchmark, xz):
-    backend = GriddedDP(xz, 100, **{**GriddedDP.default_options, "levels": 100})
-    lo, time, damage, count = backend._tables
+def test_dp_tabulation_100x100(benchmark, dp_xz_100x100):
+    """The transition tables (band search and every transition's check points, parallel)."""
+    lo, time, damage, count = benchmark.pedantic(dp_xz_100x100._tabulate, args=(dp_xz_100x100.levels,
+                                                                                 dp_xz_100x100.checks),
+                                                 rounds=3, iterations=1)
+    assert count.max() > 0 and np.isfinite(time).any()
+
+
+@pytest.fixture(scope="module")
+def dp_xz_200x200(xz):
+    """The DP on m16ib-xz at K = 200 with 200 levels (the issue's size), set up and solved once."""
+    backend = GriddedDP(xz, 200, **{**GriddedDP.default_options, "levels": 200})
+    assert backend.solve().status.success
+    return backend
+
+
+@pytest.mark.benchmark(group="dp")
+def test_dp_solve_m16ib_xz_200x200(benchmark, dp_xz_200x200):
+    """The DP's solve (weight and time-price search, refinement, dense checks), set-up apart."""
+    raw = benchmark.pedantic(dp_xz_200x200.solve, rounds=3, iterations=1)
+    assert raw.status.success
+
+
+@pytest.mark.benchmark(group="dp")
+def test_dp_sweep_kernel_100x100(benchmark, dp_xz_100x100):
+    lo, time, damage, count = dp_xz_100x100._tables
     weights = np.full(damage.shape[3], 1.0 / damage.shape[3])
     weighted = np.empty(time.shape, dtype=np.float32)
     _weighted(damage, count, weights, weighted)
