@@ -30,8 +30,9 @@ many times slower than on one thread. The thread count and the threading layer a
 to numba (all cores; its first available of TBB, OpenMP and its workqueue): with the sweeps serial, one
 or two threads and either layer took the same time under a competing busy process (a few
 large regions per solve lose at most a time slice each to a descheduled thread), and
-pinning one layer would impose it on every numba user in the process. A sweep reads, per (node, level), only the admissible
-band's entries, and w.D summed once per joint weights (_weighted).
+pinning one layer would impose it on every numba user in the process. A sweep reads, per
+(node, level), only the admissible band's entries, and w.D summed once per joint weights
+(_weighted).
 """
 
 from __future__ import annotations
