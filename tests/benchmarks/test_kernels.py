@@ -49,19 +49,28 @@ def test_convex_solve_planar_k20(benchmark, planar):
     assert solution.success
 
 
-@pytest.fixture(scope="module")
-def convex_xz_k100(xz):
-    """The convex back-end on m16ib-xz at K = 100, set up and solved once."""
-    backend = ConvexClarabel(xz, 100)
+def solved_once(backend):
+    """backend, its solve run once untimed (kernels compiled, caches warm)."""
     assert backend.solve().status.success
     return backend
 
 
+def benchmark_solve(benchmark, backend):
+    """A back-end's solve alone, set-up apart (three rounds: each solve takes a while)."""
+    raw = benchmark.pedantic(backend.solve, rounds=3, iterations=1)
+    assert raw.status.success
+
+
+@pytest.fixture(scope="module")
+def convex_xz_k100(xz):
+    """The convex back-end on m16ib-xz at K = 100, set up and solved once."""
+    return solved_once(ConvexClarabel(xz, 100))
+
+
 @pytest.mark.benchmark(group="convex")
 def test_convex_solve_m16ib_xz_k100(benchmark, convex_xz_k100):
-    """The back-end's solve (SCP steps, refinement rounds, dense checks), set-up apart."""
-    raw = benchmark.pedantic(convex_xz_k100.solve, rounds=3, iterations=1)
-    assert raw.status.success
+    """SCP steps, refinement rounds, dense checks."""
+    benchmark_solve(benchmark, convex_xz_k100)
 
 
 @pytest.mark.benchmark(group="convex")
@@ -101,16 +110,13 @@ def test_dp_tabulation_100x100(benchmark, dp_xz_100x100):
 @pytest.fixture(scope="module")
 def dp_xz_200x200(xz):
     """The DP on m16ib-xz at K = 200 with 200 levels (the issue's size), set up and solved once."""
-    backend = GriddedDP(xz, 200, **{**GriddedDP.default_options, "levels": 200})
-    assert backend.solve().status.success
-    return backend
+    return solved_once(GriddedDP(xz, 200, **{**GriddedDP.default_options, "levels": 200}))
 
 
 @pytest.mark.benchmark(group="dp")
 def test_dp_solve_m16ib_xz_200x200(benchmark, dp_xz_200x200):
-    """The DP's solve (weight and time-price search, refinement, dense checks), set-up apart."""
-    raw = benchmark.pedantic(dp_xz_200x200.solve, rounds=3, iterations=1)
-    assert raw.status.success
+    """Weight and time-price search, refinement, dense checks."""
+    benchmark_solve(benchmark, dp_xz_200x200)
 
 
 @pytest.mark.benchmark(group="dp")
