@@ -23,10 +23,13 @@ The conic program is assembled directly as Clarabel's sparse data (solvers/_coni
 r <= sqrt(b) and the interval times. The damage rows are built once in set-up; each SCP step
 and refinement round rebuilds only the limit rows (sparse assembly, no canonicalisation).
 ConicModel.as_cvxpy states the same model in cvxpy, the readable form a test holds it to.
+Points per interval (option interior, by default interior_points(K)): chosen by the life the
+1 kHz evaluator judges against the number of points, not by the quadrature's own error.
 Viscous friction adds fv f' sqrt(b) to tau_drv: on the side of a limit where that term is
 concave it is replaced by its tangent at the last iterate (an upper bound of sqrt), on the
 other side by r (a lower bound): a conservative restriction, re-solved until the objective
-stops falling (sequential convex programming; the iterations are reported as nit).
+stops falling or is exact at its solution (sequential convex programming; the iterations are
+reported as nit).
 After the SCP settles, every interval is checked densely (SGrid.worst_violations); an
 interval that breaks a limit between its check points gets its worst point added as a new
 check point and the SCP resumes (at most refine_rounds times).
@@ -50,6 +53,18 @@ from .time_optimal import minimum_cycle_time
 #: path-speed cap allows, counts as constant: a joint that barely moves would otherwise hand
 #: Clarabel near-empty rows, which it does not survive (seen: one 1e-12 row stalled K = 200).
 NEGLIGIBLE = 1e-6
+
+
+#: From this many nodes on, one interior point (Simpson on the start, middle and end of each
+#: interval) gives the same judged life as finer rules to within the solver's own noise (about
+#: 1e-4 relative, on m16ib-xz and planar2-swing), at a fraction of the cones; coarser grids
+#: keep three interior points, where one point misjudged the life by percents.
+FINE_GRID_NODES = 100
+
+
+def interior_points(n_nodes: int) -> int:
+    """The default number of interior points per interval on a grid of n_nodes nodes."""
+    return 1 if n_nodes >= FINE_GRID_NODES else 3
 
 
 class _Rows:
@@ -83,16 +98,16 @@ class ConvexClarabel(Backend):
     description = "convex s-grid reference (Clarabel, power cones; SCP for viscous friction)"
     transcription = "s grid"
     imposes_jerk_limits = False
-    default_options = {"interior": 3, "scp_max_iter": 30, "scp_tol": 1e-6,
+    default_options = {"interior": None, "scp_max_iter": 30, "scp_tol": 1e-6,
                        "refine_rounds": 6, "time_margin": 1e-7, "clarabel": None, "verbose": False}
-    option_rules = {"interior": Rule("int", low=1, odd=True), "scp_max_iter": Rule("int", low=1),
+    option_rules = {"interior": Rule("int", low=1, odd=True, none=True), "scp_max_iter": Rule("int", low=1),
                     "scp_tol": Rule("float", low=0), "refine_rounds": Rule("int", low=0),
                     "time_margin": Rule("float", low=0, high=0.5),
                     "clarabel": Rule("table", none=True, table_of="Clarabel settings"), "verbose": Rule("bool")}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
-        self.grid = SGrid(problem, K, self.options["interior"])
+        self.grid = SGrid(problem, K, self.options["interior"] or interior_points(K))
         self.b_ref = 1.0 / problem.original_cycle_time_s ** 2
         self.checks = self._setup_checks = self.grid.regular_points()
         self._b_tangent = self.grid.original_b()
@@ -247,9 +262,28 @@ class ConvexClarabel(Backend):
                     "clarabel_solve_s": self._clarabel_s,
                     "check_points": len(self.checks), "dense_limit_ratio": worst_ratio})
 
+    def _tangent_gap(self, b_tangent: np.ndarray, b: np.ndarray) -> float:
+        """How far the restriction built at b_tangent is from the exact limits at its solution b,
+        as a share of each limit: max over check points and channels of
+        |fv f'| sqrt(b_ref) / limit * (sqrt x - sqrt x_bar)^2 / (2 sqrt x_bar), x = b_p / b_ref,
+        the tangent's excess over sqrt at x. The next SCP step (tangent at b) differs from this
+        one only by that slack, so once it is below scp_tol the step would not change the answer
+        and is not taken (it was the confirming solve of every SCP run); the SCP trusts it only
+        on a fully solved step."""
+        ch, b_ref = self.checks, self.b_ref
+
+        def scaled(values):
+            return ((1.0 - ch.theta) * values[ch.interval] + ch.theta * values[ch.interval + 1]) / b_ref
+
+        x_bar = np.maximum(scaled(b_tangent), 1e-6)   # the floor conic_model puts on the tangent point
+        excess = (np.sqrt(scaled(b)) - np.sqrt(x_bar)) ** 2 / (2.0 * np.sqrt(x_bar))
+        share = np.abs(ch.viscous) * np.sqrt(b_ref) / self.grid.limits
+        return float(np.max(share * excess[:, None], initial=0.0))
+
     def _scp(self, b_tangent: np.ndarray, history: list) -> tuple[Status, np.ndarray, int, str]:
         """Sequential convex programming from the tangent point b_tangent. Every iterate is
-        feasible and the objective never rises; stop when it changes by less than scp_tol."""
+        feasible and the objective never rises; stop when it changes by less than scp_tol, or when
+        the restriction is within scp_tol of every limit at the iterate (_tangent_gap)."""
         previous = np.inf
         for it in range(1, self.options["scp_max_iter"] + 1):
             self._b_tangent = b_tangent
@@ -266,8 +300,10 @@ class ConvexClarabel(Backend):
                 return status, b_tangent, it, message
             value = solution.objective
             history.append(IterationRecord(value, 0.0))
-            b_tangent = np.maximum(solution.beta, 0.0) * self.b_ref
-            if not np.any(self.grid.viscous) or abs(previous - value) <= self.options["scp_tol"] * abs(value):
+            b_next = np.maximum(solution.beta, 0.0) * self.b_ref
+            tight = status is Status.OPTIMAL and self._tangent_gap(b_tangent, b_next) <= self.options["scp_tol"]
+            b_tangent = b_next
+            if not np.any(self.grid.viscous) or tight or abs(previous - value) <= self.options["scp_tol"] * abs(value):
                 return status, b_tangent, it, f"SCP converged in {it} iteration(s)"
             previous = value
         return Status.MAX_ITER, b_tangent, it, f"SCP did not settle in {it} iterations"

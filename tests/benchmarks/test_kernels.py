@@ -49,19 +49,28 @@ def test_convex_solve_planar_k20(benchmark, planar):
     assert solution.success
 
 
-@pytest.fixture(scope="module")
-def convex_xz_k100(xz):
-    """The convex back-end on m16ib-xz at K = 100, set up and solved once."""
-    backend = ConvexClarabel(xz, 100)
+def solved_once(backend):
+    """backend, its solve run once untimed (kernels compiled, caches warm)."""
     assert backend.solve().status.success
     return backend
 
 
+def benchmark_solve(benchmark, backend):
+    """A back-end's solve alone, set-up apart (three rounds: each solve takes a while)."""
+    raw = benchmark.pedantic(backend.solve, rounds=3, iterations=1)
+    assert raw.status.success
+
+
+@pytest.fixture(scope="module")
+def convex_xz_k100(xz):
+    """The convex back-end on m16ib-xz at K = 100, set up and solved once."""
+    return solved_once(ConvexClarabel(xz, 100))
+
+
 @pytest.mark.benchmark(group="convex")
 def test_convex_solve_m16ib_xz_k100(benchmark, convex_xz_k100):
-    """The back-end's solve (SCP steps, refinement rounds, dense checks), set-up apart."""
-    raw = benchmark.pedantic(convex_xz_k100.solve, rounds=3, iterations=1)
-    assert raw.status.success
+    """SCP steps, refinement rounds, dense checks."""
+    benchmark_solve(benchmark, convex_xz_k100)
 
 
 @pytest.mark.benchmark(group="convex")
@@ -83,10 +92,36 @@ def test_dp_solve_planar_30x30(benchmark, planar):
     assert solution.success
 
 
+@pytest.fixture(scope="module")
+def dp_xz_100x100(xz):
+    """The DP on m16ib-xz at K = 100 with 100 levels, set up (tables built, kernels compiled)."""
+    return GriddedDP(xz, 100, **{**GriddedDP.default_options, "levels": 100})
+
+
 @pytest.mark.benchmark(group="dp")
-def test_dp_sweep_kernel_100x100(benchmark, xz):
-    backend = GriddedDP(xz, 100, **{**GriddedDP.default_options, "levels": 100})
-    lo, time, damage, count = backend._tables
+def test_dp_tabulation_100x100(benchmark, dp_xz_100x100):
+    """The transition tables (band search and every transition's check points, parallel)."""
+    lo, time, damage, count = benchmark.pedantic(dp_xz_100x100._tabulate, args=(dp_xz_100x100.levels,
+                                                                                 dp_xz_100x100.checks),
+                                                 rounds=3, iterations=1)
+    assert count.max() > 0 and np.isfinite(time).any()
+
+
+@pytest.fixture(scope="module")
+def dp_xz_200x200(xz):
+    """The DP on m16ib-xz at K = 200 with 200 levels (the issue's size), set up and solved once."""
+    return solved_once(GriddedDP(xz, 200, **{**GriddedDP.default_options, "levels": 200}))
+
+
+@pytest.mark.benchmark(group="dp")
+def test_dp_solve_m16ib_xz_200x200(benchmark, dp_xz_200x200):
+    """Weight and time-price search, refinement, dense checks."""
+    benchmark_solve(benchmark, dp_xz_200x200)
+
+
+@pytest.mark.benchmark(group="dp")
+def test_dp_sweep_kernel_100x100(benchmark, dp_xz_100x100):
+    lo, time, damage, count = dp_xz_100x100._tables
     weights = np.full(damage.shape[3], 1.0 / damage.shape[3])
     weighted = np.empty(time.shape, dtype=np.float32)
     _weighted(damage, count, weights, weighted)
