@@ -28,14 +28,29 @@ at (s_j, V_k(theta_j), A_k(theta_j)); k_j follows the solution (re-solved when i
 
 Settings (why each, and what was tried instead: docs/solvers.md): MUMPS (the linear solver
 that ships with CasADi's IPOPT), exact Hessian, tol 1e-8 with acceptable_tol 1e-6, IPOPT's
-default mu_strategy "monotone", the MX graph not expanded to SX (every refinement round pays
-the build). A re-solve after a refinement round or a Coulomb update is warm: the last primal
-and dual values, mu_init = WARM_MU_INIT and small bound pushes. The start (option `start`,
-solvers/_start.py) is the original timing by default, and the DP's where the original breaks
-the limits.
+default mu_strategy "monotone", the MX graph not expanded to SX. The start (option `start`,
+solvers/_start.py, shared with the SQPs) is the DP's timing by default, as for sqp-sparse, so
+both sides of a comparison start from the same point; "original" is the paper's start. From
+a start that is already near the optimum the barrier starts small (`mu_init`) and the start
+is pushed only a little into the interior of its bounds (`bound_push`, `bound_frac`), so the
+first iterations do not undo it. A re-solve after a refinement round or a Coulomb update is
+warm: the last primal and dual values, mu_init = WARM_MU_INIT and smaller bound pushes still.
+Its BLAS (the OpenBLAS bundled with CasADi, which MUMPS calls) runs on one thread
+(single_blas_thread): on these sizes a second thread only burns a core.
+
+One CasADi model serves every solve whose points are the same: the Coulomb terms, the only
+data that changes between Coulomb updates, are its parameter p. A model is rebuilt only when
+its shape changes: a refinement round adds pinned points (new variables theta and rows) or
+time points (the grid grows), or a pinned point's step moves (the step selecting a pinned
+point's states is part of the sparsity pattern; as a parameter it made every pinned row, and
+the Hessian block of its states, dense).
 """
 
 from __future__ import annotations
+
+import ctypes
+import functools
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -62,7 +77,41 @@ COULOMB_ROUNDS = 4
 EDGE_NODES = 3
 
 #: The barrier parameter a warm re-solve starts from.
-WARM_MU_INIT = 1e-2
+WARM_MU_INIT = 1e-6
+
+#: The bound pushes of a warm re-solve (IPOPT's warm_start_*_push and *_frac).
+WARM_BOUND_PUSH = 1e-9
+
+
+@functools.cache
+def single_blas_thread() -> int | None:
+    """Load CasADi's IPOPT plugin and set the OpenBLAS that CasADi bundles for it (and MUMPS)
+    to one thread; return its thread count, None where this CasADi build has no such library.
+    The plugin loads that OpenBLAS when it is first asked for (ca.has_nlpsol), and OpenBLAS
+    starts as many threads as cores unless OPENBLAS_NUM_THREADS was set before: on the
+    NLP's sizes a second thread only burns a core (same wall time), and on a shared machine
+    it takes the core from another process. openblas_set_num_threads is OpenBLAS's own
+    run-time control, so this holds whatever the environment or the import order."""
+    if not ca.has_nlpsol("ipopt"):
+        return None
+    found = sorted(Path(ca.__file__).parent.glob("libcasadi-tp-openblas.so*"))
+    if not found:
+        return None
+    blas = ctypes.CDLL(str(found[0]))       # already loaded by the plugin: the same handle
+    blas.openblas_set_num_threads(1)
+    return int(blas.openblas_get_num_threads())
+
+
+@functools.cache
+def ipopt_version() -> str:
+    """The version of the IPOPT library CasADi loads (IPOPT's C API GetIpoptVersion), or
+    "unknown" where this CasADi build does not ship it as libipopt.so."""
+    found = sorted(Path(ca.__file__).parent.glob("libipopt.so*")) if ca.has_nlpsol("ipopt") else []
+    if not found:
+        return "unknown"
+    parts = [ctypes.c_int() for _ in range(3)]
+    ctypes.CDLL(str(found[0])).GetIpoptVersion(*(ctypes.byref(p) for p in parts))
+    return ".".join(str(p.value) for p in parts)
 
 
 class _DeadlineCallback(ca.Callback):
@@ -108,11 +157,13 @@ class IpoptCasadi(StartedBackend):
     transcription = "time grid"
     objectives = ("worst", "sum")
     default_options = {"interior": 3, "maxiter": 3000, "tol": 1e-8, "acceptable_tol": 1e-6,
-                       "mu_strategy": "monotone", "feasibility_tol": 1e-6, "refine_rounds": 8, "ipopt": {},
-                       "expand": False, "start": "original"}
+                       "mu_strategy": "monotone", "mu_init": 1e-4, "bound_push": 1e-8, "bound_frac": 1e-8,
+                       "feasibility_tol": 1e-6, "refine_rounds": 8, "ipopt": {}, "expand": False, "start": "dp"}
     option_rules = {"interior": TIME_GRID_INTERIOR, "maxiter": Rule("int", low=1), "tol": Rule("float", low=0),
                     "acceptable_tol": Rule("float", low=0),
                     "mu_strategy": Rule("str", choices=("monotone", "adaptive")),
+                    "mu_init": Rule("float", low=0), "bound_push": Rule("float", low=0),
+                    "bound_frac": Rule("float", low=0),
                     "feasibility_tol": Rule("float", low=0), "refine_rounds": Rule("int", low=0),
                     "ipopt": Rule("table", table_of="IPOPT options"), "expand": Rule("bool"),
                     "start": Rule("str", choices=STARTS)}
@@ -121,12 +172,29 @@ class IpoptCasadi(StartedBackend):
     def availability(cls) -> tuple[bool, str]:
         if not ca.has_nlpsol("ipopt"):
             return False, "this CasADi build has no IPOPT plugin"
+        single_blas_thread()
         return True, ""
+
+    @classmethod
+    def configuration(cls, options: dict) -> str:
+        """One line naming the peer's settings under `options` (the defaults where absent), for
+        the bench's tables: linear solver, barrier start, bound pushes, start, Hessian, BLAS
+        threads, CasADi and IPOPT versions. Read from the IPOPT options a solve passes."""
+        merged = {**cls.default_options, **options}
+        cold, warm = cls._ipopt_options(merged, warm=False), cls._ipopt_options(merged, warm=True)
+        threads = single_blas_thread()
+        hessian = cold.get("hessian_approximation", "exact")
+        return (f"CasADi {ca.__version__} + IPOPT {ipopt_version()}, {cold['linear_solver'].upper()}, "
+                f"{hessian} Hessian{' (SX)' if merged['expand'] else ''}, mu_strategy {cold['mu_strategy']}, "
+                f"mu_init {cold['mu_init']:g} (warm re-solves {warm['mu_init']:g}), bound_push "
+                f"{cold['bound_push']:g}, bound_frac {cold['bound_frac']:g}, tol {cold['tol']:g}, "
+                f"start {merged['start']}, BLAS threads {threads if threads is not None else 'not set'}")
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
         if not isinstance(self.options["ipopt"], dict):
             raise SolverOptionError(f"option 'ipopt' must be a dict of IPOPT options, got {self.options['ipopt']!r}")
+        single_blas_thread()
         form = "paper" if problem.objective == "sum" else "epigraph"
         self.nlp = TimeGridNLP(problem, K, self.options["interior"], form)
         self._coefficients = self._interpolant()
@@ -254,20 +322,27 @@ class IpoptCasadi(StartedBackend):
         self._built_for = (n_p, pin_step.copy())
         self._blocks = [nlp.E_x.shape[0] + L * K, n_pin, n_epigraph + nlp.G.shape[0], n_limits, n_jerk_rows]  # of g
 
+    @staticmethod
+    def _ipopt_options(options: dict, warm: bool) -> dict:
+        """The IPOPT options of a cold solve (from the start, barrier from mu_init) or a warm
+        re-solve (from the last solution's primal and dual values, which needs no iteration
+        where nothing changed); the `ipopt` option table overrides both."""
+        ipopt = {"print_level": 0, "sb": "yes", "max_iter": options["maxiter"], "tol": options["tol"],
+                 "acceptable_tol": options["acceptable_tol"], "mu_strategy": options["mu_strategy"],
+                 "linear_solver": "mumps", "mu_init": options["mu_init"], "bound_push": options["bound_push"],
+                 "bound_frac": options["bound_frac"]}
+        if warm:
+            ipopt.update({"warm_start_init_point": "yes", "mu_init": WARM_MU_INIT, **{
+                key: WARM_BOUND_PUSH for key in ("warm_start_bound_push", "warm_start_bound_frac",
+                                                 "warm_start_slack_bound_push", "warm_start_slack_bound_frac",
+                                                 "warm_start_mult_bound_push")}})
+        return {**ipopt, **options["ipopt"]}
+
     def _solver(self, warm: bool) -> ca.Function:
-        """IPOPT on the current model, cold (the first solve) or warm (a re-solve from the last
-        solution's primal and dual values, which needs no iteration where nothing changed)."""
+        """IPOPT on the current model, cold or warm (_ipopt_options), each made once per model."""
         if warm not in self._solvers:
-            ipopt = {"print_level": 0, "sb": "yes", "max_iter": self.options["maxiter"], "tol": self.options["tol"],
-                     "acceptable_tol": self.options["acceptable_tol"], "mu_strategy": self.options["mu_strategy"],
-                     "linear_solver": "mumps"}
-            if warm:
-                ipopt.update({"warm_start_init_point": "yes", "mu_init": WARM_MU_INIT, **{
-                    key: 1e-9 for key in ("warm_start_bound_push", "warm_start_bound_frac",
-                                          "warm_start_slack_bound_push",
-                                          "warm_start_slack_bound_frac", "warm_start_mult_bound_push")}})
-            ipopt.update(self.options["ipopt"])
-            options = {"expand": self.options["expand"], "print_time": False, "ipopt": ipopt}
+            options = {"expand": self.options["expand"], "print_time": False,
+                       "ipopt": self._ipopt_options(self.options, warm)}
             if self._callback is not None:
                 options["iteration_callback"] = self._callback
             self._solvers[warm] = ca.nlpsol("ipopt_time_grid", "ipopt", self._model, options)

@@ -63,3 +63,58 @@ def test_a_non_converged_ipopt_says_so_and_keeps_the_original(planar):
 def test_ipopt_options_must_be_a_dict(planar):
     with pytest.raises(SolverOptionError, match="dict of IPOPT options"):
         solve(planar, "ipopt", K=10, ipopt="mumps")
+
+
+def test_ipopt_starts_where_the_sparse_sqp_starts(planar):
+    """Both sides of a ratio start from the same point: the DP's timing by default, the
+    original with start="original" (the same option, values and default as sqp-sparse's)."""
+    from pathlife.solvers.sqp_sparse import SparseSQP
+    assert IpoptCasadi.default_options["start"] == SparseSQP.default_options["start"] == "dp"
+    assert IpoptCasadi.option_rules["start"] == SparseSQP.option_rules["start"]
+    from_dp, from_original = solve(planar, "ipopt", K=20), solve(planar, "ipopt", K=20, start="original")
+    assert from_dp.success and from_original.success
+    assert from_dp.extras["start"] == "dp" and "started from the DP's timing" in from_dp.message
+    assert from_original.extras["start"] == "original"
+
+
+def test_one_casadi_model_serves_every_solve_of_the_same_shape():
+    """Coulomb updates change a parameter, not the model: a rebuild happens only when the
+    shape changes (points pinned or added, or a pinned point's step moved), so no build is
+    for the points and steps of the model before it."""
+    problem = load_problem("m16ib-xz")
+    backend = IpoptCasadi(problem, 20, **IpoptCasadi.default_options)
+    shapes, build = [(backend.nlp.grid.step.size, 0, ())], backend._build     # the set-up's model
+
+    def counted(pin_step):
+        shapes.append((backend.nlp.grid.step.size, backend._pinned_s.size, tuple(pin_step)))
+        build(pin_step)
+    backend._build = counted
+    solution = backend.solve()
+    assert solution.status.success, solution.message
+    assert all(a != b for a, b in zip(shapes, shapes[1:], strict=False)), shapes
+
+
+def test_casadis_blas_runs_on_one_thread(planar):
+    """MUMPS calls the OpenBLAS bundled with CasADi; after a solve it is set to one thread
+    (read back from OpenBLAS itself)."""
+    import ctypes
+    from pathlib import Path
+
+    import casadi as ca
+    solve(planar, "ipopt", K=10)
+    found = sorted(Path(ca.__file__).parent.glob("libcasadi-tp-openblas.so*"))
+    if not found:
+        pytest.skip("this CasADi build does not bundle OpenBLAS")
+    assert ctypes.CDLL(str(found[0])).openblas_get_num_threads() == 1
+
+
+def test_the_configuration_names_the_peers_settings():
+    """One line for the bench's table: the settings a solve under these options would use."""
+    import casadi as ca
+    line = IpoptCasadi.configuration({})
+    for part in ("MUMPS", "exact Hessian", "mu_init 0.0001", "bound_push 1e-08", "start dp", "BLAS threads 1",
+                 f"CasADi {ca.__version__}", "IPOPT 3."):
+        assert part in line, (part, line)
+    assert "\n" not in line
+    other = IpoptCasadi.configuration({"start": "original", "ipopt": {"linear_solver": "ma27", "mu_init": 0.1}})
+    assert "start original" in other and "MA27" in other and "mu_init 0.1 (warm re-solves 0.1)" in other
