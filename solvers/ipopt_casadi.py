@@ -162,8 +162,8 @@ class IpoptCasadi(StartedBackend):
     option_rules = {"interior": TIME_GRID_INTERIOR, "maxiter": Rule("int", low=1), "tol": Rule("float", low=0),
                     "acceptable_tol": Rule("float", low=0),
                     "mu_strategy": Rule("str", choices=("monotone", "adaptive")),
-                    "mu_init": Rule("float", low=0), "bound_push": Rule("float", low=0),
-                    "bound_frac": Rule("float", low=0),
+                    "mu_init": Rule("float", above=0), "bound_push": Rule("float", above=0),
+                    "bound_frac": Rule("float", above=0, high=0.5),     # IPOPT's own ranges
                     "feasibility_tol": Rule("float", low=0), "refine_rounds": Rule("int", low=0),
                     "ipopt": Rule("table", table_of="IPOPT options"), "expand": Rule("bool"),
                     "start": Rule("str", choices=STARTS)}

@@ -118,3 +118,9 @@ def test_the_configuration_names_the_peers_settings():
     assert "\n" not in line
     other = IpoptCasadi.configuration({"start": "original", "ipopt": {"linear_solver": "ma27", "mu_init": 0.1}})
     assert "start original" in other and "MA27" in other and "mu_init 0.1 (warm re-solves 0.1)" in other
+
+
+@pytest.mark.parametrize("option, value", [("mu_init", 0.0), ("bound_push", -1e-8), ("bound_frac", 0.9)])
+def test_barrier_settings_outside_ipopts_ranges_are_refused(planar, option, value):
+    with pytest.raises(SolverOptionError, match=f"option {option} must be a finite number > 0"):
+        solve(planar, "ipopt", K=10, **{option: value})
