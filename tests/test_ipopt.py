@@ -43,9 +43,8 @@ def test_the_casadi_model_matches_the_shared_nlp(planar):
 
 def test_refinement_pins_points_at_the_kinks_of_the_m16ib_path():
     """Fixed-time points let the optimum slide a torque kink into another gap; pinned-in-s
-    points hold it: the result passes the dense check and the 1 kHz evaluator. (K = 20: two
-    rounds, three points pinned; at K = 10 IPOPT's point has needed none since the path rows
-    stopped repeating the knots' equalities and bounds.)"""
+    points hold it: the result passes the dense check and the 1 kHz evaluator after at least
+    one refinement round (K = 20, from the default start)."""
     problem = load_problem("m16ib-xz")
     solution = solve(problem, "ipopt", K=20)
     assert solution.success, solution.message
