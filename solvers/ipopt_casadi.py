@@ -36,7 +36,7 @@ is pushed only a little into the interior of its bounds (`bound_push`, `bound_fr
 first iterations do not undo it. A re-solve after a refinement round or a Coulomb update is
 warm: the last primal and dual values, mu_init = WARM_MU_INIT and smaller bound pushes still.
 Its BLAS (the OpenBLAS bundled with CasADi, which MUMPS calls) runs on one thread
-(single_blas_thread): on these sizes a second thread only burns a core.
+(single_blas_thread), so it never competes with other processes for the second core.
 
 One CasADi model serves every solve whose points are the same: the Coulomb terms, the only
 data that changes between Coulomb updates, are its parameter p. A model is rebuilt only when
@@ -88,10 +88,11 @@ def single_blas_thread() -> int | None:
     """Load CasADi's IPOPT plugin and set the OpenBLAS that CasADi bundles for it (and MUMPS)
     to one thread; return its thread count, None where this CasADi build has no such library.
     The plugin loads that OpenBLAS when it is first asked for (ca.has_nlpsol), and OpenBLAS
-    starts as many threads as cores unless OPENBLAS_NUM_THREADS was set before: on the
-    NLP's sizes a second thread only burns a core (same wall time), and on a shared machine
-    it takes the core from another process. openblas_set_num_threads is OpenBLAS's own
-    run-time control, so this holds whatever the environment or the import order."""
+    starts as many threads as cores unless OPENBLAS_NUM_THREADS was set before. A guard: the
+    NLP's fronts are small, a second thread cannot shorten the solve, and on a shared machine
+    a busy one would take the core from another process. openblas_set_num_threads is
+    OpenBLAS's own run-time control, so this holds whatever the environment or the import
+    order."""
     if not ca.has_nlpsol("ipopt"):
         return None
     found = sorted(Path(ca.__file__).parent.glob("libcasadi-tp-openblas.so*"))
