@@ -46,6 +46,14 @@ class Sweep:
     repeats: int = 3
     budget_s: float = 60.0
     options: dict[str, dict] = field(default_factory=dict)  # per solver, extra options
+    #: Per problem, the largest K it runs at: the real arms show how each back-end fares on a
+    #: robot it was not built for at the sizes users solve; the M-16iB and planar cases carry
+    #: the scaling in K (keeps a full bench within a CI job's time).
+    max_K: dict[str, int] = field(default_factory=dict)
+
+    def sizes_for(self, problem: str, solver: str) -> tuple[int, ...]:
+        cap = self.max_K.get(problem)
+        return tuple(K for K in self.sizes.get(solver, ()) if cap is None or K <= cap)
 
 
 #: The outside peer every back-end's speed is measured against.
@@ -61,7 +69,7 @@ DEFAULT = Sweep(problems=("m16ib-xz", "planar2-swing", "ur10-rest-to-rest", "pan
                        "sqp-sparse": (10, 20, 30, 50, 100, 200, 500, 1000), "sqp-dense": (10, 20, 30, 50, 100, 200),
                        "slsqp": (10, 20, 30, 50, 100),
                        "ipopt": (10, 20, 30, 50, 100, 200, 500, 1000)},
-                repeats=3, budget_s=60.0)
+                repeats=3, budget_s=60.0, max_K={"ur10-rest-to-rest": 100, "panda-rest-to-rest": 100})
 
 
 def machine() -> dict:
@@ -131,8 +139,8 @@ def run_sweep(sweep: Sweep, progress=None, execution: Execution | None = None) -
     process at a time (never two timed runs in one process), progress after each chain. Every
     row records its host, pid and the number of parallel workers."""
     check_sweep(sweep)
-    chains = [Chain(p, s, tuple(sweep.sizes.get(s, ())), sweep.repeats, sweep.budget_s, sweep.options.get(s))
-              for p in sweep.problems for s in sweep.solvers if sweep.sizes.get(s)]
+    chains = [Chain(p, s, sweep.sizes_for(p, s), sweep.repeats, sweep.budget_s, sweep.options.get(s))
+              for p in sweep.problems for s in sweep.solvers if sweep.sizes_for(p, s)]
     total = sum(len(c.sizes) for c in chains) * sweep.repeats
     done = 0
     if execution is None:

@@ -221,11 +221,12 @@ def _cmd_bench(args) -> int:
     sizes = {s: tuple(args.sizes) if args.sizes else base.sizes.get(s, (20, 50, 100)) for s in solvers}
     sweep = Sweep(problems=tuple(args.problems) if args.problems else base.problems, solvers=solvers,
                   sizes=sizes, repeats=args.repeats if args.repeats else base.repeats,
-                  budget_s=args.budget if args.budget else base.budget_s)
+                  budget_s=args.budget if args.budget else base.budget_s,
+                  max_K={} if args.sizes else base.max_K)   # sizes asked for are run as asked
     check_sweep(sweep)   # bad names fail now, not after an hour
     try:
         from tqdm import tqdm
-        bar = tqdm(total=sum(len(v) for v in sizes.values()) * len(sweep.problems) * sweep.repeats,
+        bar = tqdm(total=sum(len(sweep.sizes_for(p, s)) for p in sweep.problems for s in solvers) * sweep.repeats,
                    desc="bench", unit="run", file=sys.stderr)
 
         def progress(done, total, label):
