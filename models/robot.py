@@ -6,7 +6,8 @@ Two torques per joint, kept apart on purpose (docs/design.md, notation):
 Reducer life uses tau_out; the torque limit |tau_drv| <= torque_max_nm applies to tau_drv.
 With zero rotor inertia and zero friction the two coincide (the paper's single u).
 Speed limit: |qd| <= min(motor_max_rpm / gear_ratio, reducer_max_rpm), converted to rad/s.
-Optional per joint: |qdd| <= accel_max_rad_s2 and |dqdd/dt| <= jerk_max_rad_s3 (inf: none).
+Optional per joint: |qdd| <= accel_max_rad_s2, |dqdd/dt| <= jerk_max_rad_s3 and
+|d tau_drv/dt| <= torque_rate_max_nm_s (what the drive and the reducer feel) (inf: none).
 """
 
 from __future__ import annotations
@@ -48,6 +49,7 @@ class JointDrive:
     reducer: Reducer | None = None
     accel_max_rad_s2: float | None = None
     jerk_max_rad_s3: float | None = None
+    torque_rate_max_nm_s: float | None = None
 
     @property
     def speed_max_rad_s(self) -> float:
@@ -121,7 +123,9 @@ def _drive_from_table(table, where: str) -> JointDrive:
         reducer_max_rpm=_number(table, "reducer_max_rpm", where, "rpm at the joint", required=False),
         reducer=reducer,
         accel_max_rad_s2=_number(table, "accel_max_rad_s2", where, "rad/s^2", required=False),
-        jerk_max_rad_s3=_number(table, "jerk_max_rad_s3", where, "rad/s^3", required=False))
+        jerk_max_rad_s3=_number(table, "jerk_max_rad_s3", where, "rad/s^3", required=False),
+        torque_rate_max_nm_s=_number(table, "torque_rate_max_nm_s", where, "N m/s (drive torque)",
+                                     required=False))
 
 
 def _vector(table: dict, key: str, where: str, unit: str, size: int, default: list[float]) -> np.ndarray:
@@ -219,6 +223,7 @@ class RobotModel:
         # optional limits: inf where a joint has none
         self.accel_max_rad_s2 = np.array([d.accel_max_rad_s2 or np.inf for d in drives])
         self.jerk_max_rad_s3 = np.array([d.jerk_max_rad_s3 or np.inf for d in drives])
+        self.torque_rate_max_nm_s = np.array([d.torque_rate_max_nm_s or np.inf for d in drives])
         self.reflected_inertia_kgm2 = np.array([d.reflected_inertia_kgm2 for d in drives])
         self.coulomb_friction_nm = np.array([d.coulomb_friction_nm for d in drives])
         self.viscous_friction_nm_s_per_rad = np.array([d.viscous_friction_nm_s_per_rad for d in drives])
@@ -291,11 +296,16 @@ class RobotModel:
     def has_jerk_limits(self) -> bool:
         return bool(np.isfinite(self.jerk_max_rad_s3).any())
 
-    def with_limits(self, accel_max_rad_s2=None, jerk_max_rad_s3=None) -> RobotModel:
-        """The same robot with these per-joint acceleration and jerk limits (sequences of n
-        numbers, None entries for no limit; None leaves that kind as it is)."""
+    @property
+    def has_torque_rate_limits(self) -> bool:
+        return bool(np.isfinite(self.torque_rate_max_nm_s).any())
+
+    def with_limits(self, accel_max_rad_s2=None, jerk_max_rad_s3=None, torque_rate_max_nm_s=None) -> RobotModel:
+        """The same robot with these per-joint acceleration, jerk and drive-torque-rate limits
+        (sequences of n numbers, None entries for no limit; None leaves that kind as it is)."""
         drives = list(self.drives)
-        for field, values in (("accel_max_rad_s2", accel_max_rad_s2), ("jerk_max_rad_s3", jerk_max_rad_s3)):
+        for field, values in (("accel_max_rad_s2", accel_max_rad_s2), ("jerk_max_rad_s3", jerk_max_rad_s3),
+                              ("torque_rate_max_nm_s", torque_rate_max_nm_s)):
             if values is not None:
                 if len(values) != self.n_joints:
                     raise ModelError(f"{field}: give {self.n_joints} values (one per joint), got {len(values)}")

@@ -110,6 +110,7 @@ def check(robot: RobotModel, q_rad=None) -> Check:
                        "coulomb_friction_nm": drive.coulomb_friction_nm,
                        "viscous_friction_nm_s_per_rad": drive.viscous_friction_nm_s_per_rad,
                        "accel_max_rad_s2": drive.accel_max_rad_s2, "jerk_max_rad_s3": drive.jerk_max_rad_s3,
+                       "torque_rate_max_nm_s": drive.torque_rate_max_nm_s,
                        "reducer": _reducer(drive), "q_home_rad": float(q[i]), "gravity_nm": float(gravity[i]),
                        "gravity_ratio": ratio})
     record = {"robot": robot.name, "source": robot.source, "tool_frame": robot.tool_frame,

@@ -196,7 +196,8 @@ def robot_toml(urdf_path: Path, urdf_ref: str, tool_frame: str, payload_kg: floa
                              f"the URDF's velocity limit, {joint.velocity:g} rad/s, in rpm at the joint"))
         out += [f"{key} = {_value(placeholder(meaning))}" for key, meaning in DRIVE_FIELDS.items()]
         out += ["# accel_max_rad_s2 = 10.0                # optional |qdd| limit",
-                "# jerk_max_rad_s3 = 200.0                # optional; time-grid back-ends only",
+                "# jerk_max_rad_s3 = 200.0                # optional |d qdd/dt| limit",
+                "# torque_rate_max_nm_s = 5000.0          # optional |d tau_drv/dt| limit",
                 "[joint.reducer]                        # delete it for a joint without life data (not optimised)",
                 "# model = \"RV-40E\"                       # optional, free text"]
         out += [f"{key} = {_value(placeholder(meaning))}" for key, meaning in REDUCER_FIELDS.items()]

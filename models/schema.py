@@ -26,7 +26,7 @@ ROBOT_KEYS = ("name", "urdf", "tool_frame")
 PAYLOAD_KEYS = ("mass_kg", "com_m", "inertia_kgm2", "frame")
 JOINT_KEYS = ("name", "torque_max_nm", "motor_max_rpm", "gear_ratio", "reducer_max_rpm", "rotor_inertia_kgm2",
               "coulomb_friction_nm", "viscous_friction_nm_s_per_rad", "accel_max_rad_s2", "jerk_max_rad_s3",
-              "reducer")
+              "torque_rate_max_nm_s", "reducer")
 REDUCER_KEYS = ("model", "life_lambda", "life_exponent", "rated_torque_nm", "rated_speed_rpm", "rated_life_h")
 #: The start of a value still to fill in (a string, so no number check can take it for one).
 PLACEHOLDER = "FILL:"

@@ -1,17 +1,15 @@
 """The common evaluator: the only judge of a trajectory (docs/design.md, the evaluator).
 
-It samples s(t) at the controller rate over the whole cycle [0, T] (a motion that ends early
-rests at s = 1 until T; one whose end moves cannot rest and is judged over its own duration,
-problems/boundaries.py), maps it through the path f, and runs pinocchio RNEA directly (not
-the projected-dynamics splines):
+It samples s(t) at the controller rate over the whole cycle [0, T] and runs pinocchio RNEA
+directly, not the projected-dynamics splines (problems/sampling.py):
     q = f(s), qd = f'(s) sd, qdd = f''(s) sd^2 + f'(s) sdd,
-    tau_out = rnea(q, qd, qdd), tau_drv = tau_out + Ir qdd + fc sign(qd) + fv qd,
-with sign(qd) = 0 where the path does not move the joint (JointPath.coulomb_sign).
+    tau_out = rnea(q, qd, qdd), tau_drv = tau_out + Ir qdd + fc sign(qd) + fv qd.
 The joint speed and acceleration at both ends must be the original's (the boundary rule).
 Lives come from models/reducer.py on tau_out; limit ratios are |tau_drv| / torque_max and
-|qd| / speed_max, and for joints that have them |qdd| / accel_max and |jerk| / jerk_max, the
-jerk as the controller sees it: the difference of qdd between neighbouring samples times the
-rate (an s-grid timing, whose sdd jumps at its nodes, shows those jumps here).
+|qd| / speed_max, and for joints that have them |qdd| / accel_max, |jerk| / jerk_max and
+|d tau_drv/dt| / torque_rate_max, the rates as the controller sees them: the difference
+between neighbouring samples times the rate (an s-grid timing, whose sdd jumps at its nodes,
+shows those jumps here).
 A solver's own objective value is never used here.
 """
 
@@ -22,36 +20,20 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ..models.errors import ProblemError
 from ..models.reducer import life_h
 from .boundaries import boundary_violations
 from .problem import Problem
 from .retiming import Retiming
+from .sampling import DEFAULT_RATE_HZ, Trace, sample
 
 #: A trajectory passes when every limit ratio is at most 1 + LIMIT_TOLERANCE.
 LIMIT_TOLERANCE = 1e-3
 #: s may decrease by at most this much per sample, and must start at 0 and end at 1 within it.
 S_TOLERANCE = 1e-6
-DEFAULT_RATE_HZ = 1000.0
 
 
 def joint_label(index: int) -> str:
     return f"J{index + 1}"
-
-
-@dataclass(frozen=True)
-class Trace:
-    """The sampled trajectory behind an Evaluation: arrays over time (n_samples[, n_joints])."""
-
-    t_s: np.ndarray
-    s: np.ndarray
-    sd: np.ndarray
-    sdd: np.ndarray
-    q_rad: np.ndarray
-    qd_rad_s: np.ndarray
-    qdd_rad_s2: np.ndarray
-    tau_out_nm: np.ndarray
-    tau_drv_nm: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -68,6 +50,7 @@ class Evaluation:
     max_speed_ratio: list[float]
     max_accel_ratio: list[float | None]   # None: the joint has no acceleration limit
     max_jerk_ratio: list[float | None]    # None: the joint has no jerk limit
+    max_torque_rate_ratio: list[float | None]   # None: the joint has no torque-rate limit
     s_start: float
     s_end: float
     min_sd: float
@@ -103,20 +86,9 @@ def _where_limited(ratio: np.ndarray, limit: np.ndarray) -> list[float | None]:
 
 def evaluate(problem: Problem, retiming: Retiming, rate_hz: float = DEFAULT_RATE_HZ) -> Evaluation:
     """Judge `retiming` on `problem` by dense resampling at rate_hz and direct RNEA."""
-    if not (math.isfinite(rate_hz) and rate_hz > 0):
-        raise ProblemError(f"rate_hz must be positive, got {rate_hz!r}")
-    robot, path = problem.robot, problem.path
-    # a motion whose end moves cannot rest at s = 1: judged over its own duration (boundaries.py)
-    horizon = max(problem.cycle_time_s, retiming.duration_s) if path.ends_at_rest else retiming.duration_s
-    t = np.linspace(0.0, horizon, int(math.ceil(horizon * rate_hz - 1e-9)) + 1)
-    s, sd, sdd = retiming.sample(t)
-    d1, d2 = path.dq_ds(s), path.d2q_ds2(s)
-    q = path.q(s)
-    qd = d1 * sd[:, None]
-    qdd = d2 * sd[:, None] ** 2 + d1 * sdd[:, None]
-    tau_out = robot.tau_out(q, qd, qdd)
-    still = path.coulomb_sign(s) == 0.0          # friction of a joint at rest: no Coulomb term
-    tau_drv = tau_out + robot.drive_losses_nm(np.where(still, 0.0, qd), qdd)
+    trace = sample(problem, retiming, rate_hz)
+    robot, t, s, sd = problem.robot, trace.t_s, trace.s, trace.sd
+    qd, qdd, tau_out, tau_drv = trace.qd_rad_s, trace.qdd_rad_s2, trace.tau_out_nm, trace.tau_drv_nm
 
     life_kh = {}
     for j in problem.life_joints:
@@ -126,14 +98,14 @@ def evaluate(problem: Problem, retiming: Retiming, rate_hz: float = DEFAULT_RATE
     torque_ratio = np.abs(tau_drv).max(axis=0) / robot.torque_max_nm
     speed_ratio = np.abs(qd).max(axis=0) / robot.speed_max_rad_s
     accel_ratio = np.abs(qdd).max(axis=0) / robot.accel_max_rad_s2
-    jerk = np.diff(qdd, axis=0) / np.diff(t)[:, None]
-    jerk_ratio = np.abs(jerk).max(axis=0, initial=0.0) / robot.jerk_max_rad_s3
+    jerk_ratio = np.abs(trace.jerk_rad_s3).max(axis=0, initial=0.0) / robot.jerk_max_rad_s3
+    torque_rate_ratio = np.abs(trace.torque_rate_nm_s).max(axis=0, initial=0.0) / robot.torque_rate_max_nm_s
     end_speed_ratio = float(np.max(np.abs(qd[[0, -1]]) / robot.speed_max_rad_s))
     min_sd = float(sd.min())
 
     violations = []
     for kind, ratio in (("torque", torque_ratio), ("speed", speed_ratio), ("acceleration", accel_ratio),
-                        ("jerk", jerk_ratio)):
+                        ("jerk", jerk_ratio), ("torque rate", torque_rate_ratio)):
         for j in np.flatnonzero(ratio > 1.0 + LIMIT_TOLERANCE):
             violations.append(f"{joint_label(j)} {kind} at {ratio[j]:.4f} of its limit")
     if retiming.duration_s > problem.cycle_time_s * (1 + 1e-9):
@@ -151,6 +123,7 @@ def evaluate(problem: Problem, retiming: Retiming, rate_hz: float = DEFAULT_RATE
         max_torque_ratio=torque_ratio.tolist(), max_speed_ratio=speed_ratio.tolist(),
         max_accel_ratio=_where_limited(accel_ratio, robot.accel_max_rad_s2),
         max_jerk_ratio=_where_limited(jerk_ratio, robot.jerk_max_rad_s3),
+        max_torque_rate_ratio=_where_limited(torque_rate_ratio, robot.torque_rate_max_nm_s),
         s_start=float(s[0]), s_end=float(s[-1]), min_sd=min_sd, end_speed_ratio=end_speed_ratio,
         rate_hz=float(rate_hz), violations=violations,
-        trace=Trace(t, s, sd, sdd, q, qd, qdd, tau_out, tau_drv))
+        trace=trace)

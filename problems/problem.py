@@ -177,6 +177,13 @@ class Problem:
         return Problem(self.robot, self.path, dynamics_nodes=self._dynamics_nodes,
                        dynamics=self.dynamics, **args)
 
+    def with_limits(self, **limits) -> Problem:
+        """A copy whose robot has these limits changed (RobotModel.with_limits keywords); the
+        inertials and drives stay, so the projected dynamics are shared."""
+        return Problem(self.robot.with_limits(**limits), self.path, self.cycle_time_s, objective=self.objective,
+                       life_joints=self.life_joints, path_speed_cap=self.path_speed_cap, name=self.name,
+                       dynamics_nodes=self._dynamics_nodes, dynamics=self.dynamics)
+
     def __repr__(self) -> str:
         return (f"Problem({self.name or 'unnamed'!r}, robot={self.robot.name!r}, T={self.cycle_time_s:.4f} s, "
                 f"objective={self.objective!r}, life_joints={list(self.life_joints)})")

@@ -92,8 +92,8 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
     """Solve `problem` with back-end `solver` on a grid of size K.
 
     A cycle time below toppra's T_min returns INFEASIBLE before any back-end is set up.
-    Unknown options, values outside an option's rule (Backend.option_rules), and jerk limits
-    for a back-end that cannot impose them, raise SolverOptionError; a bad K raises
+    Unknown options, values outside an option's rule (Backend.option_rules), and jerk or
+    torque-rate limits for a back-end that cannot impose them, raise SolverOptionError; a bad K raises
     ProblemError, a request larger than the memory available SizeError (models/sizes.py),
     both before any allocation. Setup (transcription,
     canonicalisation, JIT) is timed apart from the solve. A success the common evaluator
@@ -110,6 +110,11 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
         raise SolverOptionError(f"solver {solver!r} works on the s grid, which cannot impose the robot's jerk "
                                 f"limits (its sdd jumps at every node); use a time-grid back-end: "
                                 f"{', '.join(n for n, c in SOLVERS.items() if c.imposes_jerk_limits)}")
+    if problem.robot.has_torque_rate_limits and not cls.imposes_torque_rate_limits:
+        able = [n for n, c in SOLVERS.items() if c.imposes_torque_rate_limits]
+        raise SolverOptionError(f"solver {solver!r} cannot impose the robot's torque-rate limits "
+                                f"(torque_rate_max_nm_s); " + (f"use {', '.join(able)}" if able else
+                                                               "no back-end here imposes them yet"))
     if isinstance(K, bool) or not isinstance(K, (int, np.integer)) or K < 2:
         raise ProblemError(f"the grid size must be an integer K >= 2, got {K!r}")
     check_solve_size(solver, problem.robot.n_joints, int(K), {**cls.default_options, **options},

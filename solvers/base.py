@@ -227,6 +227,9 @@ class Backend(ABC):
     #: Whether the back-end can impose joint jerk limits: on the s grid sdd is piecewise
     #: constant, so its jerk is unbounded at the nodes, and it cannot.
     imposes_jerk_limits: ClassVar[bool] = True
+    #: Whether the back-end can impose drive-torque-rate limits (RobotModel.torque_rate_max_nm_s);
+    #: solve() refuses such a robot for one that cannot rather than return a timing that breaks them.
+    imposes_torque_rate_limits: ClassVar[bool] = False
     #: The problem objectives the back-end optimises (Problem.objective); solve() refuses others.
     objectives: ClassVar[tuple[str, ...]] = ("worst",)
     default_options: ClassVar[dict[str, Any]] = {}

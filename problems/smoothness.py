@@ -1,0 +1,128 @@
+"""Roughness: how hard a timing jerks the joints and the drives, against the original's.
+
+Per joint, over a timing sampled as the controller runs it (problems/sampling.py, the
+evaluator's own finite differences at rate_hz):
+    peak jerk           max_k |qdd_{k+1} - qdd_k| / dt         [rad/s^3]
+    peak torque rate    max_k |tau_{k+1} - tau_k| / dt         [N m/s]
+    largest torque step max_k |tau_{k+1} - tau_k|              [N m]
+on the drive torque, the one the torque limit applies to and the drive must deliver, without
+its Coulomb term, tau = tau_drv - fc sign(qd): that one steps where a joint starts, stops or
+reverses, at places the path fixes, whatever the timing (problems/sampling.py).
+The original motion (s = t / T_original) sets the scale: "no rougher than the original" is a
+jerk (torque-rate) limit of a factor times the original's peak, joint by joint
+(`limited_to_original`), judged afterwards by the same numbers at the same rate.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..models.errors import ProblemError
+from .problem import Problem
+from .sampling import DEFAULT_RATE_HZ, Trace, check_rate, sample
+
+
+@dataclass(frozen=True)
+class Roughness:
+    """Per-joint peaks of one sampled timing, each (n_joints,)."""
+
+    peak_jerk_rad_s3: np.ndarray
+    peak_torque_rate_nm_s: np.ndarray
+    max_torque_step_nm: np.ndarray
+
+    @classmethod
+    def of(cls, trace: Trace) -> Roughness:
+        def peak(values):
+            return np.abs(values).max(axis=0, initial=0.0)
+        return cls(peak(trace.jerk_rad_s3), peak(trace.torque_rate_nm_s), peak(trace.torque_step_nm))
+
+    def ratio_to(self, original: Roughness) -> tuple[list[float | None], list[float | None]]:
+        """(peak jerk, peak torque rate) over the original's, per joint; None where the
+        original's peak is 0 (a joint it does not move or load), where no ratio exists."""
+        return (_ratio(self.peak_jerk_rad_s3, original.peak_jerk_rad_s3),
+                _ratio(self.peak_torque_rate_nm_s, original.peak_torque_rate_nm_s))
+
+
+def _ratio(peaks: np.ndarray, reference: np.ndarray) -> list[float | None]:
+    return [float(p / r) if r > 0 else None for p, r in zip(peaks, reference, strict=True)]
+
+
+#: original_roughness's memo: {problem: {rate_hz: Roughness}}, dropped with the problem.
+_ORIGINALS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def original_roughness(problem: Problem, rate_hz: float = DEFAULT_RATE_HZ) -> Roughness:
+    """The original timing's roughness on `problem` at rate_hz, over the horizon the evaluator
+    judges (a motion that rests after T_original until the cycle time includes its stop).
+    Memoised per problem and rate: every verdict on the problem compares against it."""
+    rate_hz = check_rate(rate_hz)
+    per_rate = _ORIGINALS.setdefault(problem, {})
+    if rate_hz not in per_rate:
+        per_rate[rate_hz] = Roughness.of(sample(problem, problem.original_retiming(), rate_hz))
+    return per_rate[rate_hz]
+
+
+def limited_to_original(problem: Problem, jerk_factor: float | None = None,
+                        torque_rate_factor: float | None = None, rate_hz: float = DEFAULT_RATE_HZ) -> Problem:
+    """The same problem whose robot's jerk limits are jerk_factor x the original's peak jerk and
+    torque-rate limits torque_rate_factor x its peak torque rate, per joint, at rate_hz (None:
+    that kind left as the robot has it). A limit the robot already has and that is tighter is
+    kept: the result is never looser than the robot file. A joint the path does not move has
+    no jerk whatever the timing and gets no jerk limit; a zero peak anywhere else cannot be
+    scaled (it would hold the joint still) and is a ProblemError naming the joint."""
+    original = original_roughness(problem, rate_hz)
+    robot = problem.robot
+    moves = np.abs(problem.path.dq_ds(np.linspace(0.0, 1.0, 2001))).max(axis=0) > 0.0
+    limits = {}
+    for kind, factor, peaks, current in (
+            ("jerk_max_rad_s3", jerk_factor, original.peak_jerk_rad_s3, robot.jerk_max_rad_s3),
+            ("torque_rate_max_nm_s", torque_rate_factor, original.peak_torque_rate_nm_s,
+             robot.torque_rate_max_nm_s)):
+        if factor is None:
+            continue
+        check_factor(factor, kind)
+        values = []
+        for j, (peak, limit) in enumerate(zip(peaks, current, strict=True)):
+            if peak > 0.0:
+                value = min(float(limit), factor * float(peak))
+            elif kind == "jerk_max_rad_s3" and not moves[j]:
+                value = float(limit)
+            else:
+                raise ProblemError(f"{robot.joint_names[j]}: the original's peak {_WHAT[kind]} is 0 at "
+                                   f"{rate_hz:g} Hz, so a multiple of it would hold the joint still; give "
+                                   f"{kind} for that joint in the robot TOML instead")
+            values.append(value if math.isfinite(value) else None)
+        limits[kind] = values
+    return problem.with_limits(**limits) if limits else problem
+
+
+_WHAT = {"jerk_max_rad_s3": "jerk", "torque_rate_max_nm_s": "drive-torque rate"}
+
+
+def check_factor(factor, what: str) -> float:
+    """factor as a float if it is a finite number > 0, else a ProblemError naming `what`."""
+    if isinstance(factor, bool) or not isinstance(factor, (int, float)) or not (math.isfinite(factor)
+                                                                               and factor > 0):
+        raise ProblemError(f"{what}: the factor of the original's peak must be a number > 0, got {factor!r}")
+    return float(factor)
+
+
+_FACTOR = re.compile(r"^\s*(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?\s*x\s*$")
+
+
+def parse_factor(text, option: str) -> float:
+    """'original' -> 1.0, '2x' -> 2.0, '1.5x' -> 1.5 (a number > 0 then 'x'); anything else a
+    ProblemError naming `option` and the accepted forms."""
+    if isinstance(text, str) and text.strip() == "original":
+        return 1.0
+    if isinstance(text, str) and _FACTOR.match(text):
+        value = float(text.strip()[:-1])
+        if value > 0 and math.isfinite(value):
+            return value
+    raise ProblemError(f"{option}: give 'original' or a factor of the original's peak such as '2x' or '0.5x', "
+                       f"got {text!r}")
