@@ -24,24 +24,38 @@ def _ratio(value: float | None, width: int) -> str:
     return f"{'-':>{width}}" if value is None else f"{value:>{width}.3f}"
 
 
+def _largest(ratios: list[float | None]) -> str:
+    known = [r for r in ratios if r is not None]
+    return f"{max(known):.3f}x" if known else "-"
+
+
 def evaluation_table(evaluation: Evaluation, title: str = "") -> str:
-    """A per-joint table (life, torque and speed ratios, and the acceleration and jerk ratios
-    where the robot has such limits) and a summary line."""
+    """A per-joint table (life, torque and speed ratios, the acceleration, jerk and torque-rate
+    ratios where the robot has such limits, then the roughness against the original's: peak
+    jerk and peak torque rate over the original's, and the largest torque step in N m) and a
+    summary line."""
     n = len(evaluation.max_torque_ratio)
     optional = [(name, values) for name, values in (("accel/limit", evaluation.max_accel_ratio),
-                                                    ("jerk/limit", evaluation.max_jerk_ratio))
+                                                    ("jerk/limit", evaluation.max_jerk_ratio),
+                                                    ("dtau/limit", evaluation.max_torque_rate_ratio))
                 if any(v is not None for v in values)]
+    optional += [("jerk/orig", evaluation.jerk_vs_original), ("dtau/orig", evaluation.torque_rate_vs_original)]
     lines = [title] if title else []
     lines.append(f"{'joint':<6}{'life (kh)':>14}{'torque/limit':>14}{'speed/limit':>13}"
-                 + "".join(f"{name:>13}" for name, _ in optional))
+                 + "".join(f"{name:>13}" for name, _ in optional) + f"{'step (N m)':>12}")
     for j in range(n):
         label = joint_label(j)
         life = _life(evaluation.life_kh[label]) if label in evaluation.life_kh else "-"
         lines.append(f"{label:<6}{life:>14}{evaluation.max_torque_ratio[j]:>14.3f}"
-                     f"{evaluation.max_speed_ratio[j]:>13.3f}" + "".join(_ratio(v[j], 13) for _, v in optional))
+                     f"{evaluation.max_speed_ratio[j]:>13.3f}" + "".join(_ratio(v[j], 13) for _, v in optional)
+                     + f"{evaluation.max_torque_step_nm[j]:>12.3g}")
     lines.append(f"cycle time {evaluation.cycle_time_s:.4f} s (motion {evaluation.motion_time_s:.4f} s); "
                  f"worst life {_life(evaluation.worst_life_kh)} kh on {evaluation.worst_joint}; "
                  f"judged at {evaluation.rate_hz:g} Hz")
+    lines.append("roughness against the original at the same rate: " + ", ".join(
+        f"{what} up to {_largest(values)}" for what, values in (
+            ("peak jerk", evaluation.jerk_vs_original), ("peak torque rate", evaluation.torque_rate_vs_original),
+            ("largest torque step", evaluation.torque_step_vs_original))))
     lines.append("feasible: yes" if evaluation.feasible else "feasible: NO - " + "; ".join(evaluation.violations))
     return "\n".join(lines)
 

@@ -10,6 +10,9 @@ Lives come from models/reducer.py on tau_out; limit ratios are |tau_drv| / torqu
 |d tau_drv/dt| / torque_rate_max, the rates as the controller sees them: the difference
 between neighbouring samples times the rate (an s-grid timing, whose sdd jumps at its nodes,
 shows those jumps here).
+Roughness is reported whatever the limits (problems/smoothness.py): per joint the peak jerk,
+the peak drive-torque rate and the largest torque step between neighbouring samples, and each
+over the original timing's at the same rate (None where the original's is 0).
 A solver's own objective value is never used here.
 """
 
@@ -25,6 +28,7 @@ from .boundaries import boundary_violations
 from .problem import Problem
 from .retiming import Retiming
 from .sampling import DEFAULT_RATE_HZ, Trace, sample
+from .smoothness import Roughness, original_roughness, ratios
 
 #: A trajectory passes when every limit ratio is at most 1 + LIMIT_TOLERANCE.
 LIMIT_TOLERANCE = 1e-3
@@ -51,6 +55,12 @@ class Evaluation:
     max_accel_ratio: list[float | None]   # None: the joint has no acceleration limit
     max_jerk_ratio: list[float | None]    # None: the joint has no jerk limit
     max_torque_rate_ratio: list[float | None]   # None: the joint has no torque-rate limit
+    peak_jerk_rad_s3: list[float]
+    peak_torque_rate_nm_s: list[float]          # of tau_drv - fc sign(qd) (problems/smoothness.py)
+    max_torque_step_nm: list[float]
+    jerk_vs_original: list[float | None]        # over the original's peak; None where that is 0
+    torque_rate_vs_original: list[float | None]
+    torque_step_vs_original: list[float | None]
     s_start: float
     s_end: float
     min_sd: float
@@ -98,8 +108,9 @@ def evaluate(problem: Problem, retiming: Retiming, rate_hz: float = DEFAULT_RATE
     torque_ratio = np.abs(tau_drv).max(axis=0) / robot.torque_max_nm
     speed_ratio = np.abs(qd).max(axis=0) / robot.speed_max_rad_s
     accel_ratio = np.abs(qdd).max(axis=0) / robot.accel_max_rad_s2
-    jerk_ratio = np.abs(trace.jerk_rad_s3).max(axis=0, initial=0.0) / robot.jerk_max_rad_s3
-    torque_rate_ratio = np.abs(trace.torque_rate_nm_s).max(axis=0, initial=0.0) / robot.torque_rate_max_nm_s
+    rough, original = Roughness.of(trace), original_roughness(problem, rate_hz)
+    jerk_ratio = rough.peak_jerk_rad_s3 / robot.jerk_max_rad_s3
+    torque_rate_ratio = rough.peak_torque_rate_nm_s / robot.torque_rate_max_nm_s
     end_speed_ratio = float(np.max(np.abs(qd[[0, -1]]) / robot.speed_max_rad_s))
     min_sd = float(sd.min())
 
@@ -124,6 +135,11 @@ def evaluate(problem: Problem, retiming: Retiming, rate_hz: float = DEFAULT_RATE
         max_accel_ratio=_where_limited(accel_ratio, robot.accel_max_rad_s2),
         max_jerk_ratio=_where_limited(jerk_ratio, robot.jerk_max_rad_s3),
         max_torque_rate_ratio=_where_limited(torque_rate_ratio, robot.torque_rate_max_nm_s),
+        peak_jerk_rad_s3=rough.peak_jerk_rad_s3.tolist(), peak_torque_rate_nm_s=rough.peak_torque_rate_nm_s.tolist(),
+        max_torque_step_nm=rough.max_torque_step_nm.tolist(),
+        jerk_vs_original=ratios(rough.peak_jerk_rad_s3, original.peak_jerk_rad_s3),
+        torque_rate_vs_original=ratios(rough.peak_torque_rate_nm_s, original.peak_torque_rate_nm_s),
+        torque_step_vs_original=ratios(rough.max_torque_step_nm, original.max_torque_step_nm),
         s_start=float(s[0]), s_end=float(s[-1]), min_sd=min_sd, end_speed_ratio=end_speed_ratio,
         rate_hz=float(rate_hz), violations=violations,
         trace=trace)

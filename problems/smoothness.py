@@ -41,14 +41,10 @@ class Roughness:
             return np.abs(values).max(axis=0, initial=0.0)
         return cls(peak(trace.jerk_rad_s3), peak(trace.torque_rate_nm_s), peak(trace.torque_step_nm))
 
-    def ratio_to(self, original: Roughness) -> tuple[list[float | None], list[float | None]]:
-        """(peak jerk, peak torque rate) over the original's, per joint; None where the
-        original's peak is 0 (a joint it does not move or load), where no ratio exists."""
-        return (_ratio(self.peak_jerk_rad_s3, original.peak_jerk_rad_s3),
-                _ratio(self.peak_torque_rate_nm_s, original.peak_torque_rate_nm_s))
 
-
-def _ratio(peaks: np.ndarray, reference: np.ndarray) -> list[float | None]:
+def ratios(peaks: np.ndarray, reference: np.ndarray) -> list[float | None]:
+    """peaks / reference per joint; None where the reference (the original's peak) is 0, a
+    joint it does not move or load, where no ratio exists."""
     return [float(p / r) if r > 0 else None for p, r in zip(peaks, reference, strict=True)]
 
 
