@@ -14,6 +14,8 @@ job, the same field names as columns, `options` as JSON text):
     robot = "cell3.toml"          # needed with motion or waypoints: a TOML, or m16ib / planar2
     cycle_time_s = 2.1            # default: the motion's own duration
     objective = "worst"
+    jerk_limit = "original"       # no rougher than the original: "original" or a factor, "2x"
+    torque_rate_limit = "2x"      # likewise for the drive-torque rate (problems/smoothness.py)
     options = { interior = 3 }    # back-end options, checked against the back-end's rules
     figures = false               # also write the three PNG figures (slow: about 1 s a job)
     out = "cell3/weld"            # the job's folder inside the batch folder (default: its name)
@@ -53,7 +55,7 @@ from ..models.sizes import checked_file, read_capped_text
 
 SOURCES = ("problem", "motion", "waypoints")
 FIELDS = {"name", "problem", "motion", "waypoints", "robot", "solver", "K", "cycle_time_s", "objective",
-          "options", "out", "figures", "q_start", "blend_m"}
+          "jerk_limit", "torque_rate_limit", "options", "out", "figures", "q_start", "blend_m"}
 #: A job name, and every part of an `out` folder: a plain folder name that cannot climb out.
 SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
 #: Names in the batch folder that belong to the batch itself.
@@ -84,6 +86,8 @@ class Job:
     K: int = 100
     cycle_time_s: float | None = None
     objective: str | None = None
+    jerk_limit: str | None = None
+    torque_rate_limit: str | None = None
     options: dict = field(default_factory=dict)
     figures: bool = False
     q_start: str | None = None
@@ -251,7 +255,8 @@ def _job(table: dict, jobs_file: Path, out_dir: Path, number: int, seen: _Seen) 
         raise JobError(f"{where}: 'figures' must be true or false, got {figures!r}")
     out = out_dir / _safe_folder(table.get("out", name), "out", where)
     job = Job(name=name, out=str(out), problem=_text(table, "problem", where), solver=solver, K=K, cycle_time_s=cycle,
-              objective=_text(table, "objective", where), options=options, figures=figures,
+              objective=_text(table, "objective", where), jerk_limit=_factor(table, "jerk_limit", where),
+              torque_rate_limit=_factor(table, "torque_rate_limit", where), options=options, figures=figures,
               q_start=_q_start(table.get("q_start"), where), blend_m=blend, **files)
     digest = hashlib.sha256(json.dumps(job.settings(), sort_keys=True).encode())
     for file in _input_files(job, seen):
@@ -277,6 +282,18 @@ def _options(options, solver: str, where: str) -> dict:
     except PathlifeError as exc:
         raise JobError(f"{where}: {exc}") from None
     return options
+
+
+def _factor(table: dict, key: str, where: str) -> str | None:
+    """A "no rougher than the original" setting as written ('original', '2x'), checked now."""
+    from ..problems.smoothness import parse_factor
+    value = _text(table, key, where)
+    if value is not None:
+        try:
+            parse_factor(value, key)
+        except PathlifeError as exc:
+            raise JobError(f"{where}: {exc}") from None
+    return value
 
 
 def _whole(value, key: str, where: str) -> int:

@@ -74,7 +74,8 @@ def execute_job(job: Job) -> dict:
             problem = problem_from_source(problem=job.problem, motion=job.motion, waypoints=job.waypoints,
                                           robot=job.robot, q_start=job.q_start,
                                           blend_m=WAYPOINT_BLEND_M if job.blend_m is None else job.blend_m,
-                                          cycle_time_s=job.cycle_time_s, objective=job.objective)
+                                          cycle_time_s=job.cycle_time_s, objective=job.objective,
+                                          jerk_limit=job.jerk_limit, torque_rate_limit=job.torque_rate_limit)
             too_fast = below_minimum_cycle_time(problem)
             if too_fast:                 # bad input, as for `pathlife solve`
                 raise PathlifeError(too_fast)

@@ -18,6 +18,7 @@ from ..problems import CATALOG, OBJECTIVES, evaluate, load_problem
 from ..problems.motion import WAYPOINT_BLEND_M
 from ..problems.problem import Problem
 from ..problems.ros_trajectory import EXPORT_RATE_HZ, replay_export, timed_trajectory, write_joint_trajectory
+from ..problems.sampling import DEFAULT_RATE_HZ
 from ..problems.source import problem_from_source
 from ..solvers import DEFAULT_SOLVER, SOLVERS, below_minimum_cycle_time, minimum_cycle_time, solve
 from . import figures, robot_cmd
@@ -39,7 +40,10 @@ def _problem(args) -> Problem:
     return problem_from_source(problem=args.problem, motion=args.motion, waypoints=args.waypoints,
                                robot=args.robot, q_start=args.q_start, blend_m=args.blend_m,
                                cycle_time_s=getattr(args, "cycle_time", None),
-                               objective=getattr(args, "objective", None))
+                               objective=getattr(args, "objective", None),
+                               jerk_limit=getattr(args, "jerk_limit", None),
+                               torque_rate_limit=getattr(args, "torque_rate_limit", None),
+                               limit_rate_hz=getattr(args, "export_rate_hz", DEFAULT_RATE_HZ))
 
 
 def _solver_options(pairs: list[str] | None) -> dict:
@@ -126,12 +130,16 @@ def _cmd_solve(args) -> int:
     if too_fast:
         raise PathlifeError(too_fast)
     _progress(f"solving {problem.name} with {args.solver} at K = {args.K} ...")
+    if args.export_rate_hz != DEFAULT_RATE_HZ:
+        check_evaluation_size(problem.robot.n_joints, max(problem.cycle_time_s, problem.original_cycle_time_s),
+                              args.export_rate_hz)
     solution = solve(problem, args.solver, K=args.K, **options)
-    original, optimised = solution.evaluate_original(), solution.evaluate()
+    original, optimised = solution.evaluate_original(args.export_rate_hz), solution.evaluate(args.export_rate_hz)
     result = solution_record(problem, solution, original, optimised)
+    written = []
     if args.out:
-        write_solution_outputs(Path(args.out), problem, solution, original, optimised, with_figures=True,
-                               record=result)
+        written = write_solution_outputs(Path(args.out), problem, solution, original, optimised, with_figures=True,
+                                         record=result)
     exported = _export_ros(args, problem, solution)
     if exported:
         result["export_ros"] = exported
@@ -145,7 +153,7 @@ def _cmd_solve(args) -> int:
         print(evaluation_table(optimised, "re-timed" if solution.success else "re-timed (no success: original kept)"))
         print(gain_lines(result))
         if args.out:
-            print(f"wrote {args.out}/: trajectory_1khz.csv, solution.json, joints.png, torques.png, costs.png")
+            print(f"wrote {args.out}/: {', '.join(written)}")
         if exported:
             verdict = ("feasible: yes" if exported["feasible"] else "feasible: NO - " + "; ".join(
                 exported["violations"]) + "; export at a higher --ros-rate-hz")
@@ -153,7 +161,7 @@ def _cmd_solve(args) -> int:
                   f"as a controller interpolates its points: worst life {exported['worst_life_kh']:.3f} kh, {verdict}")
         elif args.export_ros:
             print(f"{args.export_ros} not written: the solver did not succeed")
-    return 0 if solution.success and (exported is None or exported["feasible"]) else 1
+    return 0 if solution.success and optimised.feasible and (exported is None or exported["feasible"]) else 1
 
 
 def _export_ros(args, problem: Problem, solution) -> dict | None:
@@ -165,7 +173,7 @@ def _export_ros(args, problem: Problem, solution) -> dict | None:
     export = Path(args.export_ros)
     write_atomic(export, lambda tmp: write_joint_trajectory(
         tmp, timed_trajectory(problem, solution.retiming, args.ros_rate_hz)))
-    replayed = replay_export(problem, export)
+    replayed = replay_export(problem, export, args.export_rate_hz)
     return {"file": str(export), "rate_hz": args.ros_rate_hz, "worst_life_kh": replayed.worst_life_kh,
             "feasible": replayed.feasible, "violations": replayed.violations}
 
@@ -315,8 +323,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_tmin)
 
     p = sub.add_parser("solve", help="re-time a case for the longest worst-case life",
-                       description="Solve one case with one back-end; judge the result with the 1 kHz "
-                                   "evaluator. Exit code 0 on success, 1 if the solver did not succeed.")
+                       description="Solve one case with one back-end; judge the result with the common "
+                                   "evaluator (at 1 kHz, or --export-rate-hz). Exit code 0 on success, 1 if the "
+                                   "solver did not succeed or the verdict at that rate breaks a limit.")
     _source_arguments(p)
     p.add_argument("--solver", default=DEFAULT_SOLVER, choices=sorted(SOLVERS))
     p.add_argument("--K", type=int, default=100, help="grid size (default 100)")
@@ -327,8 +336,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--interior", type=int, metavar="M", help="check points inside every interval")
     p.add_argument("--option", action="append", metavar="KEY=VALUE",
                    help="a back-end option (repeatable), e.g. --option refine_rounds=8")
+    p.add_argument("--jerk-limit", metavar="original|FACTORx",
+                   help="no rougher than the original: limit each joint's jerk to this multiple of the original "
+                        "motion's peak (at --export-rate-hz), e.g. original, 2x; a tighter limit in the robot "
+                        "file is kept")
+    p.add_argument("--torque-rate-limit", metavar="original|FACTORx",
+                   help="likewise for the drive-torque rate (N m/s, without the Coulomb term)")
     p.add_argument("--json", action="store_true")
-    p.add_argument("--out", metavar="DIR", help="write the 1 kHz CSV, the JSON and figures here")
+    p.add_argument("--out", metavar="DIR", help="write the sampled trajectory (CSV), the JSON and figures here")
+    p.add_argument("--export-rate-hz", type=_positive_hz, default=DEFAULT_RATE_HZ,
+                   help="the controller's rate: the CSV's samples (trajectory_1khz.csv at the default 1000, "
+                        "e.g. trajectory_4khz.csv), the verdict and the --jerk-limit peaks are taken at it")
     p.add_argument("--export-ros", metavar="YAML", help="write the re-timed motion as a ROS trajectory_msgs/"
                                                         "JointTrajectory (positions, velocities, accelerations, "
                                                         "time_from_start) here, then judge the file as a controller "

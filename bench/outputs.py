@@ -9,6 +9,7 @@ import secrets
 import tempfile
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from ..models.errors import PathlifeError
@@ -69,13 +70,26 @@ def write_frame(path: Path, frame: pd.DataFrame) -> Path:
     return write_atomic(path, lambda tmp: frame.to_csv(tmp, index=False))
 
 
+def trajectory_file_name(rate_hz: float) -> str:
+    """The sampled trajectory's file name, which says its rate: trajectory_1khz.csv,
+    trajectory_4khz.csv, trajectory_500hz.csv, trajectory_2.5khz.csv."""
+    if rate_hz >= 1000.0:
+        return f"trajectory_{rate_hz / 1000.0:g}khz.csv"
+    return f"trajectory_{rate_hz:g}hz.csv"
+
+
 def trace_frame(evaluation: Evaluation) -> pd.DataFrame:
-    """The evaluator's 1 kHz samples: t, s, sd, sdd, then q, qd, qdd, tau_out, tau_drv per joint
-    (with q, qd and qdd, RNEA on the file alone reproduces tau_out: an independent check)."""
+    """The evaluator's samples at its rate: t, s, sd, sdd, then q, qd, qdd, qddd, tau_out,
+    tau_drv per joint (with q, qd and qdd, RNEA on the file alone reproduces tau_out: an
+    independent check). qddd in row k is the evaluator's jerk from row k to row k + 1, the
+    one it judged; the last row, with no next sample, holds the one before it."""
     tr = evaluation.trace
+    jerk = tr.jerk_rad_s3
+    qddd = np.vstack([jerk, jerk[-1:]]) if len(jerk) else np.zeros_like(tr.qdd_rad_s2)
     columns = {"t_s": tr.t_s, "s": tr.s, "sd_per_s": tr.sd, "sdd_per_s2": tr.sdd}
     for prefix, unit, values in (("q", "rad", tr.q_rad), ("qd", "rad_s", tr.qd_rad_s), ("qdd", "rad_s2", tr.qdd_rad_s2),
-                                 ("tau_out", "nm", tr.tau_out_nm), ("tau_drv", "nm", tr.tau_drv_nm)):
+                                 ("qddd", "rad_s3", qddd), ("tau_out", "nm", tr.tau_out_nm),
+                                 ("tau_drv", "nm", tr.tau_drv_nm)):
         for j in range(values.shape[1]):
             columns[f"{prefix}{j + 1}_{unit}"] = values[:, j]
     return pd.DataFrame(columns)
@@ -108,13 +122,15 @@ def solution_record(problem, solution, original: Evaluation, optimised: Evaluati
 
 def write_solution_outputs(out: Path, problem, solution, original: Evaluation, optimised: Evaluation,
                            with_figures: bool, record: dict | None = None) -> list[str]:
-    """trajectory_1khz.csv and solution.json (`record`, default solution_record's) in out/, and
+    """The evaluator's samples of the re-timing at its rate (trajectory_1khz.csv at 1 kHz,
+    trajectory_file_name) and solution.json (`record`, default solution_record's) in out/, and
     with_figures the paper's Figs. 3, 6, 7 (joints.png, torques.png, costs.png); the names written."""
     from . import figures
     out = Path(out)
-    write_frame(out / "trajectory_1khz.csv", trace_frame(optimised))
+    trajectory = trajectory_file_name(optimised.rate_hz)
+    write_frame(out / trajectory, trace_frame(optimised))
     write_json(out / "solution.json", record or solution_record(problem, solution, original, optimised))
-    names = ["trajectory_1khz.csv", "solution.json"]
+    names = [trajectory, "solution.json"]
     if with_figures:
         figures.joint_trajectories(original, optimised, out / "joints.png")
         figures.torques_against_limits(problem, original, optimised, out / "torques.png")

@@ -35,6 +35,7 @@ from .motion import MIN_RATE_HZ
 from .path import JointPath
 from .problem import Problem
 from .retiming import Retiming
+from .sampling import DEFAULT_RATE_HZ
 
 #: File suffixes read as a ROS trajectory by --motion (anything else is a motion CSV).
 ROS_SUFFIXES = (".yaml", ".yml")
@@ -243,11 +244,11 @@ def timed_trajectory(problem: Problem, retiming: Retiming, rate_hz: float) -> Jo
                            trace.qdd_rad_s2)
 
 
-def replay_export(problem: Problem, yaml_path: str | Path) -> Evaluation:
-    """The common evaluator's verdict on an exported file as a controller runs it: read back (with
-    velocities and accelerations: the quintic segments between the points), timed as written, on
-    the problem's robot and life joints. Points too far apart for the motion show here as a
-    broken limit that the re-timing itself did not have."""
+def replay_export(problem: Problem, yaml_path: str | Path, rate_hz: float = DEFAULT_RATE_HZ) -> Evaluation:
+    """The common evaluator's verdict on an exported file as a controller running at rate_hz runs
+    it: read back (with velocities and accelerations: the quintic segments between the points),
+    timed as written, on the problem's robot and life joints. Points too far apart for the motion
+    show here as a broken limit that the re-timing itself did not have."""
     path = load_ros_motion(yaml_path, problem.robot.joint_names)
     replayed = Problem(problem.robot, path, life_joints=problem.life_joints, name=problem.name)
-    return evaluate(replayed, replayed.original_retiming())
+    return evaluate(replayed, replayed.original_retiming(), rate_hz)

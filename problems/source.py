@@ -1,6 +1,6 @@
 """The problem a user names: a catalog case, or their own motion (joint CSV or TCP waypoints)
 on the robot they name (a TOML, or an embedded robot by name). One function for the command
-line and the batch jobs.
+line and the batch jobs, with the "no rougher than the original" limits both may ask for.
 
 A motion never falls back to a default robot: a joint CSV read against the wrong arm is still
 a path, and its verdict would look as trustworthy as any other."""
@@ -15,11 +15,27 @@ from .catalog import load_problem
 from .motion import WAYPOINT_BLEND_M, load_motion_csv, load_waypoints_csv
 from .problem import Problem
 from .ros_trajectory import is_ros_trajectory, load_ros_motion
+from .sampling import DEFAULT_RATE_HZ
+from .smoothness import limited_to_original, parse_factor
 
 
-def problem_from_source(*, problem: str | None = None, motion: str | None = None, waypoints: str | None = None,
-                        robot: str | None = None, q_start: str | None = None, blend_m: float = WAYPOINT_BLEND_M,
-                        cycle_time_s: float | None = None, objective: str | None = None) -> Problem:
+def problem_from_source(*, jerk_limit: str | None = None, torque_rate_limit: str | None = None,
+                        limit_rate_hz: float = DEFAULT_RATE_HZ, **source) -> Problem:
+    """The problem `source` names (named_problem's arguments), with "no rougher than the
+    original" limits where asked: jerk_limit and torque_rate_limit are 'original' or a factor
+    such as '2x' of the original's peaks at limit_rate_hz (problems/smoothness.py); a bad one is
+    a ProblemError naming --jerk-limit / --torque-rate-limit, raised before anything is loaded."""
+    jerk = None if jerk_limit is None else parse_factor(jerk_limit, "--jerk-limit")
+    torque_rate = None if torque_rate_limit is None else parse_factor(torque_rate_limit, "--torque-rate-limit")
+    problem = named_problem(**source)
+    if jerk is None and torque_rate is None:
+        return problem
+    return limited_to_original(problem, jerk_factor=jerk, torque_rate_factor=torque_rate, rate_hz=limit_rate_hz)
+
+
+def named_problem(*, problem: str | None = None, motion: str | None = None, waypoints: str | None = None,
+                  robot: str | None = None, q_start: str | None = None, blend_m: float = WAYPOINT_BLEND_M,
+                  cycle_time_s: float | None = None, objective: str | None = None) -> Problem:
     """Exactly one of problem (a catalog name), motion (CSV t, q1..qn; .yaml: ROS) or waypoints (CSV of TCP
     poses); robot (a TOML, or an embedded robot's name: m16ib, planar2) goes with, and is needed by,
     motion or waypoints; q_start ("q1,q2,...", rad) seeds the

@@ -1,15 +1,22 @@
 """Roughness (issue 21): the torque-rate limit in the robot file, the original's peaks as the
 controller sees them, and "no rougher than the original" limits built from them."""
 
+import json
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
+import pathlife.problems.source as source
+from pathlife.batch.jobs import JobError, load_jobs
+from pathlife.batch.run import execute_job
+from pathlife.bench.cli import main
 from pathlife.models import ModelError, RobotModel
 from pathlife.models.errors import ProblemError
 from pathlife.problems import evaluate, load_problem
 from pathlife.problems.smoothness import limited_to_original, original_roughness, parse_factor
+from pathlife.problems.source import problem_from_source
 from pathlife.solvers import SOLVERS, SolverOptionError, solve
 
 PLANAR_TOML = Path(__file__).parents[1] / "models" / "planar2" / "planar2.toml"
@@ -128,3 +135,64 @@ def test_a_back_end_that_cannot_impose_torque_rate_limits_refuses_them(planar):
         if not cls.imposes_torque_rate_limits:
             with pytest.raises(SolverOptionError, match=rf"solver '{name}' cannot impose the robot's torque-rate"):
                 solve(limited, name, 10)
+
+
+# --- the command line and the batch jobs ------------------------------------------------------
+def test_solve_no_rougher_than_twice_the_original_at_500_hz(tmp_path, capsys):
+    """--jerk-limit 2x at --export-rate-hz 500: the verdict, taken at 500 Hz, keeps every joint's
+    peak jerk within 2x the original's there; the CSV is named for its rate and carries qddd,
+    the very differences the verdict judged."""
+    code = main(["solve", "--problem", "planar2-swing", "--solver", "sqp-sparse", "--K", "20", "--jerk-limit", "2x",
+                 "--export-rate-hz", "500", "--json", "--out", str(tmp_path)])
+    record = json.loads(capsys.readouterr().out)
+    assert code == 0, record["message"]
+    verdict = record["optimized"]
+    assert verdict["rate_hz"] == 500.0 and record["original"]["rate_hz"] == 500.0 and verdict["feasible"]
+    assert max(verdict["jerk_vs_original"]) <= 2.0 * (1 + 1e-3)
+    assert max(verdict["max_jerk_ratio"]) <= 1 + 1e-3
+    assert record["original"]["jerk_vs_original"] == [1.0, 1.0]
+    assert (tmp_path / "trajectory_500hz.csv").exists() and not (tmp_path / "trajectory_1khz.csv").exists()
+    frame = pd.read_csv(tmp_path / "trajectory_500hz.csv")
+    assert frame["t_s"].diff().iloc[1:].max() <= 1 / 500 + 1e-12
+    for j in (1, 2):
+        qdd, qddd = frame[f"qdd{j}_rad_s2"].to_numpy(), frame[f"qddd{j}_rad_s3"].to_numpy()
+        assert qddd[:-1] == pytest.approx(np.diff(qdd) / np.diff(frame["t_s"].to_numpy()), rel=1e-9, abs=1e-9)
+        assert np.abs(qddd).max() == pytest.approx(verdict["peak_jerk_rad_s3"][j - 1], rel=1e-12)
+
+
+@pytest.mark.parametrize("flag, value", [("--jerk-limit", "twice"), ("--torque-rate-limit", "0x")])
+def test_a_bad_roughness_setting_exits_2_with_one_line(flag, value, capsys):
+    assert main(["solve", "--problem", "planar2-swing", flag, value]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and flag in err
+
+
+def test_a_bad_export_rate_exits_2_naming_the_option(capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["solve", "--problem", "planar2-swing", "--export-rate-hz", "0"])
+    assert stop.value.code == 2 and "--export-rate-hz" in capsys.readouterr().err.splitlines()[-1]
+
+
+def test_a_batch_job_asks_for_the_originals_roughness(tmp_path, monkeypatch):
+    jobs = tmp_path / "jobs.toml"
+    jobs.write_text("[[job]]\nname = 'j'\nproblem = 'planar2-swing'\njerk_limit = 'original'\n"
+                    "torque_rate_limit = '1.5x'\n")
+    job, = load_jobs(jobs, tmp_path / "out")
+    seen = {}
+
+    def spy(**kwargs):
+        seen.update(kwargs)
+        raise source.PathlifeError("stop here")
+    monkeypatch.setattr(source, "problem_from_source", spy)
+    with pytest.raises(source.PathlifeError, match="stop here"):
+        execute_job(job)
+    assert seen["jerk_limit"] == "original" and seen["torque_rate_limit"] == "1.5x"
+    jobs.write_text("[[job]]\nname = 'j'\nproblem = 'planar2-swing'\njerk_limit = '2'\n")
+    with pytest.raises(JobError, match=r"job #1 \('j'\): jerk_limit: give 'original' or a factor"):
+        load_jobs(jobs, tmp_path / "out")
+
+
+def test_problem_from_source_applies_the_limits(planar):
+    limited = problem_from_source(problem="planar2-swing", jerk_limit="original", limit_rate_hz=1000.0)
+    assert limited.robot.jerk_max_rad_s3 == pytest.approx(original_roughness(planar).peak_jerk_rad_s3, rel=1e-12)
+    assert not limited.robot.has_torque_rate_limits
