@@ -14,6 +14,7 @@ from .outputs import write_atomic, write_frame
 from .pareto import pareto_rows
 from .report_page import write_report_page
 from .runner import Sweep, machine, size_options
+from .smoothness import write_smoothness_report
 from .tables import knot_only_table, table2, table3
 
 DEFAULT_TABLE2_K = 100
@@ -74,6 +75,7 @@ def write_reports(frame: pd.DataFrame, sweep: Sweep, out: Path, label: str, pare
         sizes = (10, 20) if label == "quick" else (10, 20, 50, 100)
         written.append(_write_text(out / "knot_only.md", "# Knot-only vs verified\n\n"
                                    + "\n\n".join(knot_only_table(name, sizes) for name in sweep.problems) + "\n"))
+    written += write_smoothness_report(out, sweep.problems, sweep.solvers, K=K2)
     written.append(_write_text(out / "table3.md", "# Table III: CPU time against grid size\n\n"
                                + "\n\n".join(t3) + "\n"))
     m = machine()
@@ -91,6 +93,8 @@ def write_reports(frame: pd.DataFrame, sweep: Sweep, out: Path, label: str, pare
         "| `table3.md` | the paper's Table III for us: solve time vs K per back-end, log-log slopes, the speed-up "
         "against IPOPT at each K |",
         "| `knot_only.md` | the paper's knot-only formulation: what it claims vs what the 1 kHz evaluator measures |",
+        "| `smoothness.md`, `smoothness.csv`, `smoothness_*.png` | worst life and roughness (jerk, torque rate, "
+        "torque step over the original's) with no jerk limit and 1x, 2x, 4x the original's peak jerk |",
         "| `fig3_joints_*.png` | joint trajectories, original vs life-optimal (best back-end) |",
         "| `fig4_tcp_*.png`, `fig5_mapping_*.png` | TCP positions over time; where the TCP is at the same instants |",
         "| `fig6_7_costs_*.png` | instantaneous and cumulative reducer cost |",

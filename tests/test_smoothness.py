@@ -12,6 +12,7 @@ import pathlife.problems.source as source
 from pathlife.batch.jobs import JobError, load_jobs
 from pathlife.batch.run import execute_job
 from pathlife.bench.cli import main
+from pathlife.bench.smoothness import write_smoothness_report
 from pathlife.models import ModelError, RobotModel
 from pathlife.models.errors import ProblemError
 from pathlife.problems import evaluate, load_problem
@@ -196,3 +197,23 @@ def test_problem_from_source_applies_the_limits(planar):
     limited = problem_from_source(problem="planar2-swing", jerk_limit="original", limit_rate_hz=1000.0)
     assert limited.robot.jerk_max_rad_s3 == pytest.approx(original_roughness(planar).peak_jerk_rad_s3, rel=1e-12)
     assert not limited.robot.has_torque_rate_limits
+
+
+# --- the price of smoothness, on a tiny sweep ------------------------------------------------------
+def test_the_smoothness_report_on_a_tiny_sweep(tmp_path):
+    """K = 10 on planar2-swing, no limit and 2x: a back-end that cannot impose jerk limits is a
+    skipped row with its reason; the others keep the jerk within 2x the original's."""
+    written = write_smoothness_report(tmp_path, ["planar2-swing", "not-embedded"], ["convex", "sqp-sparse", "dp"],
+                                      K=10, factors=(None, 2.0))
+    assert {p.name for p in written} == {"smoothness.md", "smoothness.csv", "smoothness_convex_planar2-swing.png",
+                                         "smoothness_sqp-sparse_planar2-swing.png"}
+    rows = pd.read_csv(tmp_path / "smoothness.csv")
+    assert list(rows["solver"]) == ["original", "convex", "sqp-sparse", "convex", "sqp-sparse"]
+    text = (tmp_path / "smoothness.md").read_text()
+    for row in rows[rows["jerk_limit"] == "2x"].to_dict("records"):
+        if SOLVERS[row["solver"]].imposes_jerk_limits:
+            assert row["status"] == "optimal" and row["feasible"] and row["jerk_vs_original"] <= 2.0 * (1 + 1e-3)
+        else:
+            assert row["status"] == "skipped" and "cannot impose" in row["message"] and row["message"] in text
+    unlimited = rows[rows["jerk_limit"] == "none"]
+    assert unlimited["feasible"].all() and (unlimited["gain"] > 0).all()
