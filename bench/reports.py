@@ -14,7 +14,7 @@ from .outputs import write_atomic, write_frame
 from .pareto import pareto_rows
 from .report_page import write_report_page
 from .runner import Sweep, machine, size_options
-from .smoothness import write_smoothness_report
+from .smoothness import run_smoothness, write_smoothness
 from .tables import knot_only_table, table2, table3
 
 DEFAULT_TABLE2_K = 100
@@ -75,7 +75,7 @@ def write_reports(frame: pd.DataFrame, sweep: Sweep, out: Path, label: str, pare
         sizes = (10, 20) if label == "quick" else (10, 20, 50, 100)
         written.append(_write_text(out / "knot_only.md", "# Knot-only vs verified\n\n"
                                    + "\n\n".join(knot_only_table(name, sizes) for name in sweep.problems) + "\n"))
-    written += write_smoothness_report(out, sweep.problems, sweep.solvers, K=K2)
+    written += write_smoothness(out, run_smoothness(sweep.problems, sweep.solvers, K=K2))
     written.append(_write_text(out / "table3.md", "# Table III: CPU time against grid size\n\n"
                                + "\n\n".join(t3) + "\n"))
     m = machine()

@@ -64,8 +64,14 @@ def _roughness_columns(ev: Evaluation) -> dict:
 
 
 def run_smoothness(problems=PROBLEMS, solvers=SOLVERS, K: int = 100, factors=JERK_FACTORS,
-                   progress=None) -> SmoothnessRun:
-    """Solve every (problem, jerk factor, solver) at grid size K; rows as the module says."""
+                   progress=None) -> SmoothnessRun | None:
+    """Solve every (problem, jerk factor, solver) at grid size K, for the cases of `problems` in
+    PROBLEMS and the back-ends of `solvers` in SOLVERS (`pathlife bench` passes its sweep's);
+    rows as the module says. None when the sweep covers no case or no back-end of these."""
+    problems = [p for p in problems if p in PROBLEMS]
+    solvers = [s for s in solvers if s in SOLVERS]
+    if not (problems and solvers):
+        return None
     rows, evaluations, torque_max_nm = [], {}, {}
     for name in problems:
         base = load_problem(name)
@@ -161,25 +167,19 @@ def smoothness_figure(problem_name: str, solver: str, evaluations: dict, torque_
     return path
 
 
-def write_smoothness_report(out: Path, problems=PROBLEMS, solvers=SOLVERS, K: int = 100, factors=JERK_FACTORS,
-                            progress=None) -> list[Path]:
-    """Run the sweep on the cases of `problems` and the back-ends of `solvers` that it covers
-    (PROBLEMS, SOLVERS: `pathlife bench` passes its own) and write smoothness.md,
-    smoothness.csv and the figures smoothness_<solver>_<problem>.png into out/; the paths
-    written (none when the sweep covers nothing)."""
-    problems = [p for p in problems if p in PROBLEMS]
-    solvers = [s for s in solvers if s in SOLVERS]
-    if not (problems and solvers):
+def write_smoothness(out: Path, run: SmoothnessRun | None) -> list[Path]:
+    """smoothness.md, smoothness.csv and the figures smoothness_<solver>_<problem>.png of `run`
+    in out/ (nothing for None); the paths written. Renders only: run_smoothness measured."""
+    if run is None:
         return []
     out = Path(out)
-    run = run_smoothness(problems, solvers, K, factors, progress)
     text = smoothness_markdown(run.rows)
     written = [write_atomic(out / REPORT_FILE, lambda tmp: tmp.write_text(text)),
                write_frame(out / "smoothness.csv", run.rows)]
-    for name in problems:
-        for solver in solvers:
-            figure = smoothness_figure(name, solver, run.evaluations, run.torque_max_nm[name],
-                                       out / f"smoothness_{solver}_{name}.png")
+    for name, limits in run.torque_max_nm.items():
+        solvers = run.rows.loc[(run.rows["problem"] == name) & (run.rows["solver"] != "original"), "solver"]
+        for solver in solvers.unique():
+            figure = smoothness_figure(name, solver, run.evaluations, limits, out / f"smoothness_{solver}_{name}.png")
             if figure is not None:
                 written.append(figure)
     return written

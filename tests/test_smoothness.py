@@ -7,12 +7,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from test_joint_limits import _toml_with
 
 import pathlife.problems.source as source
 from pathlife.batch.jobs import JobError, load_jobs
 from pathlife.batch.run import execute_job
 from pathlife.bench.cli import main
-from pathlife.bench.smoothness import write_smoothness_report
+from pathlife.bench.smoothness import run_smoothness, write_smoothness
 from pathlife.models import ModelError, RobotModel
 from pathlife.models.errors import ProblemError
 from pathlife.problems import evaluate, load_problem
@@ -26,15 +27,6 @@ PLANAR_TOML = Path(__file__).parents[1] / "models" / "planar2" / "planar2.toml"
 @pytest.fixture(scope="module")
 def planar():
     return load_problem("planar2-swing")
-
-
-def _toml_with(tmp_path, extra: str) -> Path:
-    """planar2's TOML with `extra` lines added to its first [[joint]] table."""
-    text = PLANAR_TOML.read_text().replace('urdf = "planar2.urdf"', f'urdf = "{PLANAR_TOML.with_name("planar2.urdf")}"')
-    text = text.replace('viscous_friction_nm_s_per_rad = 8.0', 'viscous_friction_nm_s_per_rad = 8.0\n' + extra, 1)
-    path = tmp_path / "robot.toml"
-    path.write_text(text)
-    return path
 
 
 # --- the robot file -------------------------------------------------------------------------
@@ -175,19 +167,16 @@ def test_a_bad_export_rate_exits_2_naming_the_option(capsys):
 
 
 def test_a_batch_job_asks_for_the_originals_roughness(tmp_path, monkeypatch):
+    """The job's fields reach limited_to_original as factors (seen by a stand-in that returns
+    the problem as it is, so that the job runs through), and a bad one stops the loading."""
     jobs = tmp_path / "jobs.toml"
-    jobs.write_text("[[job]]\nname = 'j'\nproblem = 'planar2-swing'\njerk_limit = 'original'\n"
+    jobs.write_text("[[job]]\nname = 'j'\nproblem = 'planar2-swing'\nK = 10\njerk_limit = 'original'\n"
                     "torque_rate_limit = '1.5x'\n")
     job, = load_jobs(jobs, tmp_path / "out")
-    seen = {}
-
-    def spy(**kwargs):
-        seen.update(kwargs)
-        raise source.PathlifeError("stop here")
-    monkeypatch.setattr(source, "problem_from_source", spy)
-    with pytest.raises(source.PathlifeError, match="stop here"):
-        execute_job(job)
-    assert seen["jerk_limit"] == "original" and seen["torque_rate_limit"] == "1.5x"
+    asked = []
+    monkeypatch.setattr(source, "limited_to_original", lambda problem, **factors: asked.append(factors) or problem)
+    assert execute_job(job)["status"] == "optimal"
+    assert asked == [{"jerk_factor": 1.0, "torque_rate_factor": 1.5, "rate_hz": 1000.0}]
     jobs.write_text("[[job]]\nname = 'j'\nproblem = 'planar2-swing'\njerk_limit = '2'\n")
     with pytest.raises(JobError, match=r"job #1 \('j'\): jerk_limit: give 'original' or a factor"):
         load_jobs(jobs, tmp_path / "out")
@@ -203,8 +192,8 @@ def test_problem_from_source_applies_the_limits(planar):
 def test_the_smoothness_report_on_a_tiny_sweep(tmp_path):
     """K = 10 on planar2-swing, no limit and 2x: a back-end that cannot impose jerk limits is a
     skipped row with its reason; the others keep the jerk within 2x the original's."""
-    written = write_smoothness_report(tmp_path, ["planar2-swing", "not-embedded"], ["convex", "sqp-sparse", "dp"],
-                                      K=10, factors=(None, 2.0))
+    run = run_smoothness(["planar2-swing", "not-embedded"], ["convex", "sqp-sparse", "dp"], K=10, factors=(None, 2.0))
+    written = write_smoothness(tmp_path, run)
     assert {p.name for p in written} == {"smoothness.md", "smoothness.csv", "smoothness_convex_planar2-swing.png",
                                          "smoothness_sqp-sparse_planar2-swing.png"}
     rows = pd.read_csv(tmp_path / "smoothness.csv")
@@ -217,3 +206,4 @@ def test_the_smoothness_report_on_a_tiny_sweep(tmp_path):
             assert row["status"] == "skipped" and "cannot impose" in row["message"] and row["message"] in text
     unlimited = rows[rows["jerk_limit"] == "none"]
     assert unlimited["feasible"].all() and (unlimited["gain"] > 0).all()
+    assert run_smoothness(["planar2-swing"], ["dp"]) is None and write_smoothness(tmp_path, None) == []
