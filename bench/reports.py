@@ -13,6 +13,7 @@ from ..runs import figures
 from ..runs.outputs import write_atomic, write_frame
 from .report_page import write_report_page
 from .runner import Measurements, Sweep, machine
+from .smoothness import write_smoothness
 from .tables import knot_only_table, not_measured, table2, table3
 
 
@@ -66,6 +67,7 @@ def write_reports(measured: Measurements, sweep: Sweep, out: Path, label: str) -
         written.append(_write_text(out / "knot_only.md", "# Knot-only vs verified\n\n" + "\n\n".join(
             knot_only_table(name, measured.originals[name], rows) for name, rows in measured.knot_only.items())
             + "\n"))
+    written += write_smoothness(out, measured.smoothness)
     written.append(_write_text(out / "table3.md", "# Table III: CPU time against grid size\n\n"
                                + "\n\n".join(t3) + "\n"))
     m = machine()
@@ -84,6 +86,8 @@ def write_reports(measured: Measurements, sweep: Sweep, out: Path, label: str) -
         "split into set-up, solve and verification, the speed-up against the peer (IPOPT, its configuration "
         "named) at each K, and where a back-end is slower |",
         "| `knot_only.md` | the paper's knot-only formulation: what it claims vs what the 1 kHz evaluator measures |",
+        "| `smoothness.md`, `smoothness.csv`, `smoothness_*.png` | worst life and roughness (jerk, torque rate, "
+        "torque step over the original's) with no jerk limit and 1x, 2x, 4x the original's peak jerk |",
         "| `fig3_joints_*.png` | joint trajectories, original vs life-optimal (best back-end) |",
         "| `fig4_tcp_*.png`, `fig5_mapping_*.png` | TCP positions over time; where the TCP is at the same instants |",
         "| `fig6_7_costs_*.png` | instantaneous and cumulative reducer cost |",

@@ -19,6 +19,7 @@ import platform
 import time
 from dataclasses import dataclass, field
 from functools import partial
+from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
@@ -30,6 +31,9 @@ from ..runs.execute import Execution, worker_identity
 from ..runs.row import result_row
 from ..solvers import SOLVERS, Solution, solve
 from .cases import bench_problem, known, unavailable
+
+if TYPE_CHECKING:
+    from .smoothness import SmoothnessRun
 
 
 def size_options(solver: str, K: int) -> dict:
@@ -186,6 +190,7 @@ class Measurements:
     knot_only: dict[str, list[dict]]
     not_measured: dict[str, str]
     peer_configuration: str
+    smoothness: SmoothnessRun | None = None   # the price of smoothness (bench/smoothness.py)
 
 
 #: Table II's grid size when the sweep ran it (else the largest size run).
@@ -198,6 +203,7 @@ def measure(sweep: Sweep, progress=None, execution: Execution | None = None, par
     back-end's solution at table2_K, the life against cycle time (pareto_points >= 2: with the
     convex reference if swept, else the best), and with sqp-sparse swept the knot-only rows."""
     from .pareto import pareto_rows
+    from .smoothness import run_smoothness
     frame = run_sweep(sweep, progress, execution)
     sizes = sorted(frame.K.unique())
     K2 = TABLE2_K if TABLE2_K in sizes else int(max(sizes))
@@ -216,6 +222,7 @@ def measure(sweep: Sweep, progress=None, execution: Execution | None = None, par
                                                 pareto_points)
         if "sqp-sparse" in sweep.solvers:
             done.knot_only[name] = [knot_only_row(problem, K) for K in knot_only_sizes]
+    done.smoothness = run_smoothness(sweep.problems, sweep.solvers, K=K2)
     return done
 
 

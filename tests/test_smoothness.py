@@ -1,0 +1,209 @@
+"""Roughness (issue 21): the torque-rate limit in the robot file, the original's peaks as the
+controller sees them, and "no rougher than the original" limits built from them."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from test_joint_limits import _toml_with
+
+import pathlife.problems.source as source
+from pathlife.batch.jobs import JobError, load_jobs
+from pathlife.batch.run import execute_job
+from pathlife.cli.entry import main
+from pathlife.bench.smoothness import run_smoothness, write_smoothness
+from pathlife.models import ModelError, RobotModel
+from pathlife.models.errors import ProblemError
+from pathlife.problems import evaluate, load_problem
+from pathlife.problems.smoothness import limited_to_original, original_roughness, parse_factor
+from pathlife.problems.source import problem_from_source
+from pathlife.solvers import SOLVERS, SolverOptionError, solve
+
+PLANAR_TOML = Path(__file__).parents[1] / "models" / "planar2" / "planar2.toml"
+
+
+@pytest.fixture(scope="module")
+def planar():
+    return load_problem("planar2-swing")
+
+
+# --- the robot file -------------------------------------------------------------------------
+def test_the_toml_reads_a_torque_rate_limit(tmp_path):
+    robot = RobotModel.from_toml(_toml_with(tmp_path, "torque_rate_max_nm_s = 9000.0"))
+    assert robot.torque_rate_max_nm_s.tolist() == [9000.0, np.inf]
+    assert robot.has_torque_rate_limits
+    assert not RobotModel.from_toml(PLANAR_TOML).has_torque_rate_limits
+
+
+def test_a_bad_torque_rate_limit_names_the_field_and_its_unit(tmp_path):
+    with pytest.raises(ModelError, match=r"torque_rate_max_nm_s.*> 0.*N m/s"):
+        RobotModel.from_toml(_toml_with(tmp_path, "torque_rate_max_nm_s = 0.0"))
+    with pytest.raises(ModelError, match=r"torque_rate_max_nm_s: give 2 values"):
+        RobotModel.from_toml(PLANAR_TOML).with_limits(torque_rate_max_nm_s=[1.0])
+
+
+# --- the original's peaks -------------------------------------------------------------------
+def test_the_original_peak_jerk_is_the_paths_third_derivative(planar):
+    """On s = t / T the jerk is f'''(s) / T^3 exactly: the 1 kHz differences must match it."""
+    T = planar.original_cycle_time_s
+    exact = np.abs(planar.path.d3q_ds3(np.linspace(0.0, 1.0, 20001))).max(axis=0) / T ** 3
+    peaks = original_roughness(planar).peak_jerk_rad_s3
+    assert peaks == pytest.approx(exact, rel=1e-2)
+
+
+def test_the_original_torque_rate_is_the_difference_of_its_torques(planar):
+    """Peak drive-torque rate without the Coulomb term (it steps by fc where a joint starts,
+    whatever the timing), from RNEA at neighbouring instants, computed here directly."""
+    T, dt = planar.original_cycle_time_s, 1e-3
+    t = np.linspace(0.0, T, int(round(T / dt)) + 1)
+    s, sd = t / T, np.full(t.shape, 1.0 / T)
+    q, d1, d2 = planar.path.q(s), planar.path.dq_ds(s), planar.path.d2q_ds2(s)
+    qd, qdd = d1 * sd[:, None], d2 * sd[:, None] ** 2
+    tau = planar.robot.tau_out(q, qd, qdd) + planar.robot.reflected_inertia_kgm2 * qdd \
+        + planar.robot.viscous_friction_nm_s_per_rad * qd
+    rough = original_roughness(planar)
+    assert rough.peak_torque_rate_nm_s == pytest.approx(np.abs(np.diff(tau, axis=0)).max(axis=0) / dt, rel=1e-6)
+    assert rough.max_torque_step_nm == pytest.approx(rough.peak_torque_rate_nm_s * dt, rel=1e-6)
+    assert original_roughness(planar, 4000.0).max_torque_step_nm == pytest.approx(rough.max_torque_step_nm / 4,
+                                                                                   rel=2e-2)
+
+
+# --- limits built from them -----------------------------------------------------------------
+def test_limits_at_the_originals_peaks_leave_it_just_feasible(planar):
+    rough = original_roughness(planar)
+    limited = limited_to_original(planar, jerk_factor=1.0, torque_rate_factor=1.0)
+    assert limited.robot.jerk_max_rad_s3 == pytest.approx(rough.peak_jerk_rad_s3, rel=1e-12)
+    assert limited.robot.torque_rate_max_nm_s == pytest.approx(rough.peak_torque_rate_nm_s, rel=1e-12)
+    assert limited.cycle_time_s == planar.cycle_time_s and limited.name == planar.name
+    e = evaluate(limited, limited.original_retiming())
+    assert e.feasible and max(e.max_jerk_ratio) == pytest.approx(1.0, rel=1e-9)
+    assert max(e.max_torque_rate_ratio) == pytest.approx(1.0, rel=1e-9)
+
+
+def test_a_torque_rate_below_the_originals_is_a_violation_naming_the_joint(planar):
+    half = limited_to_original(planar, torque_rate_factor=0.5)
+    assert not half.robot.has_jerk_limits
+    e = evaluate(half, half.original_retiming())
+    assert any(v.startswith("J1 torque rate at 2.0000") for v in e.violations)
+    assert any(v.startswith("J2 torque rate at 2.0000") for v in e.violations)
+
+
+def test_a_tighter_limit_in_the_robot_file_is_kept(planar):
+    peak = original_roughness(planar).peak_jerk_rad_s3
+    tight = planar.with_limits(jerk_max_rad_s3=[0.5 * peak[0], None])
+    limited = limited_to_original(tight, jerk_factor=2.0)
+    assert limited.robot.jerk_max_rad_s3 == pytest.approx([0.5 * peak[0], 2.0 * peak[1]], rel=1e-12)
+
+
+def test_a_joint_the_path_does_not_move_gets_no_jerk_limit(xz):
+    still = np.abs(xz.path.dq_ds(np.linspace(0.0, 1.0, 2001))).max(axis=0) == 0.0
+    assert still.any()
+    limited = limited_to_original(xz, jerk_factor=1.0)
+    assert np.isinf(limited.robot.jerk_max_rad_s3[still]).all()
+    assert np.isfinite(limited.robot.jerk_max_rad_s3[~still]).all()
+
+
+@pytest.mark.parametrize("text, factor", [("original", 1.0), ("2x", 2.0), ("0.5x", 0.5), (" 1.5 x ", 1.5),
+                                          ("1e1x", 10.0)])
+def test_factors_read_as_written(text, factor):
+    assert parse_factor(text, "--jerk-limit") == factor
+
+
+@pytest.mark.parametrize("text", ["2", "x", "-1x", "0x", "twice", "infx", "", None, 2.0])
+def test_a_bad_factor_names_the_option(text):
+    with pytest.raises(ProblemError, match=r"^--jerk-limit: give 'original' or a factor"):
+        parse_factor(text, "--jerk-limit")
+
+
+def test_a_bad_factor_argument_is_refused(planar):
+    with pytest.raises(ProblemError, match="jerk_max_rad_s3: the factor"):
+        limited_to_original(planar, jerk_factor=0.0)
+
+
+def test_a_back_end_that_cannot_impose_torque_rate_limits_refuses_them(planar):
+    limited = limited_to_original(planar, torque_rate_factor=2.0)
+    for name, cls in SOLVERS.items():
+        if not cls.imposes_torque_rate_limits:
+            with pytest.raises(SolverOptionError, match=rf"solver '{name}' cannot impose the robot's torque-rate"):
+                solve(limited, name, 10)
+
+
+# --- the command line and the batch jobs ------------------------------------------------------
+def test_solve_no_rougher_than_twice_the_original_at_500_hz(tmp_path, capsys):
+    """--jerk-limit 2x at --export-rate-hz 500: the verdict, taken at 500 Hz, keeps every joint's
+    peak jerk within 2x the original's there; the CSV is named for its rate and carries qddd,
+    the very differences the verdict judged."""
+    code = main(["solve", "--problem", "planar2-swing", "--solver", "sqp-sparse", "--K", "20", "--jerk-limit", "2x",
+                 "--export-rate-hz", "500", "--json", "--out", str(tmp_path)])
+    record = json.loads(capsys.readouterr().out)
+    assert code == 0, record["message"]
+    verdict = record["optimized"]
+    assert verdict["rate_hz"] == 500.0 and record["original"]["rate_hz"] == 500.0 and verdict["feasible"]
+    assert max(verdict["jerk_vs_original"]) <= 2.0 * (1 + 1e-3)
+    assert max(verdict["max_jerk_ratio"]) <= 1 + 1e-3
+    assert record["original"]["jerk_vs_original"] == [1.0, 1.0]
+    assert (tmp_path / "trajectory_500hz.csv").exists() and not (tmp_path / "trajectory_1khz.csv").exists()
+    frame = pd.read_csv(tmp_path / "trajectory_500hz.csv")
+    assert frame["t_s"].diff().iloc[1:].max() <= 1 / 500 + 1e-12
+    for j in (1, 2):
+        qdd, qddd = frame[f"qdd{j}_rad_s2"].to_numpy(), frame[f"qddd{j}_rad_s3"].to_numpy()
+        assert qddd[:-1] == pytest.approx(np.diff(qdd) / np.diff(frame["t_s"].to_numpy()), rel=1e-9, abs=1e-9)
+        assert np.abs(qddd).max() == pytest.approx(verdict["peak_jerk_rad_s3"][j - 1], rel=1e-12)
+
+
+@pytest.mark.parametrize("flag, value", [("--jerk-limit", "twice"), ("--torque-rate-limit", "0x")])
+def test_a_bad_roughness_setting_exits_2_with_one_line(flag, value, capsys):
+    assert main(["solve", "--problem", "planar2-swing", flag, value]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and flag in err
+
+
+def test_a_bad_export_rate_exits_2_naming_the_option(capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["solve", "--problem", "planar2-swing", "--export-rate-hz", "0"])
+    assert stop.value.code == 2 and "--export-rate-hz" in capsys.readouterr().err.splitlines()[-1]
+
+
+def test_a_batch_job_asks_for_the_originals_roughness(tmp_path, monkeypatch):
+    """The job's fields reach limited_to_original as factors (seen by a stand-in that returns
+    the problem as it is, so that the job runs through), and a bad one stops the loading."""
+    jobs = tmp_path / "jobs.toml"
+    jobs.write_text("[[job]]\nname = 'j'\nproblem = 'planar2-swing'\nK = 10\njerk_limit = 'original'\n"
+                    "torque_rate_limit = '1.5x'\n")
+    job, = load_jobs(jobs, tmp_path / "out")
+    asked = []
+    monkeypatch.setattr(source, "limited_to_original", lambda problem, **factors: asked.append(factors) or problem)
+    assert execute_job(job)["status"] == "optimal"
+    assert asked == [{"jerk_factor": 1.0, "torque_rate_factor": 1.5, "rate_hz": 1000.0}]
+    jobs.write_text("[[job]]\nname = 'j'\nproblem = 'planar2-swing'\njerk_limit = '2'\n")
+    with pytest.raises(JobError, match=r"job #1 \('j'\): jerk_limit: give 'original' or a factor"):
+        load_jobs(jobs, tmp_path / "out")
+
+
+def test_problem_from_source_applies_the_limits(planar):
+    limited = problem_from_source(problem="planar2-swing", jerk_limit="original", limit_rate_hz=1000.0)
+    assert limited.robot.jerk_max_rad_s3 == pytest.approx(original_roughness(planar).peak_jerk_rad_s3, rel=1e-12)
+    assert not limited.robot.has_torque_rate_limits
+
+
+# --- the price of smoothness, on a tiny sweep ------------------------------------------------------
+def test_the_smoothness_report_on_a_tiny_sweep(tmp_path):
+    """K = 10 on planar2-swing, no limit and 2x: a back-end that cannot impose jerk limits is a
+    skipped row with its reason; the others keep the jerk within 2x the original's."""
+    run = run_smoothness(["planar2-swing", "not-embedded"], ["convex", "sqp-sparse", "dp"], K=10, factors=(None, 2.0))
+    written = write_smoothness(tmp_path, run)
+    assert {p.name for p in written} == {"smoothness.md", "smoothness.csv", "smoothness_convex_planar2-swing.png",
+                                         "smoothness_sqp-sparse_planar2-swing.png"}
+    rows = pd.read_csv(tmp_path / "smoothness.csv")
+    assert list(rows["solver"]) == ["original", "convex", "sqp-sparse", "convex", "sqp-sparse"]
+    text = (tmp_path / "smoothness.md").read_text()
+    for row in rows[rows["jerk_limit"] == "2x"].to_dict("records"):
+        if SOLVERS[row["solver"]].imposes_jerk_limits:
+            assert row["status"] == "optimal" and row["feasible"] and row["jerk_vs_original"] <= 2.0 * (1 + 1e-3)
+        else:
+            assert row["status"] == "skipped" and "cannot impose" in row["message"] and row["message"] in text
+    unlimited = rows[rows["jerk_limit"] == "none"]
+    assert unlimited["feasible"].all() and (unlimited["gain"] > 0).all()
+    assert run_smoothness(["planar2-swing"], ["dp"]) is None and write_smoothness(tmp_path, None) == []
