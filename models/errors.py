@@ -19,3 +19,7 @@ class IKError(ModelError):
 
 class ProblemError(PathlifeError):
     """A path, motion, cycle time or objective does not make a well-posed problem."""
+
+
+class SolverOptionError(PathlifeError):
+    """An unknown option, or an option value a back-end cannot use."""

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
-from ._sqp import FORMS, TimeGridNLP
+from ..problems.time_grid_nlp import FORMS, TimeGridNLP
 from .base import Backend, Deadline, RawResult, Rule, SolverOptionError
 from .dp_numba import GriddedDP
 

@@ -18,7 +18,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
-from ..models.errors import PathlifeError
+from ..models.errors import PathlifeError, SolverOptionError
 from ..problems.evaluate import Evaluation, evaluate
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
@@ -44,10 +44,6 @@ class SolverNotFound(PathlifeError, KeyError):
 
     def __str__(self) -> str:  # KeyError would quote the message
         return str(self.args[0])
-
-
-class SolverOptionError(PathlifeError):
-    """An unknown option, or an option value a back-end cannot use."""
 
 
 #: Keys of a nested option table (IPOPT's or Clarabel's own settings) that name a file or a

@@ -1,6 +1,6 @@
 """The outside peer: the time-grid NLP written in CasADi, exact Hessians, solved by IPOPT.
 
-The same NLP as the SQP back-ends (solvers/_sqp.py, for the worst life its epigraph form, which
+The same NLP as the SQP back-ends (problems/time_grid_nlp.py, for the worst life its epigraph form, which
 an interior-point method needs since max_i D_i is not smooth; for the sum of lives its paper
 form, objective -sum_i 1 / C_K,i / ref on the accumulated damages below, and no t): the same
 scaled variables y = (x, t), the same
@@ -42,7 +42,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..problems.problem import Problem
-from ._sqp import TimeGridNLP, add_time_points, verified, worse
+from ..problems.time_grid_nlp import TimeGridNLP
+from ._sqp_refine import add_time_points, verified, worse
 from ._start import STARTS, TIME_GRID_INTERIOR, StartedBackend
 from .base import RawResult, Rule, SolverOptionError, Status
 

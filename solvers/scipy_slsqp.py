@@ -1,6 +1,6 @@
 """scipy.optimize.minimize(method="SLSQP") on the time-grid NLP, with analytic Jacobians.
 
-The same NLP as the SQP back-ends (solvers/_sqp.py), for the worst life in its epigraph form,
+The same NLP as the SQP back-ends (problems/time_grid_nlp.py), for the worst life in its epigraph form,
 which SLSQP needs (max over joints is not smooth): minimise t s.t. D_i(x) / d_ref <= t, the
 limits and path rows at every point, E x = e, bounds; for the sum of lives (smooth) in the
 paper form. The result is judged like the SQP's: a failed or worse-than-
@@ -13,7 +13,8 @@ import numpy as np
 from scipy.optimize import minimize
 
 from ..problems.problem import Problem
-from ._sqp import TimeGridNLP, restarted_without_rests, worse
+from ..problems.time_grid_nlp import TimeGridNLP
+from ._sqp_refine import restarted_without_rests, worse
 from ._start import STARTS, TIME_GRID_INTERIOR, StartedBackend
 from .base import IterationRecord, RawResult, Rule, Status
 

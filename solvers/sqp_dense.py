@@ -21,10 +21,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..problems.problem import Problem
-from ._sqp import LoopOptions, TimeGridNLP, block_diagonal, positive_definite, restarted_without_rests, sqp_loop
-from ._start import TIME_GRID_SQP_RULES, StartedBackend
-from .base import RawResult
+from ..problems.time_grid_nlp import TimeGridNLP
+from ._sqp_backend import Hessian, SQPBackend
+from ._sqp_hessian import block_diagonal, positive_definite
+from ._start import TIME_GRID_SQP_RULES
 
 #: Eigenvalue floor of the start Hessian's blocks; after the first step the damped BFGS update,
 #: not this floor, sets the curvature.
@@ -84,34 +84,22 @@ class DampedBFGS:
         self.updates += 1
 
 
-class DenseSQP(StartedBackend):
+class DenseSQP(SQPBackend):
     name = "sqp-dense"
     description = "standard SQP: one dense damped-BFGS Hessian (4K x 4K), dense QP by Clarabel"
-    transcription = "time grid"
-    objectives = ("worst", "sum")
     default_options = {"interior": 3, "form": "paper", "maxiter": 500, "tol_step": 1e-6,
                        "tol_violation": 1e-7, "tol_objective": 1e-9, "refine_rounds": 4,
                        "rest_restarts": 3, "start": "original"}
     option_rules = TIME_GRID_SQP_RULES
 
-    def __init__(self, problem: Problem, K: int, **options):
-        super().__init__(problem, K, **options)
-        self.nlp = TimeGridNLP(problem, K, self.options["interior"], self.options["form"])
-        self.loop = LoopOptions(self.options["maxiter"], self.options["tol_step"], self.options["tol_violation"],
-                                self.options["tol_objective"], stop_on_step_alone=False,
-                                rest_escapes=self.options["rest_restarts"])
+    stop_on_step_alone = False
 
-    def _solve_from(self, y0: np.ndarray) -> RawResult:
+    def _hessian_for(self, y0: np.ndarray) -> Hessian:
+        """A damped BFGS from the exact Hessian at y0 (its blocks made positive definite)."""
         worst = self.nlp.objective(y0)[2]
         blocks = positive_definite(self.nlp.lagrangian_blocks(y0, np.zeros(self.nlp.inequalities(y0)[0].size), worst),
                                    HESSIAN_FLOOR)
-        bfgs = DampedBFGS(self.nlp, block_diagonal(self.nlp, blocks, HESSIAN_FLOOR).toarray())
+        return DampedBFGS(self.nlp, block_diagonal(self.nlp, blocks, HESSIAN_FLOOR).toarray())
 
-        def loop(y, ref):
-            return sqp_loop(self.nlp, y, bfgs, self.loop, reference=ref, deadline=self.deadline)
-
-        raw = restarted_without_rests(self.nlp, y0, loop,
-                                      self.options["refine_rounds"], self.options["rest_restarts"])
-        return RawResult(raw.status, raw.retiming, objective=raw.objective, nit=raw.nit, message=raw.message,
-                         history=raw.history,
-                         extras={**raw.extras, "bfgs_updates": bfgs.updates, "bfgs_resets": bfgs.resets})
+    def _diagnostics(self, hessian: DampedBFGS) -> dict:
+        return {"bfgs_updates": hessian.updates, "bfgs_resets": hessian.resets}

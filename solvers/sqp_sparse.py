@@ -18,10 +18,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..problems.problem import Problem
-from ._sqp import LoopOptions, TimeGridNLP, block_diagonal, positive_definite, restarted_without_rests, sqp_loop
-from ._start import TIME_GRID_SQP_RULES, StartedBackend
-from .base import RawResult, Rule
+from ._sqp_backend import Hessian, SQPBackend
+from ._sqp_hessian import block_diagonal, positive_definite
+from ._start import TIME_GRID_SQP_RULES
+from .base import Rule
 
 #: The eigenvalue floor of the blocks. At a rest end of the path f' = f'' = 0, so the first
 #: and last steps' path accelerations and jerks move almost no torque and the Hessian reduced
@@ -31,27 +31,18 @@ from .base import RawResult, Rule
 HESSIAN_FLOOR = 1e-10
 
 
-class SparseSQP(StartedBackend):
+class SparseSQP(SQPBackend):
     name = "sqp-sparse"
     description = "the paper's SQP: K blocks of 4x4 Hessians (eq. 13), QP by Clarabel from scipy.sparse"
-    transcription = "time grid"
-    objectives = ("worst", "sum")
     default_options = {"interior": 3, "form": "auto", "maxiter": 300, "tol_step": 1e-6,
                        "tol_violation": 1e-7, "tol_objective": 1e-6, "hessian_floor": HESSIAN_FLOOR, "refine_rounds": 8,
                        "rest_restarts": 3, "start": "dp"}
     option_rules = {**TIME_GRID_SQP_RULES, "hessian_floor": Rule("float", low=0)}
 
-    def __init__(self, problem: Problem, K: int, **options):
-        super().__init__(problem, K, **options)
-        self.nlp = TimeGridNLP(problem, K, self.options["interior"], self.options["form"])
-        self.loop = LoopOptions(self.options["maxiter"], self.options["tol_step"], self.options["tol_violation"],
-                                self.options["tol_objective"], rest_escapes=self.options["rest_restarts"])
+    def _hessian_for(self, y0: np.ndarray) -> Hessian:
+        return self._blocks
 
-    def _hessian(self, y, mu, worst):
+    def _blocks(self, y: np.ndarray, mu: np.ndarray, worst: int):
+        """The paper's Hessian: the one-step blocks at y, each made positive definite."""
         floor = self.options["hessian_floor"]
         return block_diagonal(self.nlp, positive_definite(self.nlp.lagrangian_blocks(y, mu, worst), floor), floor)
-
-    def _solve_from(self, y0: np.ndarray) -> RawResult:
-        def run(y, ref):
-            return sqp_loop(self.nlp, y, self._hessian, self.loop, reference=ref, deadline=self.deadline)
-        return restarted_without_rests(self.nlp, y0, run, self.options["refine_rounds"], self.options["rest_restarts"])

@@ -12,8 +12,8 @@ from pathlife.bench.cli import main
 from pathlife.models import ModelError, RobotModel
 from pathlife.problems import Problem, evaluate, load_problem
 from pathlife.problems.time_grid import TimeGrid
+from pathlife.problems.time_grid_nlp import TimeGridNLP
 from pathlife.solvers import SolverOptionError, minimum_cycle_time, solve
-from pathlife.solvers._sqp import TimeGridNLP
 from pathlife.solvers._start import dp_start
 
 PLANAR_TOML = Path(__file__).parents[1] / "models" / "planar2" / "planar2.toml"

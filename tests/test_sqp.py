@@ -9,16 +9,11 @@ from pathlife.models import RobotModel
 from pathlife.problems import Problem, evaluate, load_problem
 from pathlife.problems.path import JointPath
 from pathlife.problems.retiming import REST_TOLERANCE
+from pathlife.problems.time_grid_nlp import TimeGridNLP
 from pathlife.solvers import SolverOptionError, Status, solve
-from pathlife.solvers._sqp import (
-    SCREEN_MARGIN,
-    TimeGridNLP,
-    _solve_qp_rows,
-    block_diagonal,
-    positive_definite,
-    solve_qp,
-    stretched_rest,
-)
+from pathlife.solvers._sqp_hessian import block_diagonal, positive_definite
+from pathlife.solvers._sqp_qp import SCREEN_MARGIN, _solve_qp_rows, solve_qp
+from pathlife.solvers._sqp_refine import stretched_rest
 from pathlife.solvers._start import BROKEN_START_VIOLATION, dp_start, solved_from_start
 from pathlife.solvers.base import RawResult
 from pathlife.solvers.sqp_dense import DampedBFGS
