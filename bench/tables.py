@@ -124,7 +124,7 @@ def knot_only_table(problem_name: str, sizes: tuple[int, ...] = (10, 20, 50, 100
     for K in sizes:
         knot = solve(problem, "sqp-sparse", K=K, interior=0, refine_rounds=0)
         claimed = problem.cycle_time_s / float(np.max(knot.extras["grid_damage"])) / 1000.0
-        trajectory = knot.retiming if knot.success else knot.extras["last_retiming"]
+        trajectory = knot.retiming if knot.success else knot.last_retiming
         measured = evaluate(problem, trajectory)
         verified = solve(problem, "sqp-sparse", K=K)
         checked = evaluate(problem, verified.retiming)

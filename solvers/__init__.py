@@ -24,7 +24,6 @@ from .base import (
     SolverNotFound,
     SolverOptionError,
     Status,
-    option_problems,
 )
 from .convex_clarabel import ConvexClarabel
 from .dp_numba import GriddedDP
@@ -63,13 +62,7 @@ def check_options(solver: str, options: dict) -> type[Backend]:
     with a value its rule accepts (Backend.option_rules); else SolverNotFound or
     SolverOptionError (a batch checks its jobs with this before running any)."""
     cls = _backend(solver)
-    unknown = sorted(set(options) - set(cls.default_options))
-    if unknown:
-        raise SolverOptionError(f"solver {solver!r} has no option(s) {unknown}; "
-                                f"its options: {sorted(cls.default_options) or 'none'}")
-    refused = option_problems(cls.option_rules, options)
-    if refused:
-        raise SolverOptionError(f"solver {solver!r}: option {'; '.join(refused)}")
+    cls.validate_options(options)
     return cls
 
 
@@ -135,7 +128,8 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
     return Solution(solver=solver, K=int(K), status=status, retiming=retiming, objective=raw.objective,
                     nit=raw.nit, setup_s=setup_s, solve_s=solve_s, solve_cpu_s=solve_cpu_s,
                     message=message, history=raw.history, extras=raw.extras, problem=problem,
-                    evaluation=judged, original_evaluation=original)
+                    evaluation=judged, original_evaluation=original, last_retiming=raw.last_retiming,
+                    refine_rounds=raw.refine_rounds, start=raw.start)
 
 
 def _objection(problem: Problem, judged: Evaluation, original: Evaluation) -> str:

@@ -298,8 +298,8 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
             return RawResult(Status.ERROR, None, nit=it, history=tuple(state.history),
                              message=f"QP subproblem {qp.status} at iteration {it} (Clarabel broke down "
                                      f"{state.breakdowns + 1} times at the smallest trust region)",
-                             extras={"x": state.y[:nlp.n_x], "grid_damage": nlp.damages(state.y)[0] * nlp.d_ref,
-                                     "last_retiming": nlp.grid.retiming(state.y[:nlp.n_x])})
+                             extras={"grid_damage": nlp.damages(state.y)[0] * nlp.d_ref}, x=state.y[:nlp.n_x],
+                             last_retiming=nlp.grid.retiming(state.y[:nlp.n_x]))
         mu_qp = np.minimum(qp.multipliers, MAX_MULTIPLIER)
         state.rho = updated_penalty(state.rho, qp)
         penalty = max(10.0, 10.0 * state.rho)     # for the correction and the probe QPs
@@ -321,15 +321,14 @@ def _finish(nlp: TimeGridNLP, state: LoopState, status: Status, it: int, start_f
     damages = nlp.damages(y)
     damage, goal = damages[0], nlp.goal(y, damages)
     violation = nlp.violation(y)
-    extras = {"x": y[:nlp.n_x], "worst_joint_switches": switches, "max_violation": violation,
-              "grid_damage": damage * nlp.d_ref}
+    x = y[:nlp.n_x]
+    extras = {"worst_joint_switches": switches, "max_violation": violation, "grid_damage": damage * nlp.d_ref}
     if status.success and (violation > max(1e-6, start_violation) or worse(goal, start_f)):
-        return RawResult(Status.ERROR, None, nit=it, history=tuple(history),
-                         extras={**extras, "last_retiming": nlp.grid.retiming(y[:nlp.n_x])},
+        return RawResult(Status.ERROR, None, nit=it, history=tuple(history), extras=extras, x=x,
+                         last_retiming=nlp.grid.retiming(x),
                          message=message + f"; but the result is worse or less feasible than the start "
                                            f"(violation {violation:.1e}, objective {goal:.6f} vs {start_f:.6f})")
-    retiming = nlp.grid.retiming(y[:nlp.n_x]) if status.success else None
-    if not status.success:
-        extras["last_retiming"] = nlp.grid.retiming(y[:nlp.n_x])
+    retiming = nlp.grid.retiming(x) if status.success else None
     return RawResult(status, retiming, objective=nlp.reported(goal), nit=it, history=tuple(history),
-                     message=message + f"; the worst joint changed {switches} time(s)", extras=extras)
+                     message=message + f"; the worst joint changed {switches} time(s)", extras=extras, x=x,
+                     last_retiming=None if status.success else nlp.grid.retiming(x))

@@ -59,15 +59,14 @@ def verified(nlp: TimeGridNLP, y0: np.ndarray, run, rounds: int, add_points=add_
         raw = run(y, reference)
         total_it += raw.nit
         if not raw.status.success:
-            return RawResult(raw.status, None, nit=total_it, message=raw.message, history=raw.history,
-                             extras=raw.extras)
-        x = raw.extras["x"]
+            return replace(raw, retiming=None, objective=None, nit=total_it)
+        x = raw.x
         bad, taus, worst_ratio = nlp.grid.worst_violations(x)
         if bad.size == 0:
-            return RawResult(raw.status, raw.retiming, objective=raw.objective, nit=total_it, history=raw.history,
-                             message=raw.message + f"; {round_} refinement round(s), {added} points added, "
-                                                   f"worst dense limit ratio {worst_ratio:.5f}",
-                             extras={**raw.extras, "refine_rounds": round_, "dense_limit_ratio": worst_ratio})
+            return replace(raw, nit=total_it, refine_rounds=round_,
+                           message=raw.message + f"; {round_} refinement round(s), {added} points added, "
+                                                 f"worst dense limit ratio {worst_ratio:.5f}",
+                           extras={**raw.extras, "dense_limit_ratio": worst_ratio})
         if round_ == rounds:  # no solve follows: the grid stays as this result was solved on
             break
         add_points(nlp, x, bad, taus)
@@ -75,8 +74,8 @@ def verified(nlp: TimeGridNLP, y0: np.ndarray, run, rounds: int, add_points=add_
         y = np.concatenate([x, y0[nlp.n_x:]]) if nlp.n > nlp.n_x else x
         if nlp.n > nlp.n_x:
             y[-1] = nlp.damages(y)[0].max()
-    return RawResult(Status.MAX_ITER, None, nit=total_it, history=raw.history,
-                     extras={**raw.extras, "last_retiming": nlp.grid.retiming(x)},
+    return RawResult(Status.MAX_ITER, None, nit=total_it, history=raw.history, extras=raw.extras, x=x,
+                     last_retiming=nlp.grid.retiming(x), refine_rounds=rounds,
                      message=f"limits still exceeded between points after {rounds} refinement rounds "
                              f"(worst ratio {worst_ratio:.5f}); raise K or interior")
 
@@ -98,7 +97,7 @@ def restarted_without_rests(nlp: TimeGridNLP, y0: np.ndarray, run, rounds: int, 
     best, total_it, done = raw, raw.nit, 0
     cycle_time_s = nlp.problem.cycle_time_s
     for _ in range(restarts):
-        timing = best.retiming if best.status.success else best.extras.get("last_retiming")
+        timing = best.retiming if best.status.success else best.last_retiming
         stretched = timing.without_rests(cycle_time_s) if timing is not None else None
         if stretched is None:
             break

@@ -14,7 +14,7 @@ The original timing is the start instead when the DP's timing, sampled on the ba
 grid (TimeGridNLP.start), has the worse objective: a coarse time grid cannot follow it,
 and a solve from such a start runs out of iterations or of refinement rounds; when the
 DP or the solve from its timing fails; and for jerk limits, which the s grid cannot impose.
-The message and extras["start"] say which start the result came from.
+The message and RawResult.start say which start the result came from.
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ def solved_from_start(nlp: TimeGridNLP, dp: GriddedDP | None, start: str,
     """solve_from(the DP's timing on the back-end's grid, nlp.start) when there is a DP start and
     that timing's objective is better than the original timing's; else, and if the DP or the
     solve from its timing fails, solve_from(nlp.start()) (the original timing). The message and
-    extras["start"] say where the result started. The DP runs under `deadline` (the back-end's
+    RawResult.start say where the result started. The DP runs under `deadline` (the back-end's
     time limit).
 
     An original timing that breaks the limits (by more than BROKEN_START_VIOLATION) is a poor
@@ -102,7 +102,7 @@ def solved_from_start(nlp: TimeGridNLP, dp: GriddedDP | None, start: str,
 
 
 def _started(raw: RawResult, where: str, note: str) -> RawResult:
-    return replace(raw, message=f"{note}; {raw.message}", extras={**raw.extras, "start": where})
+    return replace(raw, message=f"{note}; {raw.message}", start=where)
 
 
 class StartedBackend(Backend):

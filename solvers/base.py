@@ -18,6 +18,8 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
+import numpy as np
+
 from ..models.errors import PathlifeError, SolverOptionError
 from ..problems.evaluate import Evaluation, evaluate
 from ..problems.problem import Problem
@@ -158,7 +160,9 @@ class IterationRecord:
 
 @dataclass(frozen=True)
 class RawResult:
-    """What a back-end's solve returns; `retiming` is None unless the status is a success."""
+    """What a back-end's solve returns; `retiming` is None unless the status is a success.
+    The typed fields after `history` are contracts other layers read; `extras` holds free
+    diagnostics only (nothing outside the back-end relies on them)."""
 
     status: Status
     retiming: Retiming | None
@@ -167,6 +171,15 @@ class RawResult:
     message: str = ""
     history: tuple[IterationRecord, ...] = ()
     extras: dict[str, Any] = field(default_factory=dict)
+    #: The NLP's final iterate (scaled variables x, time-grid back-ends): refinement goes on from it.
+    x: np.ndarray | None = field(default=None, repr=False, compare=False)
+    #: The timing of the last iterate when the status is no success (None if there is none).
+    last_retiming: Retiming | None = field(default=None, repr=False, compare=False)
+    #: Refinement rounds a refining back-end ran (after them its result passed the dense check,
+    #: or at MAX_ITER still did not).
+    refine_rounds: int | None = None
+    #: Where a time-grid back-end started: "original" or "dp" (solvers/_start.py).
+    start: str | None = None
 
 
 @dataclass(frozen=True)
@@ -192,6 +205,10 @@ class Solution:
     problem: Problem = field(repr=False)
     evaluation: Evaluation | None = field(default=None, repr=False, compare=False)
     original_evaluation: Evaluation | None = field(default=None, repr=False, compare=False)
+    #: As in RawResult: the last iterate's timing after a failure, the refinement rounds, the start.
+    last_retiming: Retiming | None = field(default=None, repr=False, compare=False)
+    refine_rounds: int | None = None
+    start: str | None = None
 
     @property
     def success(self) -> bool:
@@ -239,12 +256,23 @@ class Backend(ABC):
         """(available, reason); override when a back-end needs an optional package."""
         return True, ""
 
-    def __init__(self, problem: Problem, K: int, **options):
-        """options: any of default_options (the others take their defaults; solve() refuses
-        unknown ones before it sets a back-end up)."""
-        refused = option_problems(self.option_rules, options)
+    @classmethod
+    def validate_options(cls, options: dict) -> None:
+        """Raise SolverOptionError unless every option is one of default_options, with a value
+        its rule accepts (option_rules). The one check of option names and values: the
+        constructor runs it, and a batch runs it on its jobs before it sets any up."""
+        unknown = sorted(set(options) - set(cls.default_options))
+        if unknown:
+            raise SolverOptionError(f"solver {cls.name!r} has no option(s) {unknown}; "
+                                    f"its options: {sorted(cls.default_options) or 'none'}")
+        refused = option_problems(cls.option_rules, options)
         if refused:
-            raise SolverOptionError(f"solver {self.name!r}: option {'; '.join(refused)}")
+            raise SolverOptionError(f"solver {cls.name!r}: option {'; '.join(refused)}")
+
+    def __init__(self, problem: Problem, K: int, **options):
+        """options: any of default_options (the others take their defaults); validate_options
+        refuses the rest."""
+        self.validate_options(options)
         self.problem, self.K, self.options = problem, K, {**self.default_options, **options}
         self.deadline = Deadline(None)
 

@@ -235,15 +235,15 @@ class ConvexClarabel(Backend):
                 return RawResult(Status.MAX_ITER, None, nit=nit, history=tuple(history),
                                  message=f"limits still exceeded between check points after {rounds} refinement "
                                          f"rounds (worst ratio {worst_ratio:.5f}); raise K or refine_rounds",
-                                 extras={"last_retiming": self.grid.retiming(b)})
+                                 last_retiming=self.grid.retiming(b), refine_rounds=rounds)
             self.checks = CheckPoints.concatenate([self.checks, self.grid.check_points(bad, theta)])
             rounds += 1
         return RawResult(
             status, self.grid.retiming(b), objective=history[-1].objective * self.d_ref, nit=nit,
             message=f"{message}; {rounds} refinement round(s), {len(self.checks)} check points, "
                     f"worst dense limit ratio {worst_ratio:.5f}",
-            history=tuple(history),
-            extras={"b": b, "grid_damage": self.grid.damage(b), "refine_rounds": rounds,
+            history=tuple(history), refine_rounds=rounds,
+            extras={"b": b, "grid_damage": self.grid.damage(b),
                     "clarabel_solve_s": self._clarabel_s,
                     "check_points": len(self.checks), "dense_limit_ratio": worst_ratio})
 

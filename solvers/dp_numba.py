@@ -192,10 +192,10 @@ class GriddedDP(Backend):
     transcription = "s grid"
     imposes_jerk_limits = False
     default_options = {"levels": 100, "refine": True, "refine_band": 3.0, "refine_levels": None,
-                       "weight_iters": 16, "mu_rtol": 1e-3, "verify_rounds": 4}
+                       "weight_iters": 16, "mu_rtol": 1e-3, "refine_rounds": 4}
     option_rules = {"levels": Rule("int", low=3), "refine": Rule("bool"), "refine_band": Rule("float", low=0),
                     "refine_levels": Rule("int", low=3, none=True), "weight_iters": Rule("int", low=1),
-                    "mu_rtol": Rule("float", low=0), "verify_rounds": Rule("int", low=0)}
+                    "mu_rtol": Rule("float", low=0), "refine_rounds": Rule("int", low=0)}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
@@ -351,10 +351,10 @@ class GriddedDP(Backend):
                 history.append(IterationRecord(upper * self.d_ref, max(worst_ratio - 1.0, 0.0)))
                 if bad.size == 0:
                     break
-                if rounds == self.options["verify_rounds"]:
+                if rounds == self.options["refine_rounds"]:
                     return RawResult(Status.MAX_ITER, None, nit=passes, history=tuple(history),
                                      message=f"limits still exceeded between check points after {rounds} rounds "
-                                             f"(worst ratio {worst_ratio:.5f})")
+                                             f"(worst ratio {worst_ratio:.5f})", refine_rounds=rounds)
                 checks = CheckPoints.concatenate([checks, self.grid.check_points(bad, theta)])
                 tables = self._tabulate(levels, checks)
                 self.deadline.check()
@@ -373,9 +373,9 @@ class GriddedDP(Backend):
         gap = (upper - lower) / upper if upper > 0 else 0.0
         return RawResult(
             Status.OPTIMAL, self.grid.retiming(b), objective=upper * self.d_ref, nit=passes,
-            message=f"{passes} DP sweeps; duality gap {100 * gap:.3f} % on the grid; {rounds} verification "
+            message=f"{passes} DP sweeps; duality gap {100 * gap:.3f} % on the grid; {rounds} refinement "
                     f"round(s); worst dense limit ratio {worst_ratio:.5f}",
-            history=tuple(history),
+            history=tuple(history), refine_rounds=rounds,
             extras={"b": b, "duality_gap": gap, "upper_bound": upper * self.d_ref,
                     "lower_bound": lower * self.d_ref, "time_price": mu, "joint_weights": weights,
                     "levels": levels.shape[1], "band_width": tables[1].shape[2], "grid_damage": self.grid.damage(b)})

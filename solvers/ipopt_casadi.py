@@ -373,17 +373,18 @@ class IpoptCasadi(StartedBackend):
         goal = nlp.goal(y)
         violation = nlp.violation(y)
         message = f"IPOPT: {ipopt_status} ({nit} iterations; max violation {violation:.1e})"
-        extras = {"x": y[:nlp.n_x], "ipopt_status": ipopt_status}
+        x, extras = y[:nlp.n_x], {"ipopt_status": ipopt_status}
         if status.success and violation > max(self.options["feasibility_tol"], reference[1]):
             return RawResult(Status.ERROR, None, nit=nit, message=message + "; the result breaks the limits",
-                             extras=extras)
+                             extras=extras, x=x)
         if status.success and worse(goal, reference[0]):
-            return RawResult(Status.ERROR, None, nit=nit, message=message + "; worse than the start", extras=extras)
+            return RawResult(Status.ERROR, None, nit=nit, message=message + "; worse than the start", extras=extras,
+                             x=x)
         if not status.success:
-            extras["last_retiming"] = nlp.grid.retiming(y[:nlp.n_x])
-            return RawResult(status, None, nit=nit, message=message, extras=extras)
-        return RawResult(status, nlp.grid.retiming(y[:nlp.n_x]), objective=nlp.reported(goal), nit=nit,
-                         message=message, extras=extras)
+            return RawResult(status, None, nit=nit, message=message, extras=extras, x=x,
+                             last_retiming=nlp.grid.retiming(x))
+        return RawResult(status, nlp.grid.retiming(x), objective=nlp.reported(goal), nit=nit,
+                         message=message, extras=extras, x=x)
 
     def _solve_from(self, y0: np.ndarray) -> RawResult:
         """verified IPOPT from y0, on the grid's own points: an earlier solve's pins and time

@@ -68,18 +68,18 @@ class ScipySLSQP(StartedBackend):
         goal = nlp.goal(y)
         violation = nlp.violation(y)
         message = f"SLSQP: {result.message} ({result.nit} iterations; max violation {violation:.1e})"
-        extras = {"x": y[:nlp.n_x]}
+        x = y[:nlp.n_x]
         if violation > max(self.options["feasibility_tol"], reference[1]):
             return RawResult(Status.MAX_ITER if result.status == 9 else Status.ERROR, None, nit=result.nit,
-                             message=message + "; the result breaks the limits", history=tuple(history), extras=extras)
+                             message=message + "; the result breaks the limits", history=tuple(history), x=x)
         if worse(goal, reference[0]):
-            return RawResult(Status.ERROR, None, nit=result.nit, history=tuple(history), extras=extras,
+            return RawResult(Status.ERROR, None, nit=result.nit, history=tuple(history), x=x,
                              message=message + "; worse than the start")
         status = Status.OPTIMAL if result.success else (Status.MAX_ITER if result.status == 9 else
                                                          Status.OPTIMAL_INACCURATE)
-        retiming = nlp.grid.retiming(y[:nlp.n_x]) if status.success else None
+        retiming = nlp.grid.retiming(x) if status.success else None
         return RawResult(status, retiming, objective=nlp.reported(goal), nit=result.nit, message=message,
-                         history=tuple(history), extras=extras)
+                         history=tuple(history), x=x)
 
     def _solve_from(self, y0: np.ndarray) -> RawResult:
         return restarted_without_rests(self.nlp, y0, self._run, self.options["refine_rounds"],

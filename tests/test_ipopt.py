@@ -50,7 +50,7 @@ def test_refinement_pins_points_at_the_kinks_of_the_m16ib_path():
     solution = solve(problem, "ipopt", K=20)
     assert solution.success, solution.message
     assert evaluate(problem, solution.retiming).feasible
-    assert solution.extras["refine_rounds"] >= 1
+    assert solution.refine_rounds >= 1
 
 
 def test_a_non_converged_ipopt_says_so_and_keeps_the_original(planar):

@@ -205,7 +205,7 @@ def test_a_jerk_limited_problem_starts_from_the_original_timing(jerk_limited):
     """The DP's s grid cannot impose jerk limits, so its timing is no start there."""
     assert dp_start(jerk_limited, "dp") is None
     solution = solve(jerk_limited, "sqp-sparse", K=10)
-    assert solution.extras["start"] == "original" and "cannot impose jerk limits" in solution.message
+    assert solution.start == "original" and "cannot impose jerk limits" in solution.message
 
 
 @pytest.mark.parametrize("solver", ["convex", "dp"])

@@ -17,6 +17,7 @@ from pathlife.solvers._sqp_refine import stretched_rest
 from pathlife.solvers._start import BROKEN_START_VIOLATION, dp_start, solved_from_start
 from pathlife.solvers.base import RawResult
 from pathlife.solvers.sqp_dense import DampedBFGS
+from pathlife.solvers.sqp_sparse import SparseSQP
 
 
 @pytest.fixture(scope="module")
@@ -38,6 +39,9 @@ def test_sqp_is_never_worse_than_its_start(planar):
     solution = solve(planar, "sqp-sparse", K=20)
     assert solution.success
     assert solution.history[-1].objective <= solution.history[0].objective
+    # the cross-layer contracts are typed fields, not extras
+    assert solution.refine_rounds is not None and solution.start in ("dp", "original")
+    assert not {"x", "last_retiming", "refine_rounds", "start"} & set(solution.extras)
     start = evaluate(planar, planar.original_retiming()).worst_life_kh
     assert evaluate(planar, solution.retiming).worst_life_kh >= start
 
@@ -49,7 +53,7 @@ def test_the_dp_start_reaches_a_longer_life_than_the_papers_start():
     from_dp = solve(problem, "sqp-sparse", K=50)
     from_original = solve(problem, "sqp-sparse", K=50, start="original")
     assert from_dp.success and from_original.success
-    assert (from_dp.extras["start"], from_original.extras["start"]) == ("dp", "original")
+    assert (from_dp.start, from_original.start) == ("dp", "original")
     assert from_dp.evaluate().feasible
     assert from_dp.evaluate().worst_life_kh > from_original.evaluate().worst_life_kh
 
@@ -69,7 +73,7 @@ def test_a_failed_solve_from_the_dp_start_falls_back_to_the_original_timing(plan
 
     raw = solved_from_start(nlp, dp_start(planar, "dp"), "dp", solve_from)
     assert not np.array_equal(starts[0], original) and np.array_equal(starts[1], original)
-    assert raw.status is Status.OPTIMAL and raw.nit == 10 and raw.extras["start"] == "original"
+    assert raw.status is Status.OPTIMAL and raw.nit == 10 and raw.start == "original"
     assert "the solve from the DP's timing ended max_iter" in raw.message
 
 
@@ -77,8 +81,14 @@ def test_a_grid_too_coarse_for_the_dp_timing_starts_from_the_original():
     """m16ib-xz at K = 10: sampled on the time grid the DP's timing has 12 times the original's
     worst damage (measured), so it is no start."""
     solution = solve(load_problem("m16ib-xz"), "sqp-sparse", K=10)
-    assert solution.success and solution.extras["start"] == "original"
+    assert solution.success and solution.start == "original"
     assert "the DP's timing is worse than the original" in solution.message
+
+
+def test_the_constructor_refuses_an_unknown_option_name(planar):
+    """The one option check is the back-end's own: set up directly, it refuses a name it lacks."""
+    with pytest.raises(SolverOptionError, match=r"'sqp-sparse' has no option\(s\) \['verify_rounds'\]"):
+        SparseSQP(planar, 10, verify_rounds=2)
 
 
 def test_an_unknown_start_is_refused(planar):
@@ -103,7 +113,7 @@ def test_the_evaluator_catches_the_knot_only_violation(name, K):
     problem = load_problem(name)
     solution = solve(problem, "sqp-sparse", K=K, interior=0, refine_rounds=0)
     assert not solution.success  # "limits still exceeded between points after 0 refinement rounds"
-    knot_only = evaluate(problem, solution.extras["last_retiming"])
+    knot_only = evaluate(problem, solution.last_retiming)
     assert not knot_only.feasible and max(knot_only.max_torque_ratio) > 1.05
 
 
@@ -282,4 +292,4 @@ def test_an_original_that_breaks_the_limits_yields_to_the_dps_timing(ur10):
 
     raw = solved_from_start(nlp, None, "original", solve_from)
     assert len(starts) == 1 and nlp.violation(starts[0]) < nlp.violation(original)
-    assert raw.extras["start"] == "dp" and "the original timing breaks the limits" in raw.message
+    assert raw.start == "dp" and "the original timing breaks the limits" in raw.message
