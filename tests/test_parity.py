@@ -1,8 +1,10 @@
 """Parity of every re-implementation of the s grid's rows with the grid's own.
 
-The DP evaluates the limit rows and the damage in numba kernels, and the toppra constraint
-rebuilds the drive-torque rows in toppra's form; both must agree with SGrid (its
-limit_ratios and damage) on the same points, or the back-ends solve different problems.
+The DP evaluates the limit rows and the damage in numba kernels, the toppra constraint
+rebuilds the drive-torque rows in toppra's form, and the time-grid NLP builds them again from
+its (s, sd, sdd) states; each must agree with SGrid (its check points, limit_ratios and
+damage) on the same points, or the back-ends solve different problems. The CasADi copy in
+the IPOPT back-end is checked against the time-grid NLP's rows (tests/test_ipopt.py).
 """
 
 import numpy as np
@@ -10,6 +12,7 @@ import pytest
 
 from pathlife.problems import load_problem
 from pathlife.problems.s_grid import SGrid
+from pathlife.problems.time_grid_nlp import TimeGridNLP
 from pathlife.solvers.dp_numba import GriddedDP, _admissible, _points_by_interval
 from pathlife.solvers.time_optimal import _DriveLimits, _PathForToppra
 
@@ -113,3 +116,33 @@ def test_toppra_constraint_is_the_grids_drive_torque_rows(case, monkeypatch):
     assert steady.sum() > 0.5 * steady.size
     assert np.allclose(toppra_up[steady], (base + pts.coulomb_hi[:, :n])[steady], rtol=1e-9, atol=1e-9)
     assert np.allclose(toppra_lo[steady], (base + pts.coulomb_lo[:, :n])[steady], rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_the_time_grid_nlps_torque_rows_are_the_grids_drive_torque_rows(case):
+    """At a perturbed timing, the time-grid NLP's torque rows (tau / limit - 1, both sides) at
+    every point equal SGrid's drive-torque channel at the same s, with b_p = sd^2 and a = sdd,
+    wherever neither grid sees sign(f') change around the point (there each bounds Coulomb
+    over its own neighbours: the time grid over the step, the s grid over the interval)."""
+    problem = load_problem(case)
+    nlp = TimeGridNLP(problem, 12, 3, "paper")
+    rng = np.random.default_rng(9)
+    x = nlp.start()
+    x = np.clip(x + 0.02 * rng.standard_normal(x.size) * np.abs(x).max(), nlp.lb, nlp.ub)
+    S, V, A = nlp.grid.point_states(x).T
+    sd, sdd = V / nlp.grid.T0, A / nlp.grid.T0 ** 2
+    grid = SGrid(problem, 17)
+    interval = np.minimum((S / grid.ds).astype(int), grid.n_nodes - 2)
+    pts = grid.check_points(interval, (S - grid.s[interval]) / grid.ds)
+    n, tau_max = problem.robot.n_joints, problem.robot.torque_max_nm
+    base = (pts.m[:, :n] * sdd[:, None] + pts.c[:, :n] * sd[:, None] ** 2 + pts.g[:, :n]
+            + pts.viscous[:, :n] * sd[:, None])
+    c, _ = nlp.inequalities(x)
+    up, down, speed = c[:3 * n * S.size].reshape(3, S.size, n)
+    steady = (pts.coulomb_hi[:, :n] == pts.coulomb_lo[:, :n]) & np.isclose(up, -down - 2.0, rtol=0, atol=1e-12)
+    assert steady.sum() > 0.5 * steady.size
+    assert np.allclose(up[steady], ((base + pts.coulomb_hi[:, :n]) / tau_max - 1.0)[steady], rtol=1e-9, atol=1e-9)
+    assert np.allclose(down[steady], (-(base + pts.coulomb_lo[:, :n]) / tau_max - 1.0)[steady], rtol=1e-9, atol=1e-9)
+    # the speed rows: |qd| = |f'(s)| sd against the joint speed limits
+    qd = np.abs(problem.path.dq_ds(S)) * sd[:, None]
+    assert np.allclose(speed, qd / problem.robot.speed_max_rad_s - 1.0, rtol=1e-9, atol=1e-12)
