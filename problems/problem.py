@@ -161,6 +161,25 @@ class Problem:
         """The cap on sd [1/s]: kappa / T_original."""
         return self.path_speed_cap / self.original_cycle_time_s
 
+    def path_speed_max_sq(self, dq_ds: np.ndarray) -> np.ndarray:
+        """The largest sd^2 [1/s^2] at points with path slopes dq_ds (rows, n): min over the
+        joints of (qd_max / |f'|)^2, at most path_speed_max^2. A joint with f' = 0 sets no
+        bound (inf), hence the silenced division."""
+        with np.errstate(divide="ignore", over="ignore"):
+            speed_bound = np.min((self.robot.speed_max_rad_s / np.abs(dq_ds)) ** 2, axis=1)
+        return np.minimum(speed_bound, self.path_speed_max ** 2)
+
+    @property
+    def life_exponents(self) -> np.ndarray:
+        """The Basquin exponents c of the life joints' reducers (life L = lambda / D, damage
+        D = integral |f'| sd |tau_out|^c dt), in life_joints order."""
+        return np.array([self.robot.reducers[j].life_exponent for j in self.life_joints])
+
+    @property
+    def life_lambdas(self) -> np.ndarray:
+        """The life constants lambda of the life joints' reducers, in life_joints order."""
+        return np.array([self.robot.reducers[j].life_lambda for j in self.life_joints])
+
     def original_retiming(self) -> Retiming:
         """s(t) = t / T_original: the motion as it was planned."""
         return Retiming.uniform(self.original_cycle_time_s)

@@ -123,8 +123,6 @@ class SGrid:
         sign = self.coulomb_sign[interval]  # the interval's regular points ...
         sign = np.concatenate([sign, self.problem.path.coulomb_sign(s)[:, None, :]], axis=1)  # ... and this one
         fc = robot.coulomb_friction_nm
-        with np.errstate(divide="ignore", over="ignore"):  # f' = 0: no speed limit (inf)
-            b_speed = np.min((robot.speed_max_rad_s / np.abs(coeff.dq_ds)) ** 2, axis=1)
         acc = self.accel_joints
         zero = np.zeros((s.size, acc.size))
         d2 = self.problem.path.d2q_ds2(s)[:, acc]
@@ -132,7 +130,7 @@ class SGrid:
                            np.hstack([coeff.c_drv, d2]), np.hstack([coeff.g, zero]),
                            np.hstack([coeff.viscous_nm_s, zero]),
                            np.hstack([fc * sign.max(axis=1), zero]), np.hstack([fc * sign.min(axis=1), zero]),
-                           np.minimum(b_speed, self.problem.path_speed_max ** 2))
+                           self.problem.path_speed_max_sq(coeff.dq_ds))
 
     def regular_points(self) -> CheckPoints:
         """The grid's own P points of every interval, rows ordered (interval, point)."""
@@ -185,12 +183,24 @@ class SGrid:
         a = (b[1:] - b[:-1]) / (2.0 * self.ds)
         return self.m_out * a[:, None, None] + self.c_out * self.b_points(b)[:, :, None] + self.G
 
+    @property
+    def damage_weights(self) -> np.ndarray:
+        """ds W_p |f'_j(s_p)| / lambda_j at every point and life joint, (N-1, P, n_life): the damage
+        is the sum over the points of these weights times |tau_out|^c [s/h]."""
+        joints = list(self.problem.life_joints)
+        return self.ds * self.quadrature[None, :, None] * np.abs(self.dq_ds[:, :, joints]) / self.problem.life_lambdas
+
+    @property
+    def damage_ref(self) -> float:
+        """The original timing's worst damage on this grid [s/h]: the scale of the s-grid
+        back-ends' scaled damage."""
+        return float(self.damage(self.original_b()).max())
+
     def damage(self, b: np.ndarray) -> np.ndarray:
         """Per-joint damage of one cycle (composite Simpson on the points) [s/h], (n_life,)."""
-        robot, joints = self.problem.robot, list(self.problem.life_joints)
+        joints = list(self.problem.life_joints)
         tau = np.abs(self.tau_out(b)[:, :, joints])
-        c = np.array([robot.reducers[j].life_exponent for j in joints])
-        lam = np.array([robot.reducers[j].life_lambda for j in joints])
+        c, lam = self.problem.life_exponents, self.problem.life_lambdas
         density = np.abs(self.dq_ds[:, :, joints]) * tau ** c
         return self.ds * np.einsum("p,ipj->j", self.quadrature, density) / lam
 

@@ -239,8 +239,7 @@ class TimeGrid:
         tau_out = c.m_out * sdd[:, None] + c.c_out * sd[:, None] ** 2 + c.g
         dout = np.stack([dm * sdd[:, None] + dc * sd[:, None] ** 2 + dg, 2.0 * c.c_out * sd[:, None] / T0,
                          c.m_out / T0 ** 2], axis=-1)[:, joints]
-        expo = np.array([robot.reducers[j].life_exponent for j in joints])
-        lam = np.array([robot.reducers[j].life_lambda for j in joints])
+        expo, lam = problem.life_exponents, problem.life_lambdas
         t_abs = np.abs(tau_out[:, joints])
         a1 = np.abs(c.dq_ds[:, joints])
         powc = t_abs ** expo
@@ -370,8 +369,7 @@ class TimeGrid:
         zero = np.zeros_like(sign)
         h_speed = hess(sign * f3 * sd, sign * f2, zero, zero)
         joints = list(problem.life_joints)
-        expo = np.array([robot.reducers[j].life_exponent for j in joints])
-        lam = np.array([robot.reducers[j].life_lambda for j in joints])
+        expo, lam = problem.life_exponents, problem.life_lambdas
         sdj = np.broadcast_to(sd, (S.size, len(joints)))
         tau = (c.m_out * sdd + c.c_out * sd ** 2 + c.g)[:, joints]
         g_tau = np.stack([(dm * sdd + dc * sd ** 2 + dg)[:, joints], (2.0 * c.c_out * sd)[:, joints],

@@ -125,7 +125,7 @@ class ConvexClarabel(Backend):
         alpha_max = beta_max / (2.0 * grid.ds)
         b0 = grid.original_b()
         tau0 = grid.tau_out(b0)
-        self.d_ref = float(grid.damage(b0).max())
+        self.d_ref = grid.damage_ref
         n_int, P = N - 1, grid.n_points
         regular = _Rows(N, np.repeat(np.arange(n_int), P), np.tile(grid.theta, n_int))
         rows_of_joints = []

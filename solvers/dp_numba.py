@@ -204,16 +204,12 @@ class GriddedDP(Backend):
             raise SolverOptionError(f"dp: levels must be an integer >= 3, got {M!r}")
         self.grid = grid = SGrid(problem, K, interior=1)
         self.checks = grid.regular_points()
-        robot = problem.robot
         joints = list(problem.life_joints)
-        b0 = grid.original_b()
-        self.d_ref = float(grid.damage(b0).max())
+        self.d_ref = grid.damage_ref
         self._damage_data = (
             np.ascontiguousarray(grid.theta), np.ascontiguousarray(grid.m_out[:, :, joints]),
             np.ascontiguousarray(grid.c_out[:, :, joints]), np.ascontiguousarray(grid.G[:, :, joints]),
-            np.ascontiguousarray(grid.ds * grid.quadrature[None, :, None] * np.abs(grid.dq_ds[:, :, joints])
-                                 / np.array([robot.reducers[j].life_lambda for j in joints]) / self.d_ref),
-            np.array([robot.reducers[j].life_exponent for j in joints]))
+            np.ascontiguousarray(grid.damage_weights / self.d_ref), problem.life_exponents)
         self.mvc = self._maximum_velocity_curve()
         self.levels = self._pinned(np.linspace(0.0, 1.0, M)[None, :] * self.mvc[:, None])
         self._tables = self._tabulate(self.levels, self.checks)  # the first call also compiles (or loads) the kernels
