@@ -253,7 +253,7 @@ def knot_only_row(problem, K: int) -> dict:
     default (interior points) at the same K."""
     knot = solve(problem, "sqp-sparse", K=K, interior=0, refine_rounds=0)
     claimed = problem.cycle_time_s / float(np.max(knot.extras["grid_damage"])) / 1000.0
-    measured = evaluate(problem, knot.retiming if knot.success else knot.extras["last_retiming"])
+    measured = evaluate(problem, knot.retiming if knot.success else knot.last_retiming)
     verified = solve(problem, "sqp-sparse", K=K)
     checked = evaluate(problem, verified.retiming)
     return {"K": K, "claimed_kh": claimed, "measured_kh": measured.worst_life_kh,

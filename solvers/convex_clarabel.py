@@ -140,7 +140,7 @@ class ConvexClarabel(Backend):
         alpha_max = beta_max / (2.0 * grid.ds)
         b0 = grid.original_b()
         tau0 = grid.tau_out(b0)
-        self.d_ref = float(grid.damage(b0).max())
+        self.d_ref = grid.damage_ref
         n_int, P = N - 1, grid.n_points
         regular = _Rows(N, np.repeat(np.arange(n_int), P), np.tile(grid.theta, n_int))
         rows_of_joints = []
@@ -250,15 +250,15 @@ class ConvexClarabel(Backend):
                 return RawResult(Status.MAX_ITER, None, nit=nit, history=tuple(history),
                                  message=f"limits still exceeded between check points after {rounds} refinement "
                                          f"rounds (worst ratio {worst_ratio:.5f}); raise K or refine_rounds",
-                                 extras={"last_retiming": self.grid.retiming(b)})
+                                 last_retiming=self.grid.retiming(b), refine_rounds=rounds)
             self.checks = CheckPoints.concatenate([self.checks, self.grid.check_points(bad, theta)])
             rounds += 1
         return RawResult(
             status, self.grid.retiming(b), objective=history[-1].objective * self.d_ref, nit=nit,
             message=f"{message}; {rounds} refinement round(s), {len(self.checks)} check points, "
                     f"worst dense limit ratio {worst_ratio:.5f}",
-            history=tuple(history),
-            extras={"b": b, "grid_damage": self.grid.damage(b), "refine_rounds": rounds,
+            history=tuple(history), refine_rounds=rounds,
+            extras={"b": b, "grid_damage": self.grid.damage(b),
                     "clarabel_solve_s": self._clarabel_s,
                     "check_points": len(self.checks), "dense_limit_ratio": worst_ratio})
 

@@ -197,10 +197,10 @@ class GriddedDP(Backend):
     transcription = "s grid"
     imposes_jerk_limits = False
     default_options = {"levels": 100, "refine": True, "refine_band": 3.0, "refine_levels": None,
-                       "weight_iters": 16, "mu_rtol": 1e-3, "verify_rounds": 4}
+                       "weight_iters": 16, "mu_rtol": 1e-3, "refine_rounds": 4}
     option_rules = {"levels": Rule("int", low=3), "refine": Rule("bool"), "refine_band": Rule("float", low=0),
                     "refine_levels": Rule("int", low=3, none=True), "weight_iters": Rule("int", low=1),
-                    "mu_rtol": Rule("float", low=0), "verify_rounds": Rule("int", low=0)}
+                    "mu_rtol": Rule("float", low=0), "refine_rounds": Rule("int", low=0)}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
@@ -209,16 +209,12 @@ class GriddedDP(Backend):
             raise SolverOptionError(f"dp: levels must be an integer >= 3, got {M!r}")
         self.grid = grid = SGrid(problem, K, interior=1)
         self.checks = grid.regular_points()
-        robot = problem.robot
         joints = list(problem.life_joints)
-        b0 = grid.original_b()
-        self.d_ref = float(grid.damage(b0).max())
+        self.d_ref = grid.damage_ref
         self._damage_data = (
             np.ascontiguousarray(grid.theta), np.ascontiguousarray(grid.m_out[:, :, joints]),
             np.ascontiguousarray(grid.c_out[:, :, joints]), np.ascontiguousarray(grid.G[:, :, joints]),
-            np.ascontiguousarray(grid.ds * grid.quadrature[None, :, None] * np.abs(grid.dq_ds[:, :, joints])
-                                 / np.array([robot.reducers[j].life_lambda for j in joints]) / self.d_ref),
-            np.array([robot.reducers[j].life_exponent for j in joints]))
+            np.ascontiguousarray(grid.damage_weights / self.d_ref), problem.life_exponents)
         self.mvc = self._maximum_velocity_curve()
         self.levels = self._pinned(np.linspace(0.0, 1.0, M)[None, :] * self.mvc[:, None])
         self._tables = self._tabulate(self.levels, self.checks)  # the first call also compiles (or loads) the kernels
@@ -356,10 +352,10 @@ class GriddedDP(Backend):
                 history.append(IterationRecord(upper * self.d_ref, max(worst_ratio - 1.0, 0.0)))
                 if bad.size == 0:
                     break
-                if rounds == self.options["verify_rounds"]:
+                if rounds == self.options["refine_rounds"]:
                     return RawResult(Status.MAX_ITER, None, nit=passes, history=tuple(history),
                                      message=f"limits still exceeded between check points after {rounds} rounds "
-                                             f"(worst ratio {worst_ratio:.5f})")
+                                             f"(worst ratio {worst_ratio:.5f})", refine_rounds=rounds)
                 checks = CheckPoints.concatenate([checks, self.grid.check_points(bad, theta)])
                 tables = self._tabulate(levels, checks)
                 self.deadline.check()
@@ -378,9 +374,9 @@ class GriddedDP(Backend):
         gap = (upper - lower) / upper if upper > 0 else 0.0
         return RawResult(
             Status.OPTIMAL, self.grid.retiming(b), objective=upper * self.d_ref, nit=passes,
-            message=f"{passes} DP sweeps; duality gap {100 * gap:.3f} % on the grid; {rounds} verification "
+            message=f"{passes} DP sweeps; duality gap {100 * gap:.3f} % on the grid; {rounds} refinement "
                     f"round(s); worst dense limit ratio {worst_ratio:.5f}",
-            history=tuple(history),
+            history=tuple(history), refine_rounds=rounds,
             extras={"b": b, "duality_gap": gap, "upper_bound": upper * self.d_ref,
                     "lower_bound": lower * self.d_ref, "time_price": mu, "joint_weights": weights,
                     "levels": levels.shape[1], "band_width": tables[1].shape[2], "grid_damage": self.grid.damage(b)})

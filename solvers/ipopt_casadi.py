@@ -1,6 +1,6 @@
 """The outside peer: the time-grid NLP written in CasADi, exact Hessians, solved by IPOPT.
 
-The same NLP as the SQP back-ends (solvers/_sqp.py, for the worst life its epigraph form, which
+The same NLP as the SQP back-ends (problems/time_grid_nlp.py, for the worst life its epigraph form, which
 an interior-point method needs since max_i D_i is not smooth; for the sum of lives its paper
 form, objective -sum_i 1 / C_K,i / ref on the accumulated damages below, and no t): the same
 scaled variables y = (x, t), the same
@@ -57,7 +57,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..problems.problem import Problem
-from ._sqp import TimeGridNLP, add_time_points, verified, worse
+from ..problems.time_grid_nlp import TimeGridNLP
+from ._sqp_refine import add_time_points, verified, worse
 from ._start import STARTS, TIME_GRID_INTERIOR, StartedBackend
 from .base import RawResult, Rule, SolverOptionError, Status
 
@@ -448,17 +449,18 @@ class IpoptCasadi(StartedBackend):
         goal = nlp.goal(y)
         violation = nlp.violation(y)
         message = f"IPOPT: {ipopt_status} ({nit} iterations; max violation {violation:.1e})"
-        extras = {"x": y[:nlp.n_x], "ipopt_status": ipopt_status}
+        x, extras = y[:nlp.n_x], {"ipopt_status": ipopt_status}
         if status.success and violation > max(self.options["feasibility_tol"], reference[1]):
             return RawResult(Status.ERROR, None, nit=nit, message=message + "; the result breaks the limits",
-                             extras=extras)
+                             extras=extras, x=x)
         if status.success and worse(goal, reference[0]):
-            return RawResult(Status.ERROR, None, nit=nit, message=message + "; worse than the start", extras=extras)
+            return RawResult(Status.ERROR, None, nit=nit, message=message + "; worse than the start", extras=extras,
+                             x=x)
         if not status.success:
-            extras["last_retiming"] = nlp.grid.retiming(y[:nlp.n_x])
-            return RawResult(status, None, nit=nit, message=message, extras=extras)
-        return RawResult(status, nlp.grid.retiming(y[:nlp.n_x]), objective=nlp.reported(goal), nit=nit,
-                         message=message, extras=extras)
+            return RawResult(status, None, nit=nit, message=message, extras=extras, x=x,
+                             last_retiming=nlp.grid.retiming(x))
+        return RawResult(status, nlp.grid.retiming(x), objective=nlp.reported(goal), nit=nit,
+                         message=message, extras=extras, x=x)
 
     def _solve_from(self, y0: np.ndarray) -> RawResult:
         """verified IPOPT from y0, on the grid's own points: an earlier solve's pins and time

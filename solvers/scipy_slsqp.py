@@ -1,6 +1,6 @@
 """scipy.optimize.minimize(method="SLSQP") on the time-grid NLP, with analytic Jacobians.
 
-The same NLP as the SQP back-ends (solvers/_sqp.py), for the worst life in its epigraph form,
+The same NLP as the SQP back-ends (problems/time_grid_nlp.py), for the worst life in its epigraph form,
 which SLSQP needs (max over joints is not smooth): minimise t s.t. D_i(x) / d_ref <= t, the
 limits and path rows at every point, E x = e, bounds; for the sum of lives (smooth) in the
 paper form. The result is judged like the SQP's: a failed or worse-than-
@@ -13,7 +13,8 @@ import numpy as np
 from scipy.optimize import minimize
 
 from ..problems.problem import Problem
-from ._sqp import TimeGridNLP, restarted_without_rests, worse
+from ..problems.time_grid_nlp import TimeGridNLP
+from ._sqp_refine import restarted_without_rests, worse
 from ._start import STARTS, TIME_GRID_INTERIOR, StartedBackend
 from .base import IterationRecord, RawResult, Rule, Status
 
@@ -67,18 +68,18 @@ class ScipySLSQP(StartedBackend):
         goal = nlp.goal(y)
         violation = nlp.violation(y)
         message = f"SLSQP: {result.message} ({result.nit} iterations; max violation {violation:.1e})"
-        extras = {"x": y[:nlp.n_x]}
+        x = y[:nlp.n_x]
         if violation > max(self.options["feasibility_tol"], reference[1]):
             return RawResult(Status.MAX_ITER if result.status == 9 else Status.ERROR, None, nit=result.nit,
-                             message=message + "; the result breaks the limits", history=tuple(history), extras=extras)
+                             message=message + "; the result breaks the limits", history=tuple(history), x=x)
         if worse(goal, reference[0]):
-            return RawResult(Status.ERROR, None, nit=result.nit, history=tuple(history), extras=extras,
+            return RawResult(Status.ERROR, None, nit=result.nit, history=tuple(history), x=x,
                              message=message + "; worse than the start")
         status = Status.OPTIMAL if result.success else (Status.MAX_ITER if result.status == 9 else
                                                          Status.OPTIMAL_INACCURATE)
-        retiming = nlp.grid.retiming(y[:nlp.n_x]) if status.success else None
+        retiming = nlp.grid.retiming(x) if status.success else None
         return RawResult(status, retiming, objective=nlp.reported(goal), nit=result.nit, message=message,
-                         history=tuple(history), extras=extras)
+                         history=tuple(history), x=x)
 
     def _solve_from(self, y0: np.ndarray) -> RawResult:
         return restarted_without_rests(self.nlp, y0, self._run, self.options["refine_rounds"],

@@ -49,7 +49,7 @@ def test_refinement_pins_points_at_the_kinks_of_the_m16ib_path():
     solution = solve(problem, "ipopt", K=20)
     assert solution.success, solution.message
     assert evaluate(problem, solution.retiming).feasible
-    assert solution.extras["refine_rounds"] >= 1
+    assert solution.refine_rounds >= 1
 
 
 def test_a_non_converged_ipopt_says_so_and_keeps_the_original(planar):
@@ -72,8 +72,8 @@ def test_ipopt_starts_where_the_sparse_sqp_starts(planar):
     assert IpoptCasadi.option_rules["start"] == SparseSQP.option_rules["start"]
     from_dp, from_original = solve(planar, "ipopt", K=20), solve(planar, "ipopt", K=20, start="original")
     assert from_dp.success and from_original.success
-    assert from_dp.extras["start"] == "dp" and "started from the DP's timing" in from_dp.message
-    assert from_original.extras["start"] == "original"
+    assert from_dp.start == "dp" and "started from the DP's timing" in from_dp.message
+    assert from_original.start == "original"
 
 
 def test_one_casadi_model_serves_every_solve_of_the_same_shape():

@@ -12,8 +12,8 @@ from pathlife.cli.entry import main
 from pathlife.models import ModelError, RobotModel
 from pathlife.problems import Problem, evaluate, load_problem
 from pathlife.problems.time_grid import TimeGrid
+from pathlife.problems.time_grid_nlp import TimeGridNLP
 from pathlife.solvers import SolverOptionError, minimum_cycle_time, solve
-from pathlife.solvers._sqp import TimeGridNLP
 from pathlife.solvers._start import dp_start
 
 PLANAR_TOML = Path(__file__).parents[1] / "models" / "planar2" / "planar2.toml"
@@ -205,7 +205,7 @@ def test_a_jerk_limited_problem_starts_from_the_original_timing(jerk_limited):
     """The DP's s grid cannot impose jerk limits, so its timing is no start there."""
     assert dp_start(jerk_limited, "dp") is None
     solution = solve(jerk_limited, "sqp-sparse", K=10)
-    assert solution.extras["start"] == "original" and "cannot impose jerk limits" in solution.message
+    assert solution.start == "original" and "cannot impose jerk limits" in solution.message
 
 
 @pytest.mark.parametrize("solver", ["convex", "dp"])
