@@ -31,6 +31,24 @@ class Retiming:
         """s(t) = t / T: the original motion."""
         return cls(PPoly(np.array([[1.0 / duration_s], [0.0]]), np.array([0.0, duration_s])))
 
+    @classmethod
+    def quintic_hermite(cls, t_s, s, sd, sdd) -> Retiming:
+        """The C2 s(t) through samples (t_k, s_k, sd_k, sdd_k): on each piece of length h the
+        quintic s_k + sd_k tau + sdd_k tau^2 / 2 + c3 tau^3 + c4 tau^4 + c5 tau^5 that meets
+        (s, sd, sdd) at both ends; with d = s1 - s0 - sd0 h - sdd0 h^2 / 2, e = sd1 - sd0 - sdd0 h
+        and f = sdd1 - sdd0:
+            c3 = (10 d - 4 e h + f h^2 / 2) / h^3,  c4 = (-15 d + 7 e h - f h^2) / h^4,
+            c5 = (6 d - 3 e h + f h^2 / 2) / h^5."""
+        t, s, sd, sdd = (np.asarray(x, dtype=float) for x in (t_s, s, sd, sdd))
+        h = np.diff(t)
+        d = s[1:] - s[:-1] - sd[:-1] * h - 0.5 * sdd[:-1] * h ** 2
+        e = sd[1:] - sd[:-1] - sdd[:-1] * h
+        f = sdd[1:] - sdd[:-1]
+        c3 = (10.0 * d - 4.0 * e * h + 0.5 * f * h ** 2) / h ** 3
+        c4 = (-15.0 * d + 7.0 * e * h - f * h ** 2) / h ** 4
+        c5 = (6.0 * d - 3.0 * e * h + 0.5 * f * h ** 2) / h ** 5
+        return cls(PPoly(np.stack([c5, c4, c3, 0.5 * sdd[:-1], sd[:-1], s[:-1]]), t))
+
     @property
     def duration_s(self) -> float:
         return float(self.s_of_t.x[-1])

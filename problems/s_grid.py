@@ -18,6 +18,18 @@ at the end node and a = 0 on the end interval, so b is that value at both of its
 (pinned_nodes); a rest end is free.
 Damage of joint j on interval i: composite Simpson over the P points (interior is odd),
     ds * sum_p W_p |f'_j(s_p)| |tau_out[i, p, j]|^c / lambda_j.
+
+The linear acceleration (acceleration="linear"): a_j is the path acceleration at node j
+(N values) and a is linear in s on each interval, so sdd, qdd = f' a + f'' b and the torques
+are continuous (no step at the nodes). Then b' = 2a makes b quadratic on the interval,
+    b(s_i + theta ds) = b_i + ds ((2 theta - theta^2) a_i + theta^2 a_{i+1}),
+    b_{i+1} = b_i + ds (a_i + a_{i+1}),
+still affine in (a, b), and the joint jerk is
+    qddd = sd L,  L = f' a' + 3 f'' a + f''' b,  a' = (a_{i+1} - a_i) / ds on the interval,
+with L affine in (a, b) (the jerk channels of CheckPoints, joints with a jerk limit). The
+time of an interval is no longer 2 ds / (sd_i + sd_{i+1}): SGrid.motion_time integrates
+ds / sqrt(b(s)) on the quadratic b, and SGrid.retiming builds s(t) from it.
+At a rest end f' = f'' = 0, so a free a_0 there moves no joint: the joints start smoothly.
 """
 
 from __future__ import annotations
@@ -33,6 +45,12 @@ from .problem import Problem
 from .retiming import Retiming
 
 DEFAULT_INTERIOR = 1
+#: How sdd varies along s on an interval: constant (b linear in s) or linear (b quadratic).
+ACCELERATIONS = ("constant", "linear")
+#: The linear acceleration's retiming: pieces per interval of its quintic Hermite s(t) ...
+RETIMING_PIECES = 8
+#: ... and Gauss-Legendre points on each half piece for the piece's time.
+TIME_GAUSS_POINTS = 8
 
 
 def simpson_weights(n_points: int) -> np.ndarray:
@@ -58,7 +76,9 @@ class CheckPoints:
     torques [N m] (m = m_drv, c = c_drv, g = gravity, friction: Coulomb bounded over the
     interval's signs of f', viscous fv f'), then the joint accelerations qdd = f' a + f'' b
     [rad/s^2] of the joints that have an acceleration limit (no g, no friction).
-    b_max is the largest b the speed limits and the cap allow."""
+    b_max is the largest b the speed limits and the cap allow. For the linear acceleration,
+    d1, d2, d3 are f', f'', f''' of the joints with a jerk limit (SGrid.jerk_joints; (rows, 0)
+    otherwise): their jerk is sqrt(b_p) (d1 a' + 3 d2 a_p + d3 b_p)."""
 
     interval: np.ndarray
     theta: np.ndarray
@@ -69,6 +89,9 @@ class CheckPoints:
     coulomb_hi: np.ndarray
     coulomb_lo: np.ndarray
     b_max: np.ndarray
+    d1: np.ndarray
+    d2: np.ndarray
+    d3: np.ndarray
 
     def __len__(self) -> int:
         return self.interval.size
@@ -83,12 +106,16 @@ class SGrid:
     """The s-domain transcription of `problem` on n_nodes uniform nodes, `interior` (odd)
     check points inside every interval."""
 
-    def __init__(self, problem: Problem, n_nodes: int, interior: int = DEFAULT_INTERIOR):
+    def __init__(self, problem: Problem, n_nodes: int, interior: int = DEFAULT_INTERIOR,
+                 acceleration: str = "constant"):
         if not isinstance(n_nodes, (int, np.integer)) or n_nodes < 2:
             raise ProblemError(f"the s grid needs at least 2 nodes (K >= 2), got {n_nodes!r}")
         if not isinstance(interior, (int, np.integer)) or interior < 1 or interior % 2 == 0:
             raise ProblemError(f"interior must be an odd number of points >= 1 (Simpson's rule needs "
                                f"the midpoint), got {interior!r}")
+        if acceleration not in ACCELERATIONS:
+            raise ProblemError(f"acceleration must be one of {', '.join(ACCELERATIONS)}, got {acceleration!r}")
+        self.linear = acceleration == "linear"
         self.problem = problem
         self.n_nodes = int(n_nodes)
         self.interior = int(interior)
@@ -112,6 +139,14 @@ class SGrid:
         self.limits = np.concatenate([robot.torque_max_nm, robot.accel_max_rad_s2[self.accel_joints]])
         self.channel_names = tuple([f"{name} torque" for name in robot.joint_names]
                                    + [f"{robot.joint_names[j]} acceleration" for j in self.accel_joints])
+        #: joints whose jerk is limited here: only the linear acceleration has a bounded jerk
+        self.jerk_joints = np.flatnonzero(np.isfinite(robot.jerk_max_rad_s3)) if self.linear else np.zeros(0, int)
+        self.jerk_limits = robot.jerk_max_rad_s3[self.jerk_joints]
+
+    @property
+    def n_accel(self) -> int:
+        """Number of path-acceleration values: one per interval (constant), per node (linear)."""
+        return self.n_nodes if self.linear else self.n_nodes - 1
 
     # --- check points -------------------------------------------------------------------
     def check_points(self, interval: np.ndarray, theta: np.ndarray) -> CheckPoints:
@@ -127,19 +162,21 @@ class SGrid:
             b_speed = np.min((robot.speed_max_rad_s / np.abs(coeff.dq_ds)) ** 2, axis=1)
         acc = self.accel_joints
         zero = np.zeros((s.size, acc.size))
-        d2 = self.problem.path.d2q_ds2(s)[:, acc]
+        path, jerk = self.problem.path, self.jerk_joints
+        d2 = path.d2q_ds2(s)[:, acc]
         return CheckPoints(interval, theta, np.hstack([coeff.m_drv, coeff.dq_ds[:, acc]]),
                            np.hstack([coeff.c_drv, d2]), np.hstack([coeff.g, zero]),
                            np.hstack([coeff.viscous_nm_s, zero]),
                            np.hstack([fc * sign.max(axis=1), zero]), np.hstack([fc * sign.min(axis=1), zero]),
-                           np.minimum(b_speed, self.problem.path_speed_max ** 2))
+                           np.minimum(b_speed, self.problem.path_speed_max ** 2),
+                           coeff.dq_ds[:, jerk], path.d2q_ds2(s)[:, jerk], path.d3q_ds3(s)[:, jerk])
 
     def regular_points(self) -> CheckPoints:
         """The grid's own P points of every interval, rows ordered (interval, point)."""
         n_int, P = self.n_nodes - 1, self.n_points
         return self.check_points(np.repeat(np.arange(n_int), P), np.tile(self.theta, n_int))
 
-    def worst_violations(self, b: np.ndarray, tolerance: float = VERIFY_TOLERANCE
+    def worst_violations(self, b: np.ndarray, tolerance: float = VERIFY_TOLERANCE, a: np.ndarray | None = None
                          ) -> tuple[np.ndarray, np.ndarray, float]:
         """Dense check of every limit channel and the speed limits inside every interval, at points
         VERIFY_RATE_HZ apart in the original timing (at least 16 per interval).
@@ -152,23 +189,43 @@ class SGrid:
         per_interval = max(16, int(np.ceil(self.ds * self.problem.original_cycle_time_s * VERIFY_RATE_HZ)) + 1)
         theta = np.linspace(0.0, 1.0, per_interval)
         pts = self.check_points(np.repeat(np.arange(n_int), per_interval), np.tile(theta, n_int))
-        ratio = self.limit_ratios(pts, b).reshape(n_int, per_interval)
+        ratio = self.limit_ratios(pts, b, a).reshape(n_int, per_interval)
         worst = ratio.argmax(axis=1)
         bad = np.flatnonzero(ratio[np.arange(n_int), worst] > 1.0 + tolerance)
         return bad, theta[worst[bad]], float(ratio.max())
 
-    def limit_ratios(self, points: CheckPoints, b: np.ndarray) -> np.ndarray:
-        """The largest limit ratio at every row of `points` for b (N,): over every channel
-        |value| / limit (both Coulomb sides) and the speed sqrt(b_p / b_max); a row is within
-        its limits when the ratio is at most 1. The one evaluation of the s grid's rows that
-        the back-ends' own copies (the DP's numba kernel, the toppra constraint) are tested
-        against."""
-        b = np.maximum(np.asarray(b, dtype=float), 0.0)
-        b_p = (1.0 - points.theta) * b[points.interval] + points.theta * b[points.interval + 1]
-        a = ((b[1:] - b[:-1]) / (2.0 * self.ds))[points.interval]
+    def limit_ratios(self, points: CheckPoints, b: np.ndarray, a: np.ndarray | None = None) -> np.ndarray:
+        """The largest limit ratio at every row of `points` for b (N,) (and a (N,), the linear
+        acceleration's node values; None: the constant one): over every channel |value| /
+        limit (both Coulomb sides), the speed sqrt(b_p / b_max) and the jerk channels; a row
+        is within its limits when the ratio is at most 1 (a negative b_p, which a quadratic b
+        can reach between nodes, counts as 1 + |b_p| / b_max). The one evaluation of the s
+        grid's rows that the back-ends' own copies (the DP's numba kernel, the toppra
+        constraint) are tested against."""
+        if a is None:
+            b = np.maximum(np.asarray(b, dtype=float), 0.0)
+            b_p = (1.0 - points.theta) * b[points.interval] + points.theta * b[points.interval + 1]
+            a = ((b[1:] - b[:-1]) / (2.0 * self.ds))[points.interval]
+            da = np.zeros_like(a)
+        else:
+            b_p, a, da = self.state_at(b, a, points.interval, points.theta)
+        below = np.maximum(-b_p, 0.0) / points.b_max
+        b_p = np.maximum(b_p, 0.0)
         base = points.m * a[:, None] + points.c * b_p[:, None] + points.g + points.viscous * np.sqrt(b_p)[:, None]
         channels = np.maximum(base + points.coulomb_hi, -(base + points.coulomb_lo)) / self.limits
-        return np.maximum(channels.max(axis=1), np.sqrt(b_p / points.b_max))
+        ratio = np.maximum(channels.max(axis=1), np.sqrt(b_p / points.b_max))
+        if self.jerk_joints.size:
+            jerk = np.sqrt(b_p)[:, None] * (points.d1 * da[:, None] + 3.0 * points.d2 * a[:, None]
+                                            + points.d3 * b_p[:, None])
+            ratio = np.maximum(ratio, (np.abs(jerk) / self.jerk_limits).max(axis=1))
+        return np.where(below > 0.0, np.maximum(ratio, 1.0 + below), ratio)
+
+    def state_at(self, b: np.ndarray, a: np.ndarray, interval, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(b, a, da/ds) at s = s_i + theta ds of the linear acceleration with node values b, a (N,)."""
+        i, ds = np.asarray(interval, dtype=int), self.ds
+        a0, a1 = a[i], a[i + 1]
+        b_p = b[i] + ds * ((2.0 * theta - theta ** 2) * a0 + theta ** 2 * a1)
+        return b_p, (1.0 - theta) * a0 + theta * a1, (a1 - a0) / ds
 
     # --- maps from b (N,) ---------------------------------------------------------------
     @property
@@ -180,15 +237,19 @@ class SGrid:
         """b at the (N-1, P) interval points."""
         return (1.0 - self.theta) * b[:-1, None] + self.theta * b[1:, None]
 
-    def tau_out(self, b: np.ndarray) -> np.ndarray:
-        """Reducer output torque at the interval points, (N-1, P, n) [N m]."""
-        a = (b[1:] - b[:-1]) / (2.0 * self.ds)
-        return self.m_out * a[:, None, None] + self.c_out * self.b_points(b)[:, :, None] + self.G
+    def tau_out(self, b: np.ndarray, a: np.ndarray | None = None) -> np.ndarray:
+        """Reducer output torque at the interval points, (N-1, P, n) [N m] (a: the linear
+        acceleration's node values; None: the constant one, from b)."""
+        if a is None:
+            a = (b[1:] - b[:-1]) / (2.0 * self.ds)
+            return self.m_out * a[:, None, None] + self.c_out * self.b_points(b)[:, :, None] + self.G
+        b_p, a_p, _ = self.state_at(b, a, np.arange(self.n_nodes - 1)[:, None], self.theta[None, :])
+        return self.m_out * a_p[:, :, None] + self.c_out * b_p[:, :, None] + self.G
 
-    def damage(self, b: np.ndarray) -> np.ndarray:
+    def damage(self, b: np.ndarray, a: np.ndarray | None = None) -> np.ndarray:
         """Per-joint damage of one cycle (composite Simpson on the points) [s/h], (n_life,)."""
         robot, joints = self.problem.robot, list(self.problem.life_joints)
-        tau = np.abs(self.tau_out(b)[:, :, joints])
+        tau = np.abs(self.tau_out(b, a)[:, :, joints])
         c = np.array([robot.reducers[j].life_exponent for j in joints])
         lam = np.array([robot.reducers[j].life_lambda for j in joints])
         density = np.abs(self.dq_ds[:, :, joints]) * tau ** c
@@ -216,8 +277,49 @@ class SGrid:
         """b of the original timing s = t / T_original."""
         return np.full(self.n_nodes, 1.0 / self.problem.original_cycle_time_s ** 2)
 
-    def retiming(self, b: np.ndarray) -> Retiming:
-        """s(t): on interval i, s = s_i + sd_i tau + a_i tau^2 / 2 for tau in [0, dt_i] (exact)."""
+    def linear_samples(self, b: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(t, s, sd, sdd) of the linear acceleration at RETIMING_PIECES + 1 points per interval:
+        s, sd = sqrt(b(s)) and sdd = a(s) exact, t the integral of ds / sqrt(b(s)) on the
+        quadratic b, piece by piece. Each half piece is integrated from its outer end with
+        s = s_end +- h w^2, which turns the 1 / sqrt(b) singularity of a rest node (b = 0,
+        b' > 0) into a smooth integrand for Gauss-Legendre."""
+        n_int, M = self.n_nodes - 1, RETIMING_PIECES
+        theta = np.linspace(0.0, 1.0, M + 1)
+        interval = np.repeat(np.arange(n_int), M + 1)
+        b_k, a_k, _ = self.state_at(b, a, interval, np.tile(theta, n_int))
+        w, weight = np.polynomial.legendre.leggauss(TIME_GAUSS_POINTS)
+        w, weight = 0.5 * (w + 1.0), 0.5 * weight                    # on [0, 1]
+        half = 0.5 / M                                               # half a piece, in theta
+        piece_interval = np.repeat(np.arange(n_int), M)[:, None]
+        piece_start = np.tile(theta[:-1], n_int)[:, None]
+        seconds = np.zeros(n_int * M)
+        for outer, sign in ((piece_start, 1.0), (piece_start + 1.0 / M, -1.0)):
+            th = outer + sign * half * w[None, :] ** 2
+            b_q, _, _ = self.state_at(b, a, np.broadcast_to(piece_interval, th.shape), th)
+            if np.any(b_q <= 0.0):
+                i = int(piece_interval[np.any(b_q <= 0.0, axis=1), 0][0])
+                raise ProblemError(f"the path speed reaches zero inside interval {i}: the motion would stop")
+            seconds += self.ds * half * (weight * 2.0 * w / np.sqrt(b_q)).sum(axis=1)
+        keep = np.tile(np.r_[False, np.ones(M, bool)], n_int)   # each node once: an interval's
+        keep[0] = True                                         # start is the previous one's end
+        s = self.s[interval] + np.tile(theta, n_int) * self.ds
+        t = np.concatenate([[0.0], np.cumsum(seconds)])
+        return t, s[keep], np.sqrt(np.maximum(b_k[keep], 0.0)), a_k[keep]
+
+    def motion_time(self, b: np.ndarray, a: np.ndarray | None = None) -> float:
+        """The motion's duration [s]: the sum of interval_times (constant acceleration; a None),
+        the integral of ds / sqrt(b(s)) (linear)."""
+        if a is None:
+            return float(self.interval_times(b).sum())
+        return float(self.linear_samples(b, a)[0][-1])
+
+    def retiming(self, b: np.ndarray, a: np.ndarray | None = None) -> Retiming:
+        """s(t): on interval i, s = s_i + sd_i tau + a_i tau^2 / 2 for tau in [0, dt_i] (exact).
+        The linear acceleration (node values a) has no polynomial s(t): it is the quintic
+        Hermite through linear_samples (s, sd, sdd exact there, C2, so qdd stays continuous;
+        between the samples within the interpolation error, which the evaluator judges)."""
+        if a is not None:
+            return Retiming.quintic_hermite(*self.linear_samples(np.asarray(b, float), np.asarray(a, float)))
         b = np.maximum(np.asarray(b, dtype=float), 0.0)
         dt = self.interval_times(b)
         if not np.all(np.isfinite(dt)):

@@ -5,10 +5,14 @@ ConicModel; this module turns it into Clarabel's standard form A x + s = h, s in
 and states the same model once more in cvxpy (as_cvxpy), as the readable form it is tested
 against. All quantities are scaled (b and a by 1 / b_ref, time by T_original, damage by d_ref).
 
-Variables x = [beta (N), alpha (N-1), root (N), t, y (N-1), v (one per damage point)]; the
-first 3N - 1 ("core": beta, alpha, root) are the ones the linear and damage rows act on.
+Variables x = [beta (N), alpha (n_accel), root (N), t, y (N-1), v (one per damage point)];
+the first 2N + n_accel ("core": beta, alpha, root) are the ones the linear and damage rows act
+on. alpha is one path acceleration per interval (constant acceleration, n_accel = N - 1) or
+per node (linear acceleration, n_accel = N; problems/s_grid.py).
     minimise t subject to
-    zero         beta_{i+1} - beta_i - 2 ds alpha_i = 0
+    zero         beta_{i+1} - beta_i - 2 ds alpha_i = 0                 (constant)
+                 beta_{i+1} - beta_i - ds (alpha_i + alpha_{i+1}) = 0    (linear)
+                 beta, alpha = their pinned values at the pinned nodes (the boundary rule)
     nonnegative  beta >= 0, root >= 0, the linear rows L core <= l (limits, speed caps),
                  sum_i y_i <= cycle, sum_{r in joint j} v_r + constant_j <= t
     SOC(3)       ||(beta_i - 1, 2 root_i)|| <= beta_i + 1      i.e. root_i^2 <= beta_i
@@ -62,7 +66,8 @@ class DamageRows:
 @dataclass(frozen=True)
 class ConicModel:
     """The scaled convex program on n_nodes nodes: linear rows limit_rows core <= limit_bound,
-    the cycle-time budget `cycle` and the damage rows of every life joint."""
+    the cycle-time budget `cycle` and the damage rows of every life joint; `linear` for the
+    linear acceleration (alpha at the nodes), with alpha = 0 at pinned_accel_nodes."""
 
     n_nodes: int
     ds: float
@@ -72,18 +77,24 @@ class ConicModel:
     damage: tuple[DamageRows, ...]
     pinned_nodes: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=int))
     pinned_beta: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    linear: bool = False
+    pinned_accel_nodes: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=int))
+
+    @property
+    def n_accel(self) -> int:
+        return self.n_nodes if self.linear else self.n_nodes - 1
 
     @property
     def n_core(self) -> int:
-        return 3 * self.n_nodes - 1
+        return 2 * self.n_nodes + self.n_accel
 
     # --- Clarabel's standard form --------------------------------------------------------
     def clarabel_data(self):
         """(P, q, A, h, cones) of Clarabel's DefaultSolver for this model."""
         N, ds = self.n_nodes, self.ds
         n_v = sum(d.offset.size for d in self.damage)
-        i_beta, i_alpha, i_root = 0, N, 2 * N - 1
-        i_t, i_y, i_v = 3 * N - 1, 3 * N, 4 * N - 1
+        i_beta, i_alpha, i_root = 0, N, N + self.n_accel
+        i_t, i_y, i_v = self.n_core, self.n_core + 1, self.n_core + N
         n_x = i_v + n_v
         nodes, ints = np.arange(N), np.arange(N - 1)
         blocks, rhs = [], []
@@ -95,13 +106,17 @@ class ConicModel:
         def padded(core_rows: sp.csr_matrix) -> sp.csr_matrix:
             return sp.hstack([core_rows, sp.csr_matrix((core_rows.shape[0], n_x - self.n_core))], format="csr")
 
-        # zero cone: beta_{i+1} - beta_i - 2 ds alpha_i = 0
-        block(np.concatenate([ints, ints, ints]), np.concatenate([i_beta + ints + 1, i_beta + ints, i_alpha + ints]),
-              np.concatenate([np.ones(N - 1), -np.ones(N - 1), np.full(N - 1, -2.0 * ds)]), N - 1, 0.0)
-        # and beta_k = pinned_beta at the pinned nodes (the boundary rule)
+        # zero cone: beta_{i+1} - beta_i - 2 ds alpha_i = 0 (linear: - ds (alpha_i + alpha_{i+1}))
+        cols = [i_beta + ints + 1, i_beta + ints, i_alpha + ints] + ([i_alpha + ints + 1] if self.linear else [])
+        step = [np.full(2 * (N - 1), -ds)] if self.linear else [np.full(N - 1, -2.0 * ds)]
+        block(np.tile(ints, len(cols)), np.concatenate(cols),
+              np.concatenate([np.ones(N - 1), -np.ones(N - 1)] + step), N - 1, 0.0)
+        # and beta_k = pinned_beta at the pinned nodes, alpha_k = 0 at the pinned accelerations
         pins = np.asarray(self.pinned_nodes, dtype=int)
         block(np.arange(pins.size), i_beta + pins, np.ones(pins.size), pins.size, self.pinned_beta)
-        n_zero = N - 1 + pins.size
+        accel_pins = np.asarray(self.pinned_accel_nodes, dtype=int)
+        block(np.arange(accel_pins.size), i_alpha + accel_pins, np.ones(accel_pins.size), accel_pins.size, 0.0)
+        n_zero = N - 1 + pins.size + accel_pins.size
         # nonnegative cone: -beta <= 0, -root <= 0, the linear rows, the time budget, the damage sums
         block(nodes, i_beta + nodes, -np.ones(N), N, 0.0)
         block(nodes, i_root + nodes, -np.ones(N), N, 0.0)
@@ -183,7 +198,7 @@ class ConicModel:
         lightly loaded joint has damage weights spanning many decades)."""
         import cvxpy as cp
 
-        problem, beta = self.as_cvxpy()
+        problem, beta, alpha = self.as_cvxpy()
         limit = {} if deadline is None or not np.isfinite(deadline.remaining_s()) else {
             "time_limit": deadline.remaining_s()}
         try:
@@ -197,29 +212,33 @@ class ConicModel:
         x = np.zeros(self.n_core + 1)
         if beta.value is not None:
             x[:self.n_nodes], x[self.n_core] = beta.value, problem.value
+            x[self.n_nodes:self.n_nodes + self.n_accel] = alpha.value
         return ConicSolution(self, status, x, float(stats.solve_time or 0.0), int(stats.num_iters or 0))
 
     # --- the same model in cvxpy (the readable statement; tests/test_convex.py) ---------------
     def as_cvxpy(self):
-        """(cvxpy Problem, beta Variable) of the same model, cvxpy's own canonicalisation
+        """(cvxpy Problem, beta Variable, alpha Variable) of the same model, cvxpy's own canonicalisation
         (SOC for sqrt and 1/x, its exact SOC tower for |tau|^c with rational c)."""
         import cvxpy as cp
 
         N, ds = self.n_nodes, self.ds
         beta = cp.Variable(N, nonneg=True, name="b_scaled")
-        alpha = cp.Variable(N - 1, name="a_scaled")
+        alpha = cp.Variable(self.n_accel, name="a_scaled")
         root = cp.Variable(N, nonneg=True, name="sqrt_b_scaled")
         t = cp.Variable(name="worst_damage_scaled")
         core = cp.hstack([beta, alpha, root])
-        cons = [beta[1:] - beta[:-1] == 2.0 * ds * alpha,
+        step = ds * (alpha[:-1] + alpha[1:]) if self.linear else 2.0 * ds * alpha
+        cons = [beta[1:] - beta[:-1] == step,
                 root <= cp.sqrt(beta),
                 cp.sum(2.0 * ds * cp.inv_pos(root[:-1] + root[1:])) <= self.cycle,
                 self.limit_rows @ core <= self.limit_bound]
         if len(self.pinned_nodes):
             cons.append(beta[self.pinned_nodes] == self.pinned_beta)
+        if len(self.pinned_accel_nodes):
+            cons.append(alpha[self.pinned_accel_nodes] == 0.0)
         for d in self.damage:
             cons.append(d.weight @ cp.power(cp.abs(d.torque_map @ core + d.offset), d.exponent) + d.constant <= t)
-        return cp.Problem(cp.Minimize(t), cons), beta
+        return cp.Problem(cp.Minimize(t), cons), beta, alpha
 
 
 @dataclass(frozen=True)
@@ -239,6 +258,10 @@ class ConicSolution:
     @property
     def beta(self) -> np.ndarray:
         return self.x[:self.model.n_nodes]
+
+    @property
+    def alpha(self) -> np.ndarray:
+        return self.x[self.model.n_nodes:self.model.n_nodes + self.model.n_accel]
 
     @property
     def objective(self) -> float:

@@ -31,6 +31,24 @@ After the SCP settles, every interval is checked densely (SGrid.worst_violations
 interval that breaks a limit between its check points gets its worst point added as a new
 check point and the SCP resumes (at most refine_rounds times).
 `sum` of lives is not concave: solve() refuses it (objectives = ("worst",)).
+
+Jerk limits need the linear acceleration (option acceleration; problems/s_grid.py): a
+continuous in s, qdd continuous, and the joint jerk sd |L| <= J with L = f' a' + 3 f'' a
++ f''' b affine in (a, b). That set is not convex, but J / sqrt(b) is convex in b, so its
+tangent at the last iterate's b_k is below it everywhere on b > 0:
+    |L| <= J / sqrt(b_k) - J (b - b_k) / (2 b_k^1.5)
+is linear and implies the limit (a conservative restriction, in the same SCP loop as viscous
+friction). The tangent point is floored at JERK_TANGENT_FLOOR b_ref: any tangent point keeps
+the bound below J / sqrt(b), the floor only keeps the slope finite at a rest (b_k = 0, where
+L = 0 too). The restriction caps b at 3 b_k at a jerk row, so each step can at most triple b
+there. The model's time stays the chord sum 2 ds / (sd_i + sd_{i+1}); the linear
+acceleration's own time (SGrid.motion_time, b quadratic) differs from it by an excess that
+each SCP step takes off the next step's budget, and the SCP stops only once the motion fits
+the cycle time. Without viscous friction the constant acceleration needs one step; the
+linear one iterates until the objective settles.
+Default acceleration "auto": linear where the robot has jerk limits, else constant, so that
+results without such limits stay those of the constant transcription (the paper's); ask for
+"linear" to get continuous torques without a jerk limit.
 """
 
 from __future__ import annotations
@@ -38,26 +56,34 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from ..problems.boundaries import boundary_note
+from ..problems.boundaries import boundary_note, moving_ends
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
-from ..problems.s_grid import CheckPoints, SGrid
+from ..problems.s_grid import ACCELERATIONS, CheckPoints, SGrid
 from ._conic import ConicModel, DamageRows, clarabel_settings
-from .base import Backend, IterationRecord, RawResult, Rule, Status
+from .base import Backend, IterationRecord, RawResult, Rule, SolverOptionError, Status
 from .time_optimal import minimum_cycle_time
 
 #: A torque that cannot change by more than this share of its scale, over every timing the
 #: path-speed cap allows, counts as constant: a joint that barely moves would otherwise hand
 #: Clarabel near-empty rows, which it does not survive (seen: one 1e-12 row stalled K = 200).
 NEGLIGIBLE = 1e-6
+#: The jerk restriction's tangent point is at least this share of b_ref (finite slope at rests).
+JERK_TANGENT_FLOOR = 1e-2
+#: Presolve box of the linear acceleration: a quadratic b within [0, b_max] on an interval has
+#: |b'| <= 4 b_max / ds there (Markov's inequality), so |a| <= this times b_max / (2 ds).
+LINEAR_ALPHA_FACTOR = 4.0
 
 
 class _Rows:
-    """Sparse maps of the variables (alpha, beta) at points s_i + theta ds, rows r = (i[r], theta[r]):
-    b at the point is (1 - theta) b_i + theta b_{i+1}; a is the interval's a_i."""
+    """Sparse maps of the variables (alpha, beta) at points s_i + theta ds, rows r = (i[r], theta[r]).
+    Constant acceleration: b at the point is (1 - theta) b_i + theta b_{i+1}; a is the interval's
+    a_i. Linear: b_i + ds ((2 theta - theta^2) a_i + theta^2 a_{i+1}), a = (1 - theta) a_i
+    + theta a_{i+1} and a' = (a_{i+1} - a_i) / ds (problems/s_grid.py)."""
 
-    def __init__(self, n_nodes: int, intervals: np.ndarray, theta: np.ndarray):
-        self.i, self.theta, self.n_nodes = intervals, theta, n_nodes
+    def __init__(self, grid: SGrid, intervals: np.ndarray, theta: np.ndarray):
+        self.i, self.theta, self.n_nodes = intervals, theta, grid.n_nodes
+        self.linear, self.ds, self.n_accel = grid.linear, grid.ds, grid.n_accel
         self._r = np.arange(intervals.size)
 
     def b_map(self, scale: np.ndarray | float = 1.0) -> sp.csr_matrix:
@@ -70,32 +96,56 @@ class _Rows:
     def a_map(self, scale: np.ndarray) -> sp.csr_matrix:
         return sp.csr_matrix((scale, (self._r, self.i)), shape=(self.i.size, self.n_nodes - 1))
 
-    def core(self, beta: sp.csr_matrix, alpha: sp.csr_matrix | None = None,
-             root: sp.csr_matrix | None = None) -> sp.csr_matrix:
-        """The rows over ConicModel's core variables [beta, alpha, root] (absent blocks zero)."""
+    def _accel_pair(self, at_i: np.ndarray, at_next: np.ndarray) -> sp.csr_matrix:
+        """Rows r = at_i[r] alpha_i + at_next[r] alpha_{i+1} (linear acceleration)."""
+        r = self._r
+        return sp.csr_matrix((np.concatenate([at_i, at_next]), (np.concatenate([r, r]),
+                                                                np.concatenate([self.i, self.i + 1]))),
+                             shape=(self.i.size, self.n_accel))
+
+    def core(self, b=None, a=None, root=None, da=None) -> sp.csr_matrix:
+        """Rows b b_p + a a_p + da a'_p + root sqrt-root_p over ConicModel's core variables
+        [beta, alpha, root] (per-row scales; None: absent). `root` (the node roots interpolated
+        like b) and the constant acceleration go together; `da` needs the linear one."""
         n, N = self.i.size, self.n_nodes
-        return sp.hstack([beta, alpha if alpha is not None else sp.csr_matrix((n, N - 1)),
-                          root if root is not None else sp.csr_matrix((n, N))], format="csr")
+        if not self.linear:
+            return sp.hstack([self.b_map(b), self.a_map(a) if a is not None else sp.csr_matrix((n, N - 1)),
+                              self.b_map(root) if root is not None else sp.csr_matrix((n, N))], format="csr")
+        zero = np.zeros(n)
+        b, a, da = (np.broadcast_to(zero if x is None else x, (n,)) for x in (b, a, da))
+        th, ds = self.theta, self.ds
+        beta = sp.csr_matrix((b, (self._r, self.i)), shape=(n, N))
+        alpha = self._accel_pair(b * ds * (2.0 * th - th ** 2) + a * (1.0 - th) - da / ds,
+                                 b * ds * th ** 2 + a * th + da / ds)
+        return sp.hstack([beta, alpha, sp.csr_matrix((n, N))], format="csr")
 
 
 class ConvexClarabel(Backend):
     name = "convex"
     description = "convex s-grid reference (Clarabel, power cones; SCP for viscous friction)"
     transcription = "s grid"
-    imposes_jerk_limits = False
-    default_options = {"interior": 3, "scp_max_iter": 30, "scp_tol": 1e-6,
+    imposes_jerk_limits = True   # with the linear acceleration (option acceleration)
+    default_options = {"interior": 3, "acceleration": "auto", "scp_max_iter": 30, "scp_tol": 1e-6,
                        "refine_rounds": 6, "time_margin": 1e-7, "clarabel": None, "verbose": False}
-    option_rules = {"interior": Rule("int", low=1, odd=True), "scp_max_iter": Rule("int", low=1),
+    option_rules = {"interior": Rule("int", low=1, odd=True),
+                    "acceleration": Rule("str", choices=("auto",) + ACCELERATIONS), "scp_max_iter": Rule("int", low=1),
                     "scp_tol": Rule("float", low=0), "refine_rounds": Rule("int", low=0),
                     "time_margin": Rule("float", low=0, high=0.5),
                     "clarabel": Rule("table", none=True, table_of="Clarabel settings"), "verbose": Rule("bool")}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
-        self.grid = SGrid(problem, K, self.options["interior"])
+        acceleration = self.options["acceleration"]
+        if acceleration == "auto":
+            acceleration = "linear" if problem.robot.has_jerk_limits else "constant"
+        if acceleration == "constant" and problem.robot.has_jerk_limits:
+            raise SolverOptionError("solver 'convex': the robot has jerk limits, which the constant acceleration "
+                                    "cannot impose (its sdd jumps at every node): use acceleration='linear' or 'auto'")
+        self.grid = SGrid(problem, K, self.options["interior"], acceleration)
         self.b_ref = 1.0 / problem.original_cycle_time_s ** 2
         self.checks = self._setup_checks = self.grid.regular_points()
-        self._b_tangent = self.grid.original_b()
+        self._b_tangent, self._a_tangent = self.grid.original_b(), None
+        self._time_excess = 0.0
         self.static_violation = self._static_violation()
         self._set_cycle(problem.cycle_time_s)
         self._damage = self._damage_rows()
@@ -122,12 +172,12 @@ class ConvexClarabel(Backend):
         grid, robot, b_ref = self.grid, self.problem.robot, self.b_ref
         N = grid.n_nodes
         beta_max = (self.problem.path_speed_max ** 2) / b_ref
-        alpha_max = beta_max / (2.0 * grid.ds)
+        alpha_max = self._alpha_box(beta_max)
         b0 = grid.original_b()
         tau0 = grid.tau_out(b0)
         self.d_ref = float(grid.damage(b0).max())
         n_int, P = N - 1, grid.n_points
-        regular = _Rows(N, np.repeat(np.arange(n_int), P), np.tile(grid.theta, n_int))
+        regular = _Rows(grid, np.repeat(np.arange(n_int), P), np.tile(grid.theta, n_int))
         rows_of_joints = []
         for j in self.problem.life_joints:
             reducer = robot.reducers[j]
@@ -142,29 +192,47 @@ class ConvexClarabel(Backend):
             r = np.flatnonzero((weight > 0) & moving)
             fixed = (weight > 0) & ~moving
             constant = float(np.sum(weight[fixed] * np.abs(g[fixed]) ** reducer.life_exponent))
-            rows = _Rows(N, regular.i[r], regular.theta[r])
-            rows_of_joints.append(DamageRows(rows.core(beta=rows.b_map(c[r]), alpha=rows.a_map(m[r])), g[r],
+            rows = _Rows(grid, regular.i[r], regular.theta[r])
+            rows_of_joints.append(DamageRows(rows.core(b=c[r], a=m[r]), g[r],
                                              weight[r], float(reducer.life_exponent), constant))
         return tuple(rows_of_joints)
+
+    def _alpha_box(self, beta_max: float) -> float:
+        """The largest scaled |a| any b within [0, beta_max] allows (the presolve's box)."""
+        return beta_max / (2.0 * self.grid.ds) * (LINEAR_ALPHA_FACTOR if self.grid.linear else 1.0)
+
+    def _tangent_b(self) -> np.ndarray:
+        """b / b_ref of the SCP iterate at each check point (the chord for the start point)."""
+        ch, b_bar = self.checks, self._b_tangent
+        if self._a_tangent is None:
+            return ((1.0 - ch.theta) * b_bar[ch.interval] + ch.theta * b_bar[ch.interval + 1]) / self.b_ref
+        return self.grid.state_at(b_bar, self._a_tangent, ch.interval, ch.theta)[0] / self.b_ref
 
     def conic_model(self) -> ConicModel:
         """The scaled conic model on the current check points and SCP tangent point."""
         grid, ch, b_ref = self.grid, self.checks, self.b_ref
         N = grid.n_nodes
         # tangent of sqrt at each check point's b_p / b_ref of the SCP iterate (floored: finite slope)
-        b_bar = self._b_tangent
-        x = np.maximum(((1.0 - ch.theta) * b_bar[ch.interval] + ch.theta * b_bar[ch.interval + 1]) / b_ref, 1e-6)
+        x_point = self._tangent_b()
+        x = np.maximum(x_point, 1e-6)
         tan_offset, tan_slope = 0.5 * np.sqrt(x), 0.5 / np.sqrt(x)
         # speed limits and path-speed cap, on the points where they bind at all
         bound = ch.b_max / b_ref
         finite = np.flatnonzero(np.isfinite(bound))
-        speed = _Rows(N, ch.interval[finite], ch.theta[finite])
-        rows, bounds = [speed.core(beta=speed.b_map())], [bound[finite]]
+        speed = _Rows(grid, ch.interval[finite], ch.theta[finite])
+        rows, bounds = [speed.core(b=1.0)], [bound[finite]]
+        # a chord of sqrt below it on [0, b_max]: sqrt(b_p) >= b_p / sqrt(b_max) (linear acceleration,
+        # whose b between nodes is not the chord of the node roots)
+        chord = np.where(np.isfinite(bound), 1.0 / np.sqrt(bound), 0.0)
+        if grid.linear:   # b >= 0 between the nodes, where b is quadratic
+            every = _Rows(grid, ch.interval, ch.theta)
+            rows.append(every.core(b=-1.0))
+            bounds.append(np.zeros(len(ch)))
         # drive-torque (and acceleration) limits, each scaled by its limit; rows that do not move are
         # left out. Upper side: sqrt(b_p) by the tangent (above it) where fv f' > 0, by the root rows
         # (below it) where fv f' < 0; the lower side the other way round.
         beta_max = (self.problem.path_speed_max ** 2) / b_ref   # the cap bounds every b ...
-        alpha_max = beta_max / (2.0 * grid.ds)                  # ... and so every a
+        alpha_max = self._alpha_box(beta_max)                   # ... and so every a
         for j, lim in enumerate(grid.limits):
             m, c = ch.m[:, j] * b_ref / lim, ch.c[:, j] * b_ref / lim
             v = ch.viscous[:, j] * np.sqrt(b_ref) / lim
@@ -175,18 +243,41 @@ class ConvexClarabel(Backend):
             r = np.flatnonzero(swing >= slack)
             if r.size == 0:
                 continue
-            sub = _Rows(N, ch.interval[r], ch.theta[r])
+            sub = _Rows(grid, ch.interval[r], ch.theta[r])
             v_pos, v_neg = np.maximum(v[r], 0.0), np.minimum(v[r], 0.0)
             g = ch.g[r, j] / lim
-            rows.append(sub.core(beta=sub.b_map(c[r] + v_pos * tan_slope[r]), alpha=sub.a_map(m[r]),
-                                 root=sub.b_map(v_neg)))
-            bounds.append(1.0 - g - ch.coulomb_hi[r, j] / lim - v_pos * tan_offset[r])
-            rows.append(-sub.core(beta=sub.b_map(c[r] + v_neg * tan_slope[r]), alpha=sub.a_map(m[r]),
-                                  root=sub.b_map(v_pos)))
-            bounds.append(1.0 + g + ch.coulomb_lo[r, j] / lim + v_neg * tan_offset[r])
+            if grid.linear:   # the lower bound of sqrt(b_p) is the chord, not the root rows
+                rows.append(sub.core(b=c[r] + v_pos * tan_slope[r] + v_neg * chord[r], a=m[r]))
+                rows.append(-sub.core(b=c[r] + v_neg * tan_slope[r] + v_pos * chord[r], a=m[r]))
+            else:
+                rows.append(sub.core(b=c[r] + v_pos * tan_slope[r], a=m[r], root=v_neg))
+                rows.append(-sub.core(b=c[r] + v_neg * tan_slope[r], a=m[r], root=v_pos))
+            bounds += [1.0 - g - ch.coulomb_hi[r, j] / lim - v_pos * tan_offset[r],
+                       1.0 + g + ch.coulomb_lo[r, j] / lim + v_neg * tan_offset[r]]
+        rows, bounds = self._jerk_rows(x_point, rows, bounds)
         pinned = grid.pinned_nodes()   # the boundary rule: b fixed where the original moves at an end
-        return ConicModel(N, grid.ds, self._cycle, sp.vstack(rows, format="csr"), np.concatenate(bounds),
-                          self._damage, pinned, np.full(pinned.size, grid.pinned_b / b_ref))
+        moving = moving_ends(self.problem)
+        accel_pins = np.array([0] * moving[0] + [N - 1] * moving[1], dtype=int) if grid.linear else np.zeros(0, int)
+        return ConicModel(N, grid.ds, self._cycle - self._time_excess, sp.vstack(rows, format="csr"),
+                          np.concatenate(bounds), self._damage, pinned, np.full(pinned.size, grid.pinned_b / b_ref),
+                          grid.linear, accel_pins)
+
+    def _jerk_rows(self, x_point: np.ndarray, rows: list, bounds: list) -> tuple[list, list]:
+        """rows, bounds with the jerk restriction appended: for each jerk joint and check point,
+        +-L_scaled + beta_p / (2 x^1.5) <= 1.5 / sqrt(x), x = max(b_k / b_ref, JERK_TANGENT_FLOOR)
+        the tangent point, L_scaled = b_ref^1.5 / J (f' alpha' + 3 f'' alpha + f''' beta)."""
+        grid, ch = self.grid, self.checks
+        if grid.jerk_joints.size == 0:
+            return rows, bounds
+        x = np.maximum(x_point, JERK_TANGENT_FLOOR)
+        every = _Rows(grid, ch.interval, ch.theta)
+        for k, limit in enumerate(grid.jerk_limits):
+            scale = self.b_ref ** 1.5 / limit
+            d1, d2, d3 = ch.d1[:, k] * scale, ch.d2[:, k] * scale, ch.d3[:, k] * scale
+            cap = 0.5 / x ** 1.5
+            rows += [every.core(b=d3 + cap, a=3.0 * d2, da=d1), every.core(b=cap - d3, a=-3.0 * d2, da=-d1)]
+            bounds += [1.5 / np.sqrt(x)] * 2
+        return rows, bounds
 
     def _set_cycle(self, cycle_time_s: float) -> None:
         margin = 1.0 - self.options["time_margin"]
@@ -219,15 +310,16 @@ class ConvexClarabel(Backend):
             return RawResult(Status.INFEASIBLE, None, message=self.static_violation)
         self.checks = self._setup_checks
         self._clarabel_s = 0.0  # Clarabel's own time over this solve's conic solves
-        b = self._start_b(x0)
+        self._time_excess = 0.0
+        b, a = self._start_b(x0), None
         history: list[IterationRecord] = []
         nit, rounds = 0, 0
         while True:
-            status, b, its, message = self._scp(b, history)
+            status, b, a, its, message = self._scp(b, a, history)
             nit += its
             if status is not Status.OPTIMAL and status is not Status.OPTIMAL_INACCURATE:
                 return RawResult(status, None, nit=nit, message=message, history=tuple(history))
-            bad, theta, worst_ratio = self.grid.worst_violations(b)
+            bad, theta, worst_ratio = self.grid.worst_violations(b, a=a)
             history[-1] = IterationRecord(history[-1].objective, max(worst_ratio - 1.0, 0.0))
             if bad.size == 0:
                 break
@@ -235,24 +327,28 @@ class ConvexClarabel(Backend):
                 return RawResult(Status.MAX_ITER, None, nit=nit, history=tuple(history),
                                  message=f"limits still exceeded between check points after {rounds} refinement "
                                          f"rounds (worst ratio {worst_ratio:.5f}); raise K or refine_rounds",
-                                 extras={"last_retiming": self.grid.retiming(b)})
+                                 extras={"last_retiming": self.grid.retiming(b, a)})
             self.checks = CheckPoints.concatenate([self.checks, self.grid.check_points(bad, theta)])
             rounds += 1
         return RawResult(
-            status, self.grid.retiming(b), objective=history[-1].objective * self.d_ref, nit=nit,
+            status, self.grid.retiming(b, a), objective=history[-1].objective * self.d_ref, nit=nit,
             message=f"{message}; {rounds} refinement round(s), {len(self.checks)} check points, "
                     f"worst dense limit ratio {worst_ratio:.5f}",
             history=tuple(history),
-            extras={"b": b, "grid_damage": self.grid.damage(b), "refine_rounds": rounds,
+            extras={"b": b, "a": a, "grid_damage": self.grid.damage(b, a), "refine_rounds": rounds,
                     "clarabel_solve_s": self._clarabel_s,
                     "check_points": len(self.checks), "dense_limit_ratio": worst_ratio})
 
-    def _scp(self, b_tangent: np.ndarray, history: list) -> tuple[Status, np.ndarray, int, str]:
-        """Sequential convex programming from the tangent point b_tangent. Every iterate is
-        feasible and the objective never rises; stop when it changes by less than scp_tol."""
+    def _scp(self, b_tangent: np.ndarray, a_tangent: np.ndarray | None, history: list
+             ) -> tuple[Status, np.ndarray, np.ndarray | None, int, str]:
+        """Sequential convex programming from the tangent point (b_tangent, a_tangent; a None:
+        the chord of b). Every iterate meets the limits and, without the linear acceleration's
+        time correction, the objective never rises; stop when it changes by less than scp_tol
+        and (linear acceleration) the motion fits the cycle time."""
         previous = np.inf
+        iterates = bool(np.any(self.grid.viscous)) or self.grid.linear
         for it in range(1, self.options["scp_max_iter"] + 1):
-            self._b_tangent = b_tangent
+            self._b_tangent, self._a_tangent = b_tangent, a_tangent
             self.deadline.check()
             solution = self.conic_model().solve(self._settings, self.deadline)
             self._clarabel_s += solution.solve_time_s
@@ -263,11 +359,23 @@ class ConvexClarabel(Backend):
                 message = (f"no timing meets the limits within the cycle time {self.problem.cycle_time_s:.4f} s"
                            f"{boundary_note(self.problem)}" if status is Status.INFEASIBLE
                            else f"Clarabel status '{solution.clarabel_status}'")
-                return status, b_tangent, it, message
+                return status, b_tangent, a_tangent, it, message
             value = solution.objective
             history.append(IterationRecord(value, 0.0))
             b_tangent = np.maximum(solution.beta, 0.0) * self.b_ref
-            if not np.any(self.grid.viscous) or abs(previous - value) <= self.options["scp_tol"] * abs(value):
-                return status, b_tangent, it, f"SCP converged in {it} iteration(s)"
+            fits = True
+            if self.grid.linear:
+                a_tangent = solution.alpha * self.b_ref
+                fits = self._correct_time(b_tangent, a_tangent)
+            settled = abs(previous - value) <= self.options["scp_tol"] * abs(value)
+            if not iterates or (settled and fits):
+                return status, b_tangent, a_tangent, it, f"SCP converged in {it} iteration(s)"
             previous = value
-        return Status.MAX_ITER, b_tangent, it, f"SCP did not settle in {it} iterations"
+        return Status.MAX_ITER, b_tangent, a_tangent, it, f"SCP did not settle in {it} iterations"
+
+    def _correct_time(self, b: np.ndarray, a: np.ndarray) -> bool:
+        """Set the next step's time excess (linear acceleration): its motion time less the
+        chord sum the model budgets, scaled by T_original. True if the motion fits the cycle."""
+        motion_s = self.grid.motion_time(b, a)
+        self._time_excess = (motion_s - float(self.grid.interval_times(b).sum())) / self.problem.original_cycle_time_s
+        return motion_s <= self.problem.cycle_time_s

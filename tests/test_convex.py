@@ -95,7 +95,7 @@ def test_the_direct_conic_model_reaches_cvxpys_optimum(case):
     backend = ConvexClarabel(load_problem(case), 20)
     model = backend.conic_model()
     direct = model.solve(backend._settings)
-    statement, beta = model.as_cvxpy()
+    statement, beta, _ = model.as_cvxpy()
     with warnings.catch_warnings():  # 10/3 is rational: cvxpy's SOC tower is exact
         warnings.filterwarnings("ignore", message="Power atom with exponent")
         statement.solve(solver="CLARABEL")
