@@ -24,9 +24,13 @@ The linear acceleration (acceleration="linear"): a_j is the path acceleration at
 are continuous (no step at the nodes). Then b' = 2a makes b quadratic on the interval,
     b(s_i + theta ds) = b_i + ds ((2 theta - theta^2) a_i + theta^2 a_{i+1}),
     b_{i+1} = b_i + ds (a_i + a_{i+1}),
-still affine in (a, b), and the joint jerk is
-    qddd = sd L,  L = f' a' + 3 f'' a + f''' b,  a' = (a_{i+1} - a_i) / ds on the interval,
-with L affine in (a, b) (the jerk channels of CheckPoints, joints with a jerk limit). The
+still affine in (a, b). The joint jerk and the drive-torque rate (Coulomb left out: it
+steps where a joint starts or reverses, whatever the timing) are both "rate channels",
+    sd R + V,  R = P_da a' + P_a a + P_b b + P_0,  V = Q_a a + Q_b b,  a' = (a_{i+1} - a_i) / ds,
+    jerk:         qddd = sd (f' a' + 3 f'' a + f''' b)                      (V = 0)
+    torque rate:  d tau_drv/dt = sd (m_drv a' + (m_drv' + 2 c_drv) a + c_drv' b + g')
+                                 + fv (f' a + f'' b)                      (V: d(fv qd)/dt = fv qdd)
+with m_drv' = m' + Ir f'', c_drv' = c' + Ir f''' from the projected dynamics' slopes. The
 time of an interval is no longer 2 ds / (sd_i + sd_{i+1}): SGrid.motion_time integrates
 ds / sqrt(b(s)) on the quadratic b, and SGrid.retiming builds s(t) from it.
 At a rest end f' = f'' = 0, so a free a_0 there moves no joint: the joints start smoothly.
@@ -77,8 +81,9 @@ class CheckPoints:
     interval's signs of f', viscous fv f'), then the joint accelerations qdd = f' a + f'' b
     [rad/s^2] of the joints that have an acceleration limit (no g, no friction).
     b_max is the largest b the speed limits and the cap allow. For the linear acceleration,
-    d1, d2, d3 are f', f'', f''' of the joints with a jerk limit (SGrid.jerk_joints; (rows, 0)
-    otherwise): their jerk is sqrt(b_p) (d1 a' + 3 d2 a_p + d3 b_p)."""
+    rate_* (rows, SGrid.rate_limits.size) are the rate channels (jerk of the joints with a jerk
+    limit, then drive-torque rate of those with a torque-rate limit; none otherwise):
+        sqrt(b_p) (rate_da a' + rate_a a_p + rate_b b_p + rate_0) + rate_qa a_p + rate_qb b_p."""
 
     interval: np.ndarray
     theta: np.ndarray
@@ -89,9 +94,12 @@ class CheckPoints:
     coulomb_hi: np.ndarray
     coulomb_lo: np.ndarray
     b_max: np.ndarray
-    d1: np.ndarray
-    d2: np.ndarray
-    d3: np.ndarray
+    rate_da: np.ndarray
+    rate_a: np.ndarray
+    rate_b: np.ndarray
+    rate_0: np.ndarray
+    rate_qa: np.ndarray
+    rate_qb: np.ndarray
 
     def __len__(self) -> int:
         return self.interval.size
@@ -139,9 +147,14 @@ class SGrid:
         self.limits = np.concatenate([robot.torque_max_nm, robot.accel_max_rad_s2[self.accel_joints]])
         self.channel_names = tuple([f"{name} torque" for name in robot.joint_names]
                                    + [f"{robot.joint_names[j]} acceleration" for j in self.accel_joints])
-        #: joints whose jerk is limited here: only the linear acceleration has a bounded jerk
-        self.jerk_joints = np.flatnonzero(np.isfinite(robot.jerk_max_rad_s3)) if self.linear else np.zeros(0, int)
-        self.jerk_limits = robot.jerk_max_rad_s3[self.jerk_joints]
+        #: joints whose jerk, and whose drive-torque rate, is limited here: only the linear
+        #: acceleration has bounded rates
+        none = np.zeros(0, int)
+        self.jerk_joints = np.flatnonzero(np.isfinite(robot.jerk_max_rad_s3)) if self.linear else none
+        self.torque_rate_joints = np.flatnonzero(np.isfinite(robot.torque_rate_max_nm_s)) if self.linear else none
+        #: the limit of every rate channel: jerks [rad/s^3], then torque rates [N m/s]
+        self.rate_limits = np.concatenate([robot.jerk_max_rad_s3[self.jerk_joints],
+                                           robot.torque_rate_max_nm_s[self.torque_rate_joints]])
 
     @property
     def n_accel(self) -> int:
@@ -162,14 +175,26 @@ class SGrid:
             b_speed = np.min((robot.speed_max_rad_s / np.abs(coeff.dq_ds)) ** 2, axis=1)
         acc = self.accel_joints
         zero = np.zeros((s.size, acc.size))
-        path, jerk = self.problem.path, self.jerk_joints
+        path = self.problem.path
         d2 = path.d2q_ds2(s)[:, acc]
         return CheckPoints(interval, theta, np.hstack([coeff.m_drv, coeff.dq_ds[:, acc]]),
                            np.hstack([coeff.c_drv, d2]), np.hstack([coeff.g, zero]),
                            np.hstack([coeff.viscous_nm_s, zero]),
                            np.hstack([fc * sign.max(axis=1), zero]), np.hstack([fc * sign.min(axis=1), zero]),
-                           np.minimum(b_speed, self.problem.path_speed_max ** 2),
-                           coeff.dq_ds[:, jerk], path.d2q_ds2(s)[:, jerk], path.d3q_ds3(s)[:, jerk])
+                           np.minimum(b_speed, self.problem.path_speed_max ** 2), *self._rate_channels(s, coeff))
+
+    def _rate_channels(self, s: np.ndarray, coeff) -> tuple[np.ndarray, ...]:
+        """(rate_da, rate_a, rate_b, rate_0, rate_qa, rate_qb) at s (CheckPoints; module docstring)."""
+        path, robot, jerk, rate = self.problem.path, self.problem.robot, self.jerk_joints, self.torque_rate_joints
+        d1, d2, d3 = path.dq_ds(s), path.d2q_ds2(s), path.d3q_ds3(s)
+        dm, dc, dg = self.problem.dynamics.slopes_at(s)
+        ir, fv = robot.reflected_inertia_kgm2, robot.viscous_friction_nm_s_per_rad
+        zero = np.zeros((s.size, jerk.size))
+        m_slope, c_slope = dm + ir * d2, dc + ir * d3
+        return (np.hstack([d1[:, jerk], coeff.m_drv[:, rate]]),
+                np.hstack([3.0 * d2[:, jerk], (m_slope + 2.0 * coeff.c_drv)[:, rate]]),
+                np.hstack([d3[:, jerk], c_slope[:, rate]]), np.hstack([zero, dg[:, rate]]),
+                np.hstack([zero, (fv * d1)[:, rate]]), np.hstack([zero, (fv * d2)[:, rate]]))
 
     def regular_points(self) -> CheckPoints:
         """The grid's own P points of every interval, rows ordered (interval, point)."""
@@ -197,7 +222,7 @@ class SGrid:
     def limit_ratios(self, points: CheckPoints, b: np.ndarray, a: np.ndarray | None = None) -> np.ndarray:
         """The largest limit ratio at every row of `points` for b (N,) (and a (N,), the linear
         acceleration's node values; None: the constant one): over every channel |value| /
-        limit (both Coulomb sides), the speed sqrt(b_p / b_max) and the jerk channels; a row
+        limit (both Coulomb sides), the speed sqrt(b_p / b_max) and the rate channels; a row
         is within its limits when the ratio is at most 1 (a negative b_p, which a quadratic b
         can reach between nodes, counts as 1 + |b_p| / b_max). The one evaluation of the s
         grid's rows that the back-ends' own copies (the DP's numba kernel, the toppra
@@ -214,11 +239,17 @@ class SGrid:
         base = points.m * a[:, None] + points.c * b_p[:, None] + points.g + points.viscous * np.sqrt(b_p)[:, None]
         channels = np.maximum(base + points.coulomb_hi, -(base + points.coulomb_lo)) / self.limits
         ratio = np.maximum(channels.max(axis=1), np.sqrt(b_p / points.b_max))
-        if self.jerk_joints.size:
-            jerk = np.sqrt(b_p)[:, None] * (points.d1 * da[:, None] + 3.0 * points.d2 * a[:, None]
-                                            + points.d3 * b_p[:, None])
-            ratio = np.maximum(ratio, (np.abs(jerk) / self.jerk_limits).max(axis=1))
+        if self.rate_limits.size:
+            rates = self.rates(points, a, da, b_p)
+            ratio = np.maximum(ratio, (np.abs(rates[0] + rates[1]) / self.rate_limits).max(axis=1))
         return np.where(below > 0.0, np.maximum(ratio, 1.0 + below), ratio)
+
+    @staticmethod
+    def rates(points: CheckPoints, a: np.ndarray, da: np.ndarray, b_p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(sd R, V) of every rate channel at the rows (a, da, b_p per row, b_p >= 0)."""
+        a, da, b_p = a[:, None], da[:, None], b_p[:, None]
+        r = points.rate_da * da + points.rate_a * a + points.rate_b * b_p + points.rate_0
+        return np.sqrt(b_p) * r, points.rate_qa * a + points.rate_qb * b_p
 
     def state_at(self, b: np.ndarray, a: np.ndarray, interval, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(b, a, da/ds) at s = s_i + theta ds of the linear acceleration with node values b, a (N,)."""

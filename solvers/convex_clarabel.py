@@ -32,23 +32,25 @@ interval that breaks a limit between its check points gets its worst point added
 check point and the SCP resumes (at most refine_rounds times).
 `sum` of lives is not concave: solve() refuses it (objectives = ("worst",)).
 
-Jerk limits need the linear acceleration (option acceleration; problems/s_grid.py): a
-continuous in s, qdd continuous, and the joint jerk sd |L| <= J with L = f' a' + 3 f'' a
-+ f''' b affine in (a, b). That set is not convex, but J / sqrt(b) is convex in b, so its
-tangent at the last iterate's b_k is below it everywhere on b > 0:
-    |L| <= J / sqrt(b_k) - J (b - b_k) / (2 b_k^1.5)
+Jerk and drive-torque-rate limits need the linear acceleration (option acceleration;
+problems/s_grid.py): a continuous in s, and each rate channel |sd R + V| <= T with R, V
+affine in (a, b) (jerk: V = 0). That set is not convex. The limit is split at the last
+iterate k: |V| <= w and sd |R| <= T - w, with w = |V_k| + half the iterate's slack for a
+channel with a V (0 for the jerk), which the iterate meets. Then T' / sqrt(b), T' = T - w, is
+convex in b, so its tangent at the iterate's b_k is below it everywhere on b > 0:
+    |R| <= T' / sqrt(b_k) - T' (b - b_k) / (2 b_k^1.5)
 is linear and implies the limit (a conservative restriction, in the same SCP loop as viscous
-friction). The tangent point is floored at JERK_TANGENT_FLOOR b_ref: any tangent point keeps
-the bound below J / sqrt(b), the floor only keeps the slope finite at a rest (b_k = 0, where
-L = 0 too). The restriction caps b at 3 b_k at a jerk row, so each step can at most triple b
-there. The model's time stays the chord sum 2 ds / (sd_i + sd_{i+1}); the linear
-acceleration's own time (SGrid.motion_time, b quadratic) differs from it by an excess that
-each SCP step takes off the next step's budget, and the SCP stops only once the motion fits
-the cycle time. Without viscous friction the constant acceleration needs one step; the
+friction). The tangent point is floored at RATE_TANGENT_FLOOR b_ref: any tangent point keeps
+the bound below T' / sqrt(b), the floor only keeps the slope finite at a rest (b_k = 0). The
+restriction caps b at 3 b_k at a rate row, so each step can at most triple b there.
+The model's time stays the chord sum 2 ds / (sd_i + sd_{i+1}); the linear acceleration's own
+time (SGrid.motion_time, b quadratic) differs from it by an excess that each SCP step takes
+off the next step's budget, and the SCP stops only once the motion fits the cycle time. Without viscous friction the constant acceleration needs one step; the
 linear one iterates until the objective settles.
-Default acceleration "auto": linear where the robot has jerk limits, else constant, so that
-results without such limits stay those of the constant transcription (the paper's); ask for
-"linear" to get continuous torques without a jerk limit.
+Default acceleration "auto": linear where the robot has jerk or torque-rate limits, else
+constant, so that results without such limits stay those of the constant transcription (the
+paper's, one conic solve without viscous friction); ask for "linear" to get continuous
+torques without a rate limit.
 """
 
 from __future__ import annotations
@@ -68,8 +70,8 @@ from .time_optimal import minimum_cycle_time
 #: path-speed cap allows, counts as constant: a joint that barely moves would otherwise hand
 #: Clarabel near-empty rows, which it does not survive (seen: one 1e-12 row stalled K = 200).
 NEGLIGIBLE = 1e-6
-#: The jerk restriction's tangent point is at least this share of b_ref (finite slope at rests).
-JERK_TANGENT_FLOOR = 1e-2
+#: The rate restriction's tangent point is at least this share of b_ref (finite slope at rests).
+RATE_TANGENT_FLOOR = 1e-2
 #: Presolve box of the linear acceleration: a quadratic b within [0, b_max] on an interval has
 #: |b'| <= 4 b_max / ds there (Markov's inequality), so |a| <= this times b_max / (2 ds).
 LINEAR_ALPHA_FACTOR = 4.0
@@ -124,7 +126,8 @@ class ConvexClarabel(Backend):
     name = "convex"
     description = "convex s-grid reference (Clarabel, power cones; SCP for viscous friction)"
     transcription = "s grid"
-    imposes_jerk_limits = True   # with the linear acceleration (option acceleration)
+    imposes_jerk_limits = True          # with the linear acceleration (option acceleration)
+    imposes_torque_rate_limits = True   # likewise
     default_options = {"interior": 3, "acceleration": "auto", "scp_max_iter": 30, "scp_tol": 1e-6,
                        "refine_rounds": 6, "time_margin": 1e-7, "clarabel": None, "verbose": False}
     option_rules = {"interior": Rule("int", low=1, odd=True),
@@ -136,11 +139,13 @@ class ConvexClarabel(Backend):
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
         acceleration = self.options["acceleration"]
+        rates = problem.robot.has_jerk_limits or problem.robot.has_torque_rate_limits
         if acceleration == "auto":
-            acceleration = "linear" if problem.robot.has_jerk_limits else "constant"
-        if acceleration == "constant" and problem.robot.has_jerk_limits:
-            raise SolverOptionError("solver 'convex': the robot has jerk limits, which the constant acceleration "
-                                    "cannot impose (its sdd jumps at every node): use acceleration='linear' or 'auto'")
+            acceleration = "linear" if rates else "constant"
+        if acceleration == "constant" and rates:
+            raise SolverOptionError("solver 'convex': the robot has jerk or torque-rate limits, which the constant "
+                                    "acceleration cannot impose (its sdd jumps at every node): use "
+                                    "acceleration='linear' or 'auto'")
         self.grid = SGrid(problem, K, self.options["interior"], acceleration)
         self.b_ref = 1.0 / problem.original_cycle_time_s ** 2
         self.checks = self._setup_checks = self.grid.regular_points()
@@ -254,7 +259,7 @@ class ConvexClarabel(Backend):
                 rows.append(-sub.core(b=c[r] + v_neg * tan_slope[r], a=m[r], root=v_pos))
             bounds += [1.0 - g - ch.coulomb_hi[r, j] / lim - v_pos * tan_offset[r],
                        1.0 + g + ch.coulomb_lo[r, j] / lim + v_neg * tan_offset[r]]
-        rows, bounds = self._jerk_rows(x_point, rows, bounds)
+        rows, bounds = self._rate_rows(x_point, rows, bounds)
         pinned = grid.pinned_nodes()   # the boundary rule: b fixed where the original moves at an end
         moving = moving_ends(self.problem)
         accel_pins = np.array([0] * moving[0] + [N - 1] * moving[1], dtype=int) if grid.linear else np.zeros(0, int)
@@ -262,22 +267,43 @@ class ConvexClarabel(Backend):
                           np.concatenate(bounds), self._damage, pinned, np.full(pinned.size, grid.pinned_b / b_ref),
                           grid.linear, accel_pins)
 
-    def _jerk_rows(self, x_point: np.ndarray, rows: list, bounds: list) -> tuple[list, list]:
-        """rows, bounds with the jerk restriction appended: for each jerk joint and check point,
-        +-L_scaled + beta_p / (2 x^1.5) <= 1.5 / sqrt(x), x = max(b_k / b_ref, JERK_TANGENT_FLOOR)
-        the tangent point, L_scaled = b_ref^1.5 / J (f' alpha' + 3 f'' alpha + f''' beta)."""
-        grid, ch = self.grid, self.checks
-        if grid.jerk_joints.size == 0:
+    def _rate_rows(self, x_point: np.ndarray, rows: list, bounds: list) -> tuple[list, list]:
+        """rows, bounds with the rate restriction appended (module docstring): for each rate
+        channel and check point, with x = max(b_k / b_ref, RATE_TANGENT_FLOOR) the tangent point,
+            +-R / U + beta_p / (2 x^1.5) <= 1.5 / sqrt(x),  U = (T - w) / sqrt(b_ref),
+        and, for a channel with a V, +-V <= w."""
+        grid, ch, b_ref = self.grid, self.checks, self.b_ref
+        if grid.rate_limits.size == 0:
             return rows, bounds
-        x = np.maximum(x_point, JERK_TANGENT_FLOOR)
+        x = np.maximum(x_point, RATE_TANGENT_FLOOR)
         every = _Rows(grid, ch.interval, ch.theta)
-        for k, limit in enumerate(grid.jerk_limits):
-            scale = self.b_ref ** 1.5 / limit
-            d1, d2, d3 = ch.d1[:, k] * scale, ch.d2[:, k] * scale, ch.d3[:, k] * scale
-            cap = 0.5 / x ** 1.5
-            rows += [every.core(b=d3 + cap, a=3.0 * d2, da=d1), every.core(b=cap - d3, a=-3.0 * d2, da=-d1)]
-            bounds += [1.5 / np.sqrt(x)] * 2
+        sd_r, v = self._iterate_rates()
+        cap = 0.5 / x ** 1.5
+        for k, limit in enumerate(grid.rate_limits):
+            has_v = bool(np.any(ch.rate_qa[:, k]) or np.any(ch.rate_qb[:, k]))
+            slack = np.maximum(limit - np.abs(sd_r[:, k]) - np.abs(v[:, k]), 0.0)
+            w = np.minimum(np.abs(v[:, k]) + 0.5 * slack, (1.0 - 1e-3) * limit) if has_v else np.zeros(len(ch))
+            scale = np.sqrt(b_ref) / (limit - w)
+            da, a, b = (getattr(ch, f"rate_{n}")[:, k] * b_ref * scale for n in ("da", "a", "b"))
+            r0 = ch.rate_0[:, k] * scale
+            rows += [every.core(b=b + cap, a=a, da=da), every.core(b=cap - b, a=-a, da=-da)]
+            bounds += [1.5 / np.sqrt(x) - r0, 1.5 / np.sqrt(x) + r0]
+            if has_v:
+                qa, qb = ch.rate_qa[:, k] * b_ref / limit, ch.rate_qb[:, k] * b_ref / limit
+                rows += [every.core(b=qb, a=qa), -every.core(b=qb, a=qa)]
+                bounds += [w / limit] * 2
         return rows, bounds
+
+    def _iterate_rates(self) -> tuple[np.ndarray, np.ndarray]:
+        """(sd R, V) of every rate channel at the check points for the SCP iterate (SGrid.rates;
+        the start point, without node accelerations, as the constant acceleration's chord)."""
+        grid, ch, b = self.grid, self.checks, self._b_tangent
+        if self._a_tangent is None:
+            b_p = (1.0 - ch.theta) * b[ch.interval] + ch.theta * b[ch.interval + 1]
+            a, da = ((b[1:] - b[:-1]) / (2.0 * grid.ds))[ch.interval], np.zeros(len(ch))
+        else:
+            b_p, a, da = grid.state_at(b, self._a_tangent, ch.interval, ch.theta)
+        return grid.rates(ch, a, da, np.maximum(b_p, 0.0))
 
     def _set_cycle(self, cycle_time_s: float) -> None:
         margin = 1.0 - self.options["time_margin"]
