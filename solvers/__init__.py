@@ -107,13 +107,14 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
                                 f"only, not {problem.objective!r}; "
                                 + (f"use {', '.join(able)}" if able else "no back-end here optimises it yet"))
     if problem.robot.has_jerk_limits and not cls.imposes_jerk_limits:
-        raise SolverOptionError(f"solver {solver!r} works on the s grid, which cannot impose the robot's jerk "
-                                f"limits (its sdd jumps at every node); use a time-grid back-end: "
-                                f"{', '.join(n for n, c in SOLVERS.items() if c.imposes_jerk_limits)}")
+        raise SolverOptionError(f"solver {solver!r} cannot impose the robot's jerk limits "
+                                f"({cls.rate_limit_refusal}); "
+                                f"use {', '.join(n for n, c in SOLVERS.items() if c.imposes_jerk_limits)}")
     if problem.robot.has_torque_rate_limits and not cls.imposes_torque_rate_limits:
         able = [n for n, c in SOLVERS.items() if c.imposes_torque_rate_limits]
+        why = f" ({cls.rate_limit_refusal})" if cls.rate_limit_refusal else ""
         raise SolverOptionError(f"solver {solver!r} cannot impose the robot's torque-rate limits "
-                                f"(torque_rate_max_nm_s); " + (f"use {', '.join(able)}" if able else
+                                f"(torque_rate_max_nm_s){why}; " + (f"use {', '.join(able)}" if able else
                                                                "no back-end here imposes them yet"))
     if isinstance(K, bool) or not isinstance(K, (int, np.integer)) or K < 2:
         raise ProblemError(f"the grid size must be an integer K >= 2, got {K!r}")

@@ -224,12 +224,14 @@ class Backend(ABC):
     name: ClassVar[str]
     description: ClassVar[str]
     transcription: ClassVar[str]          # "s grid" or "time grid"
-    #: Whether the back-end can impose joint jerk limits: on the s grid sdd is piecewise
-    #: constant, so its jerk is unbounded at the nodes, and it cannot.
+    #: Whether the back-end can impose joint jerk limits (an s grid whose sdd is piecewise
+    #: constant has an unbounded jerk at its nodes and cannot).
     imposes_jerk_limits: ClassVar[bool] = True
     #: Whether the back-end can impose drive-torque-rate limits (RobotModel.torque_rate_max_nm_s);
     #: solve() refuses such a robot for one that cannot rather than return a timing that breaks them.
     imposes_torque_rate_limits: ClassVar[bool] = False
+    #: Why a back-end cannot impose jerk or torque-rate limits (one clause, for solve()'s refusal).
+    rate_limit_refusal: ClassVar[str] = ""
     #: The problem objectives the back-end optimises (Problem.objective); solve() refuses others.
     objectives: ClassVar[tuple[str, ...]] = ("worst",)
     default_options: ClassVar[dict[str, Any]] = {}

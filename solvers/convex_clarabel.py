@@ -45,8 +45,9 @@ the bound below T' / sqrt(b), the floor only keeps the slope finite at a rest (b
 restriction caps b at 3 b_k at a rate row, so each step can at most triple b there.
 The model's time stays the chord sum 2 ds / (sd_i + sd_{i+1}); the linear acceleration's own
 time (SGrid.motion_time, b quadratic) differs from it by an excess that each SCP step takes
-off the next step's budget, and the SCP stops only once the motion fits the cycle time. Without viscous friction the constant acceleration needs one step; the
-linear one iterates until the objective settles.
+off the next step's budget, and the SCP stops only once the motion fits the cycle time.
+Without viscous friction the constant acceleration needs one step; the linear one iterates
+until the objective settles.
 Default acceleration "auto": linear where the robot has jerk or torque-rate limits, else
 constant, so that results without such limits stay those of the constant transcription (the
 paper's, one conic solve without viscous friction); ask for "linear" to get continuous

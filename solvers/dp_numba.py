@@ -191,6 +191,8 @@ class GriddedDP(Backend):
     description = "phase-plane dynamic programming on the s grid (numba), Lagrangian time and joint weights"
     transcription = "s grid"
     imposes_jerk_limits = False
+    rate_limit_refusal = ("its stages are the s nodes, between which sdd is constant, so sdd jumps at every "
+                          "node and the jerk and torque rate there are unbounded")
     default_options = {"levels": 100, "refine": True, "refine_band": 3.0, "refine_levels": None,
                        "weight_iters": 16, "mu_rtol": 1e-3, "verify_rounds": 4}
     option_rules = {"levels": Rule("int", low=3), "refine": Rule("bool"), "refine_band": Rule("float", low=0),

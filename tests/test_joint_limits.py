@@ -1,6 +1,6 @@
 """Optional per-joint acceleration and jerk limits (issue 7, item 4): read from the robot TOML,
 measured by the evaluator, imposed by every back-end that can (acceleration: all; jerk: the
-time-grid ones), and refused with a clear error by those that cannot."""
+time-grid ones and convex), and refused with a clear error by those that cannot."""
 
 from pathlib import Path
 
@@ -208,20 +208,19 @@ def test_a_jerk_limited_problem_starts_from_the_original_timing(jerk_limited):
     assert solution.extras["start"] == "original" and "cannot impose jerk limits" in solution.message
 
 
-@pytest.mark.parametrize("solver", ["convex", "dp"])
-def test_s_grid_back_ends_refuse_jerk_limits(jerk_limited, solver):
-    with pytest.raises(SolverOptionError, match="cannot impose the robot's jerk limits.*sqp-sparse"):
-        solve(jerk_limited, solver, K=20)
+def test_dp_refuses_jerk_limits_with_its_reason(jerk_limited):
+    with pytest.raises(SolverOptionError, match="jerk limits .its stages are the s nodes.*convex.*sqp-sparse"):
+        solve(jerk_limited, "dp", K=20)
 
 
-def test_the_cli_refuses_jerk_limits_on_the_s_grid_and_shows_the_ratios(tmp_path, capsys):
+def test_the_cli_refuses_jerk_limits_on_the_dp_and_shows_the_ratios(tmp_path, capsys):
     robot = _toml_with(tmp_path, "jerk_max_rad_s3 = 500.0")
     motion = tmp_path / "motion.csv"
     problem = load_problem("planar2-swing")
     t = np.linspace(0.0, problem.original_cycle_time_s, 141)
     q = problem.path.q(t / t[-1])
     np.savetxt(motion, np.column_stack([t, q]), delimiter=",", header="t,q1,q2", comments="", fmt="%.10f")
-    assert main(["solve", "--robot", str(robot), "--motion", str(motion), "--solver", "convex", "--K", "20"]) == 2
+    assert main(["solve", "--robot", str(robot), "--motion", str(motion), "--solver", "dp", "--K", "20"]) == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert lines[-1].startswith("pathlife: error:") and "jerk" in lines[-1]
     assert sum(line.startswith("pathlife: error:") for line in lines) == 1
