@@ -209,7 +209,7 @@ def test_a_jerk_limited_problem_starts_from_the_original_timing(jerk_limited):
 
 
 def test_dp_refuses_jerk_limits_with_its_reason(jerk_limited):
-    with pytest.raises(SolverOptionError, match="jerk limits .its stages are the s nodes.*convex.*sqp-sparse"):
+    with pytest.raises(SolverOptionError, match=r"jerk limits \(its stages are the s nodes.*sqp-sparse.*convex"):
         solve(jerk_limited, "dp", K=20)
 
 
