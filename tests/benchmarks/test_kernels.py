@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from pathlife.problems import ProjectedDynamics, evaluate, load_problem
+from pathlife.problems.smoothness import limited_to_original
 from pathlife.solvers import solve
 from pathlife.solvers.convex_clarabel import ConvexClarabel
 from pathlife.solvers.dp_numba import GriddedDP, _sweep, _weighted
@@ -61,6 +62,15 @@ def convex_xz_k100(xz):
 def test_convex_solve_m16ib_xz_k100(benchmark, convex_xz_k100):
     """The back-end's solve (SCP steps, refinement rounds, dense checks), set-up apart."""
     raw = benchmark.pedantic(convex_xz_k100.solve, rounds=3, iterations=1)
+    assert raw.status.success
+
+
+@pytest.mark.benchmark(group="convex")
+def test_convex_solve_m16ib_xz_k100_jerk_limited(benchmark, xz):
+    """The same solve with jerk limits at the original's peak (linear acceleration, rate rows):
+    issue 21 asks it to stay within 3x of test_convex_solve_m16ib_xz_k100."""
+    backend = ConvexClarabel(limited_to_original(xz, jerk_factor=1.0), 100)
+    raw = benchmark.pedantic(backend.solve, rounds=3, iterations=1)
     assert raw.status.success
 
 
