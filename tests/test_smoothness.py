@@ -12,8 +12,8 @@ from test_joint_limits import _toml_with
 import pathlife.problems.source as source
 from pathlife.batch.jobs import JobError, load_jobs
 from pathlife.batch.run import execute_job
-from pathlife.cli.entry import main
 from pathlife.bench.smoothness import run_smoothness, write_smoothness
+from pathlife.cli.entry import main
 from pathlife.models import ModelError, RobotModel
 from pathlife.models.errors import ProblemError
 from pathlife.problems import evaluate, load_problem
