@@ -36,7 +36,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-import clarabel
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
@@ -44,6 +43,7 @@ import scipy.sparse.linalg as spla
 from ..problems.problem import Problem
 from ..problems.retiming import REST_TOLERANCE
 from ..problems.time_grid import TimeGrid
+from ._qp_solvers import QP_SOLVERS
 from .base import Deadline, IterationRecord, RawResult, SolverOptionError, Status
 
 #: "auto": the epigraph form for the worst life, the paper form for the sum of lives (smooth).
@@ -260,17 +260,6 @@ class QPResult:
     elastic_rows: np.ndarray | None = None   # the inequality rows that had a slack
 
 
-#: Clarabel's Ruiz equilibration: first longer and wider than its defaults (50 passes,
-#: scalings in [1e-8, 1e8]), then, if Clarabel fails on the QP that way, its defaults (10
-#: passes, [1e-4, 1e4]). The limit rows' gradients span many decades (a joint that barely moves
-#: next to one at its torque limit), and with the defaults Clarabel calls some box-bounded QPs
-#: of the embedded cases DualInfeasible. The strong one solves those, but alone it fails on
-#: others (InsufficientProgress, with acceleration limits), which the defaults solve. The
-#: other order loses the gains: the QPs the defaults do solve lead the iteration elsewhere.
-QP_EQUILIBRATIONS = ({"equilibrate_max_iter": 50, "equilibrate_min_scaling": 1e-8,
-                      "equilibrate_max_scaling": 1e8}, {})
-
-
 #: Rows further than this inside their limit (c < -SCREEN_MARGIN; the limit rows are ratios minus
 #: one) start outside the QP's working set; the rows the step then breaks, or comes within
 #: SCREEN_MARGIN of, join it and the QP is solved again (`solve_qp`).
@@ -279,7 +268,8 @@ SCREEN_MARGIN = 0.2
 MAX_SCREEN_ROUNDS = 4
 
 
-def solve_qp(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: float) -> QPResult:
+def solve_qp(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: float,
+             qp_solver: str = "clarabel") -> QPResult:
     """min g.d + 1/2 d^T H d + penalty * sum(slacks)
     s.t. E d + p - n = e - E y,  c + J d <= w  (for rows violated now),  J d <= -c (the others),
          max(lb - y, -radius) <= d <= min(ub - y, radius),  p, n, w >= 0   (Clarabel).
@@ -294,7 +284,7 @@ def solve_qp(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: float) -> 
     reachable = c + np.asarray(abs(J).sum(axis=1)).ravel() * radius > 0.0
     working = reachable & (c > -SCREEN_MARGIN)
     for _ in range(MAX_SCREEN_ROUNDS):
-        qp = _solve_qp_rows(nlp, y, H, g, c, J, radius, penalty, np.flatnonzero(working))
+        qp = _solve_qp_rows(nlp, y, H, g, c, J, radius, penalty, np.flatnonzero(working), qp_solver)
         if qp.step is None:
             return qp
         linearised = c + J @ qp.step
@@ -302,11 +292,13 @@ def solve_qp(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: float) -> 
         if not np.any(joining & (linearised > 0.0)):
             return qp
         working |= joining
-    return _solve_qp_rows(nlp, y, H, g, c, J, radius, penalty, np.flatnonzero(reachable))
+    return _solve_qp_rows(nlp, y, H, g, c, J, radius, penalty, np.flatnonzero(reachable), qp_solver)
 
 
-def _solve_qp_rows(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: float, keep: np.ndarray) -> QPResult:
-    """solve_qp's QP with only the inequality rows `keep` (multipliers 0 for the others)."""
+def _solve_qp_rows(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: float, keep: np.ndarray,
+                   qp_solver: str = "clarabel") -> QPResult:
+    """solve_qp's QP with only the inequality rows `keep` (multipliers 0 for the others), by the
+    QP solver named `qp_solver` (solvers/_qp_solvers.py)."""
     n = nlp.n
     violated = np.flatnonzero(c[keep] > 0.0)
     eq_residual = nlp.e - nlp.E @ y
@@ -335,38 +327,13 @@ def _solve_qp_rows(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: floa
     P = sp.triu(sp.csc_matrix((H.data, H.indices, np.append(H.indptr, np.full(n_slack, H.indptr[-1]))),
                               shape=(n + n_slack, n + n_slack))).tocsc()
     q = np.concatenate([g, np.full(n_slack, penalty)])
-    cones = [clarabel.ZeroConeT(n_eq), clarabel.NonnegativeConeT(A.shape[0] - n_eq)]
-    for equilibration in QP_EQUILIBRATIONS:
-        settings = clarabel.DefaultSettings()
-        settings.verbose = False
-        for name, value in equilibration.items():
-            setattr(settings, name, value)
-        solution = clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
-        status = str(solution.status)
-        if status == "InsufficientProgress" and _feasible(A, b, n_eq, np.asarray(solution.x)):
-            status = "InsufficientProgress (feasible iterate used)"
-        if status in ("Solved", "AlmostSolved") or status.startswith("InsufficientProgress ("):
-            break
-    else:
-        return QPResult(None, None, status)
-    z = np.asarray(solution.z)
+    outcome = QP_SOLVERS[qp_solver](P, q, A, b, n_eq)
+    if not outcome.usable:
+        return QPResult(None, None, outcome.status)
+    z = outcome.z
     multipliers = np.zeros(J.shape[0])
     multipliers[keep] = z[n_eq:n_eq + keep.size]
-    return QPResult(np.asarray(solution.x)[:n], np.maximum(multipliers, 0.0), status, keep[violated])
-
-
-#: A QP iterate Clarabel stopped on for lack of progress is still used as a step when it
-#: meets the QP's own constraints to this accuracy (the line search then judges the step).
-QP_FEASIBILITY_TOL = 1e-8
-
-
-def _feasible(A: sp.csc_matrix, b: np.ndarray, n_eq: int, x: np.ndarray) -> bool:
-    """Whether x meets A x = b (first n_eq rows) and A x <= b (the rest) to QP_FEASIBILITY_TOL."""
-    if not np.all(np.isfinite(x)):
-        return False
-    residual = A @ x - b
-    return bool(np.abs(residual[:n_eq]).max(initial=0.0) <= QP_FEASIBILITY_TOL
-                and residual[n_eq:].max(initial=0.0) <= QP_FEASIBILITY_TOL)
+    return QPResult(outcome.x[:n], np.maximum(multipliers, 0.0), outcome.status, keep[violated])
 
 
 #: How often a QP breakdown at the smallest trust region restarts the region at its initial size.
@@ -398,6 +365,7 @@ class LoopOptions:
     tol_stationary: float = 1e-6      # the probe QP may predict at most this relative decrease
     merit_dead_zone: float = 1e-9     # a row's violation below this is not counted by the merit
     rest_escapes: int = 3             # iterates resting at a cycle end stretched at most this often
+    qp_solver: str = "clarabel"       # the QP solver (solvers/_qp_solvers.QP_SOLVERS)
 
 
 def breach(nlp: TimeGridNLP, y: np.ndarray, c: np.ndarray, dead_zone: float) -> float:
@@ -462,7 +430,7 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
         deadline.check()
         H = hessian(y, mu, worst)
         penalty = max(10.0, 10.0 * rho)
-        qp = solve_qp(nlp, y, H, g, c, J, radius, penalty)
+        qp = solve_qp(nlp, y, H, g, c, J, radius, penalty, options.qp_solver)
         # the elastic QP in a box is never truly infeasible or unbounded: a failure is Clarabel
         # breaking down. A smaller region is better conditioned; one collapsed by failed line
         # searches (1e-8: m16ib-xz K = 50 ended DualInfeasible there) starts again at its initial size
@@ -506,7 +474,7 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
             # second-order correction (Nocedal & Wright 18.3): the full step was rejected, perhaps
             # only for the curvature of the active limits (the Maratos effect); re-solve the QP
             # with the constraints' values at y + d, c(y + d) + J (d' - d) <= 0, and try y + d'
-            corrected = solve_qp(nlp, y, H, g, c_new - J @ d, J, radius, penalty)
+            corrected = solve_qp(nlp, y, H, g, c_new - J @ d, J, radius, penalty, options.qp_solver)
             if corrected.step is not None:
                 candidate = trial(corrected.step)
                 if merit(candidate[0], candidate[2], candidate[3]) <= phi0 + 1e-4 * min(slope, 0.0):
@@ -558,7 +526,7 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
             # the objective stopped moving: an optimum, or a stall of the line search; a fresh
             # QP at radius 1 tells them apart (an optimum predicts no decrease there)
             H_here = hessian(y, mu, worst)
-            probe = solve_qp(nlp, y, H_here, g, c, J, 1.0, penalty)
+            probe = solve_qp(nlp, y, H_here, g, c, J, 1.0, penalty, options.qp_solver)
             if probe.step is not None:
                 predicted = -(g @ probe.step + 0.5 * probe.step @ (H_here @ probe.step))
                 stationary = predicted <= options.tol_stationary * abs(f)

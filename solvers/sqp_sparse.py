@@ -3,7 +3,9 @@
 At every iteration the worst joint i (eq. 12) is fixed, the Lagrangian splits into K one-step
 Lagrangians, and the Hessian is K blocks of 4 x 4 (one per step's (s, sd, sdd, v)), computed
 analytically (TimeGrid.point_hessians) and each made positive definite by raising its
-eigenvalues to a floor. The QP is solved by Clarabel from scipy.sparse matrices.
+eigenvalues to a floor. The QP is solved from scipy.sparse matrices by Clarabel, or by the QP
+solver the option `qp_solver` names (solvers/_qp_solvers.py: PIQP, ProxQP, OSQP, QPALM, HiGHS
+through qpsolvers, where installed).
 `form="epigraph"` replaces the fixed worst joint by t >= D_i for all joints (no switching of i
 between iterations; the damage rows' multipliers weight the Hessian blocks). It is the default
 for the worst life (`form="auto"`): where two joints' lives nearly tie at the optimum the paper
@@ -19,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..problems.problem import Problem
+from ._qp_solvers import QP_SOLVER_NAMES, installed_qp_solver
 from ._sqp import LoopOptions, TimeGridNLP, block_diagonal, positive_definite, restarted_without_rests, sqp_loop
 from ._start import TIME_GRID_SQP_RULES, StartedBackend
 from .base import RawResult, Rule
@@ -38,14 +41,16 @@ class SparseSQP(StartedBackend):
     objectives = ("worst", "sum")
     default_options = {"interior": 3, "form": "auto", "maxiter": 300, "tol_step": 1e-6,
                        "tol_violation": 1e-7, "tol_objective": 1e-6, "hessian_floor": HESSIAN_FLOOR, "refine_rounds": 8,
-                       "rest_restarts": 3, "start": "dp"}
-    option_rules = {**TIME_GRID_SQP_RULES, "hessian_floor": Rule("float", low=0)}
+                       "rest_restarts": 3, "start": "dp", "qp_solver": "clarabel"}
+    option_rules = {**TIME_GRID_SQP_RULES, "hessian_floor": Rule("float", low=0),
+                    "qp_solver": Rule("str", choices=QP_SOLVER_NAMES)}
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
         self.nlp = TimeGridNLP(problem, K, self.options["interior"], self.options["form"])
         self.loop = LoopOptions(self.options["maxiter"], self.options["tol_step"], self.options["tol_violation"],
-                                self.options["tol_objective"], rest_escapes=self.options["rest_restarts"])
+                                self.options["tol_objective"], rest_escapes=self.options["rest_restarts"],
+                                qp_solver=installed_qp_solver(self.options["qp_solver"]))
 
     def _hessian(self, y, mu, worst):
         floor = self.options["hessian_floor"]
