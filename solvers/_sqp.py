@@ -65,6 +65,7 @@ class LoopOptions:
     tol_stationary: float = 1e-6      # the probe QP may predict at most this relative decrease
     merit_dead_zone: float = 1e-9     # a row's violation below this is not counted by the merit
     rest_escapes: int = 3             # iterates resting at a cycle end stretched at most this often
+    qp_solver: str = "clarabel"       # the QP solver (solvers/_qp_solvers.QP_SOLVERS)
 
 
 def breach(nlp: TimeGridNLP, y: np.ndarray, c: np.ndarray, dead_zone: float) -> float:
@@ -170,7 +171,8 @@ def _qp_step(nlp: TimeGridNLP, state: LoopState, H, options: LoopOptions) -> QPR
     down. A smaller region is better conditioned; one collapsed by failed line searches starts
     again at its initial size, at most MAX_QP_BREAKDOWNS times (then the QPResult without a
     step is returned)."""
-    qp = solve_qp(nlp, state.y, H, state.g, state.c, state.J, state.radius, max(10.0, 10.0 * state.rho))
+    qp = solve_qp(nlp, state.y, H, state.g, state.c, state.J, state.radius, max(10.0, 10.0 * state.rho),
+                  options.qp_solver)
     if qp.step is None and (state.radius > 1e-6 or state.breakdowns < MAX_QP_BREAKDOWNS):
         if state.radius > 1e-6:
             state.radius *= 0.1
@@ -197,7 +199,8 @@ def _line_search(nlp: TimeGridNLP, state: LoopState, H, d: np.ndarray, penalty: 
     alpha = 1.0
     point = _trial(nlp, state, d)
     if _rejected(_merit(nlp, state.rho, zone, point), phi0, slope, 1.0):
-        corrected = solve_qp(nlp, state.y, H, state.g, point.c - state.J @ d, state.J, state.radius, penalty)
+        corrected = solve_qp(nlp, state.y, H, state.g, point.c - state.J @ d, state.J, state.radius, penalty,
+                             options.qp_solver)
         if corrected.step is not None:
             candidate = _trial(nlp, state, corrected.step)
             if not _rejected(_merit(nlp, state.rho, zone, candidate), phi0, slope, 1.0):
@@ -258,7 +261,7 @@ def _converged(nlp: TimeGridNLP, state: LoopState, hessian, d: np.ndarray, radiu
     stationary = options.stop_on_step_alone and inside and np.abs(d).max() <= options.tol_step
     if violation <= options.tol_violation and settled and not stationary:
         H_here = hessian(state.y, state.mu, state.worst)
-        probe = solve_qp(nlp, state.y, H_here, state.g, state.c, state.J, 1.0, penalty)
+        probe = solve_qp(nlp, state.y, H_here, state.g, state.c, state.J, 1.0, penalty, options.qp_solver)
         if probe.step is not None:
             predicted = -(state.g @ probe.step + 0.5 * probe.step @ (H_here @ probe.step))
             stationary = predicted <= options.tol_stationary * abs(state.f)
