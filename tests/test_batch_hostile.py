@@ -54,7 +54,7 @@ BATCH_CASES = {
     "option out of range": (JOB + "options = { refine_rounds = -3 }\n", [],
                             "option refine_rounds must be an integer >= 0, got -3"),
     "option of a wrong type": (JOB + "options = { interior = 'many' }\n", [], "option interior must be an odd integer"),
-    "even interior": (JOB + "options = { interior = 2 }\n", [], "option interior must be an odd integer >= 1, got 2"),
+    "even interior": (JOB + "options = { interior = 2 }\n", [], "option interior must be an odd integer >= 1 or None, got 2"),
     "unknown option": (JOB + "options = { speed = 3 }\n", [], "has no option(s) ['speed']"),
     "ipopt output_file": (JOB + "solver = 'ipopt'\noptions = { ipopt = { output_file = '/tmp/pwned' } }\n", [],
                           "may not set ['output_file']"),

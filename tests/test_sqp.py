@@ -123,7 +123,7 @@ def test_a_non_converged_sqp_says_so_and_returns_the_original(planar):
     assert solution.retiming.duration_s == pytest.approx(planar.original_cycle_time_s)
 
 
-@pytest.mark.parametrize("K", [20, 50])
+@pytest.mark.parametrize("K", [20, pytest.param(50, marks=pytest.mark.slow)])
 def test_the_three_time_grid_back_ends_agree(planar, K):
     """Sparse SQP, dense-BFGS SQP and SLSQP on the same NLP: evaluated worst lives within 0.5 %
     (K = 50, measured: 7.3701, 7.3701, 7.3696 kh; SLSQP needs 823 iterations there, more than
