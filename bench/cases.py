@@ -17,8 +17,19 @@ from ..models.errors import ModelError, PathlifeError
 from ..problems.catalog import CATALOG, load_problem
 from ..problems.problem import Problem
 
-#: Where the repository keeps the real arms' files (beside this package in a clone).
-DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
+
+def _data_folder() -> Path:
+    """The clone's tests/data: beside the package where it runs from the clone (an editable
+    install), else under the working directory (the clone, with the package installed into a
+    virtual environment: `pip install .` copies no test data)."""
+    for root in (Path(__file__).resolve().parents[1], Path.cwd()):
+        if (root / "tests" / "data").is_dir():
+            return root / "tests" / "data"
+    return Path(__file__).resolve().parents[1] / "tests" / "data"
+
+
+#: Where the repository keeps the real arms' files.
+DATA = _data_folder()
 #: Real-arm cases: name -> (robot TOML, motion CSV), relative to DATA.
 REAL_ARMS = {"ur10-rest-to-rest": ("ur10/ur10.toml", "ur10/ur10_rest_to_rest.csv"),
              "panda-rest-to-rest": ("panda/panda.toml", "panda/panda_rest_to_rest.csv")}
