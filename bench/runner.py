@@ -253,11 +253,14 @@ def knot_only_row(problem, K: int) -> dict:
     default (interior points) at the same K."""
     knot = solve(problem, "sqp-sparse", K=K, interior=0, refine_rounds=0)
     claimed = problem.cycle_time_s / float(np.max(knot.extras["grid_damage"])) / 1000.0
-    measured = evaluate(problem, knot.retiming if knot.success else knot.last_retiming)
+    trajectory = knot.retiming if knot.success else knot.last_retiming
+    # a knot-only solve that failed before any iterate has nothing to measure: NaN, not the original's
+    measured = evaluate(problem, trajectory) if trajectory is not None else None
     verified = solve(problem, "sqp-sparse", K=K)
     checked = evaluate(problem, verified.retiming)
-    return {"K": K, "claimed_kh": claimed, "measured_kh": measured.worst_life_kh,
-            "measured_torque_ratio": max(measured.max_torque_ratio), "verified_status": verified.status.value,
+    return {"K": K, "claimed_kh": claimed, "measured_kh": measured.worst_life_kh if measured else math.nan,
+            "measured_torque_ratio": max(measured.max_torque_ratio) if measured else math.nan,
+            "verified_status": verified.status.value,
             "verified_success": verified.success, "verified_kh": checked.worst_life_kh,
             "verified_torque_ratio": max(checked.max_torque_ratio)}
 
