@@ -39,6 +39,7 @@ At a rest end f' = f'' = 0, so a free a_0 there moves no joint: the joints start
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.interpolate import PPoly
@@ -209,13 +210,20 @@ class SGrid:
         ratio seen anywhere.
         """
         n_int = self.n_nodes - 1
-        per_interval = max(16, int(np.ceil(self.ds * self.problem.original_cycle_time_s * VERIFY_RATE_HZ)) + 1)
-        theta = np.linspace(0.0, 1.0, per_interval)
-        pts = self.check_points(np.repeat(np.arange(n_int), per_interval), np.tile(theta, n_int))
-        ratio = self.limit_ratios(pts, b, a).reshape(n_int, per_interval)
+        theta, pts = self._dense_points
+        ratio = self.limit_ratios(pts, b, a).reshape(n_int, theta.size)
         worst = ratio.argmax(axis=1)
         bad = np.flatnonzero(ratio[np.arange(n_int), worst] > 1.0 + tolerance)
         return bad, theta[worst[bad]], float(ratio.max())
+
+    @cached_property
+    def _dense_points(self) -> tuple[np.ndarray, CheckPoints]:
+        """(theta, points) of the dense check: the same points every time on this grid, so their
+        limit data (the projected dynamics there) is gathered once, not in every refinement round."""
+        n_int = self.n_nodes - 1
+        per_interval = max(16, int(np.ceil(self.ds * self.problem.original_cycle_time_s * VERIFY_RATE_HZ)) + 1)
+        theta = np.linspace(0.0, 1.0, per_interval)
+        return theta, self.check_points(np.repeat(np.arange(n_int), per_interval), np.tile(theta, n_int))
 
     def limit_ratios(self, points: CheckPoints, b: np.ndarray, a: np.ndarray | None = None) -> np.ndarray:
         """The largest limit ratio at every row of `points` for b (N,) (and a (N,), the linear
