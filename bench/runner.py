@@ -84,14 +84,19 @@ def machine() -> dict:
 
 def run_one(problem_name: str, solver: str, K: int, repeat: int, options: dict | None = None) -> dict:
     """One solve, judged by the evaluator, as one tidy row; verify_s is the evaluator's time on
-    the solution's retiming, measured here (solve() judged it untimed)."""
+    the solution's retiming, measured here (solve() judged it untimed). floor_s is the
+    back-end's floor where it has one (Solution.floor_solve; convex: Clarabel alone on the final
+    conic data), timed here right after the solve, NaN elsewhere: solve_s / floor_s is how far
+    the back-end is from its inner solver alone."""
     problem = bench_problem(problem_name)
     opts = {**size_options(solver, K), **(options or {})}
     solution = solve(problem, solver, K=K, **opts)
+    floor_s = solution.floor_solve.time_alone_s() if solution.floor_solve is not None else math.nan
     start = time.perf_counter()
     evaluate(problem, solution.retiming)
     verify_s = time.perf_counter() - start
-    return {**result_row(problem, solution, opts, {"repeat": repeat}), "verify_s": verify_s}
+    return {**result_row(problem, solution, opts, {"repeat": repeat}), "verify_s": verify_s,
+            "floor_s": floor_s}
 
 
 @dataclass(frozen=True)

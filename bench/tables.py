@@ -57,19 +57,27 @@ def table3(frame: pd.DataFrame, problem_name: str, peer_configuration: str = "")
     (named with its configuration), with the sizes where a back-end is slower said in words."""
     sub = frame[frame.problem == problem_name]
     solvers = list(dict.fromkeys(sub.solver))
+    floored = [s for s in solvers if "floor_s" in sub and sub[sub.solver == s].floor_s.notna().any()]
     sizes = sorted(sub.K.unique())
     paper = problem_name.startswith("m16ib")
     lines = [f"### {problem_name}: solve time (s, median of repeats; setup apart) vs K", "",
-             "| K | " + " | ".join(solvers) + (" | paper: standard SQP | paper: SQP with (13) |" if paper else " |"),
-             "|---|" + "---|" * (len(solvers) + (2 if paper else 0))]
+             "| K | " + " | ".join(solvers + [f"{s}: x floor" for s in floored])
+             + (" | paper: standard SQP | paper: SQP with (13) |" if paper else " |"),
+             "|---|" + "---|" * (len(solvers) + len(floored) + (2 if paper else 0))]
     for K in sizes:
         cells = [_cell(sub[(sub.solver == solver) & (sub.K == K)], lambda ok: f"{ok.solve_s.median():.3f}")
                  for solver in solvers]
+        cells += [_cell(sub[(sub.solver == solver) & (sub.K == K)],
+                        lambda ok: f"{ok.solve_s.median() / ok.floor_s.median():.2f}x") for solver in floored]
         quoted = PAPER_TABLE3_S.get(int(K)) if paper else None
         extra = (f" | {quoted[0]} | {quoted[1]} |" if quoted else " | | |") if paper else " |"
         lines.append(f"| {K} | " + " | ".join(cells) + extra)
     slopes = ", ".join(f"{s}: {loglog_slope(sub[sub.solver == s]):.2f}" for s in solvers)
     lines += ["", f"Fitted log-log slope of solve time against K: {slopes}.", "", time_split(sub)]
+    if floored:
+        lines += ["", "\"x floor\": the back-end's solve time over its inner solver's alone on its final data "
+                      "(convex: Clarabel on the last conic model it solved, set-up included), timed in the "
+                      "same run right after the solve (medians of repeats)."]
     if PEER in solvers and len(solvers) > 1:
         lines += ["", speedup_vs_peer(sub, peer_configuration)]
     if paper:

@@ -176,7 +176,8 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
                     nit=raw.nit, setup_s=setup_s, solve_s=solve_s, solve_cpu_s=solve_cpu_s,
                     message=message, history=raw.history, extras=raw.extras, problem=problem,
                     evaluation=judged, original_evaluation=original, last_retiming=raw.last_retiming,
-                    refine_rounds=raw.refine_rounds, start=raw.start)
+                    refine_rounds=raw.refine_rounds, start=raw.start,
+                    floor_solve=raw.floor_solve)
 
 
 def _objection(problem: Problem, judged: Evaluation, original: Evaluation) -> str:

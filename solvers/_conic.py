@@ -27,6 +27,7 @@ extra linear row per point.
 from __future__ import annotations
 
 import dataclasses
+import time
 import warnings
 from dataclasses import dataclass
 
@@ -179,7 +180,8 @@ class ConicModel:
             finally:
                 settings.time_limit = own_limit
             seconds, iterations = seconds + solution.solve_time, iterations + solution.iterations
-            answer = ConicSolution(self, str(solution.status), np.asarray(solution.x), seconds, iterations)
+            answer = ConicSolution(self, str(solution.status), np.asarray(solution.x), seconds, iterations,
+                                   settings)
             if best is None or _RANK.index(answer.status) < _RANK.index(best.status):
                 best = answer
             if best.status is Status.OPTIMAL:
@@ -243,13 +245,27 @@ class ConicModel:
 
 @dataclass(frozen=True)
 class ConicSolution:
-    """Clarabel's answer on a ConicModel: its status name, x, its own solve time [s] and iterations."""
+    """Clarabel's answer on a ConicModel: its status name, x, its own solve time [s] and
+    iterations, and the settings of the try that gave it (None: the cvxpy fallback)."""
 
     model: ConicModel
     clarabel_status: str
     x: np.ndarray
     solve_time_s: float
     iterations: int
+    settings: clarabel.DefaultSettings | None = dataclasses.field(default=None, repr=False, compare=False)
+
+    def time_alone_s(self) -> float:
+        """Wall seconds of Clarabel alone on this answer's model with the settings that gave it,
+        its set-up (equilibration, KKT factorisation) and solve, the data assembled beforehand
+        and untimed: the back-end's floor (solvers/base.py, InnerSolve). For the cvxpy fallback,
+        Clarabel's own time on cvxpy's data, that path once more."""
+        if self.settings is None:
+            return self.model._solve_through_cvxpy(None).solve_time_s
+        data = self.model.clarabel_data()
+        start = time.perf_counter()
+        clarabel.DefaultSolver(*data, self.settings).solve()
+        return time.perf_counter() - start
 
     @property
     def status(self) -> Status:

@@ -16,7 +16,7 @@ import re
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
@@ -158,6 +158,14 @@ class IterationRecord:
     max_violation: float
 
 
+class InnerSolve(Protocol):
+    """A back-end's last call of its inner solver, ready to be repeated alone: what its solve
+    would cost with nothing around that call (the bench's floor_s, bench/runner.py)."""
+
+    def time_alone_s(self) -> float:
+        """Wall seconds of one repeat of that call, the inner solver's own set-up included."""
+
+
 @dataclass(frozen=True)
 class RawResult:
     """What a back-end's solve returns; `retiming` is None unless the status is a success.
@@ -180,6 +188,8 @@ class RawResult:
     refine_rounds: int | None = None
     #: Where a time-grid back-end started: "original" or "dp" (solvers/_start.py).
     start: str | None = None
+    #: The last inner solve (convex: Clarabel on its final conic data), to be timed alone.
+    floor_solve: InnerSolve | None = field(default=None, repr=False, compare=False)
 
 
 @dataclass(frozen=True)
@@ -205,10 +215,12 @@ class Solution:
     problem: Problem = field(repr=False)
     evaluation: Evaluation | None = field(default=None, repr=False, compare=False)
     original_evaluation: Evaluation | None = field(default=None, repr=False, compare=False)
-    #: As in RawResult: the last iterate's timing after a failure, the refinement rounds, the start.
+    #: As in RawResult: the last iterate's timing after a failure, the refinement rounds, the
+    #: start, the last inner solve.
     last_retiming: Retiming | None = field(default=None, repr=False, compare=False)
     refine_rounds: int | None = None
     start: str | None = None
+    floor_solve: InnerSolve | None = field(default=None, repr=False, compare=False)
 
     @property
     def success(self) -> bool:

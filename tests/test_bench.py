@@ -6,7 +6,7 @@ import pandas as pd
 import pathlife.bench.cases as cases
 from pathlife.bench.reports import write_reports
 from pathlife.bench.runner import Sweep, loglog_slope, measure, peer_configuration, run_sweep
-from pathlife.bench.tables import speedup_vs_peer
+from pathlife.bench.tables import speedup_vs_peer, table3
 from pathlife.cli.entry import main
 from pathlife.solvers import SOLVERS
 
@@ -21,6 +21,23 @@ def test_sweep_gives_one_tidy_row_per_run():
                    "gain", "max_torque_ratio", "max_speed_ratio", "cycle_time_s", "setup_s", "solve_s", "nit"):
         assert column in frame.columns
     assert frame["feasible"].all() and (frame["gain"] > 0).all()
+
+
+def test_convex_rows_time_clarabel_alone_as_their_floor_and_table3_shows_the_ratio():
+    """floor_s: Clarabel alone on convex's final conic data, positive and below the whole
+    solve (which ran that solve and more); NaN for a back-end without a floor; table3 renders
+    the ratio for convex only."""
+    sweep = Sweep(problems=("planar2-swing",), solvers=("convex", "dp"), sizes={"convex": (10, 20), "dp": (10,)},
+                  repeats=1)
+    frame = run_sweep(sweep)
+    convex, dp = frame[frame.solver == "convex"], frame[frame.solver == "dp"]
+    assert (convex.floor_s > 0).all() and (convex.floor_s < convex.solve_s).all()
+    assert dp.floor_s.isna().all()
+    table = table3(frame, "planar2-swing")
+    header = next(line for line in table.splitlines() if line.startswith("| K |"))
+    assert header == "| K | convex | dp | convex: x floor |"
+    ratio = convex.solve_s.iloc[0] / convex.floor_s.iloc[0]
+    assert f"| 10 | {convex.solve_s.iloc[0]:.3f} | " in table and f" | {ratio:.2f}x |" in table
 
 
 def test_a_back_end_over_budget_is_skipped_with_the_reason():
