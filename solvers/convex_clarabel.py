@@ -30,9 +30,10 @@ concave it is replaced by its tangent at the last iterate (an upper bound of sqr
 other side by r (a lower bound): a conservative restriction, re-solved until the objective
 stops falling or is exact at its solution (sequential convex programming; the iterations are
 reported as nit).
-After the SCP settles, every interval is checked densely (SGrid.worst_violations); an
+After every SCP step, every interval is checked densely (SGrid.worst_violations); an
 interval that breaks a limit between its check points gets its worst point added as a new
-check point and the SCP resumes (at most refine_rounds times).
+check point for the next step, so the points a settled SCP would have needed are mostly in
+place by then (after it has settled, at most refine_rounds more times).
 `sum` of lives is not concave: solve() refuses it (objectives = ("worst",)).
 
 Jerk and drive-torque-rate limits need the linear acceleration (option acceleration;
@@ -59,6 +60,8 @@ torques without a rate limit.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -66,7 +69,7 @@ from ..problems.boundaries import boundary_note, moving_ends
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ..problems.s_grid import ACCELERATIONS, CheckPoints, SGrid
-from ._conic import ConicModel, DamageRows, clarabel_settings
+from ._conic import ConicModel, ConicSolution, DamageRows, clarabel_settings
 from .base import Backend, IterationRecord, RawResult, Rule, SolverOptionError, Status
 from .time_optimal import minimum_cycle_time
 
@@ -172,7 +175,8 @@ class ConvexClarabel(Backend):
         self.static_violation = self._static_violation()
         self._set_cycle(problem.cycle_time_s)
         self._damage = self._damage_rows()
-        self._settings = clarabel_settings(self.options["clarabel"], self.options["verbose"])
+        self._settings = self._setup_settings = clarabel_settings(self.options["clarabel"], self.options["verbose"])
+        self._last_solution: ConicSolution | None = None   # the last conic solve (the floor, RawResult)
 
     def _static_violation(self) -> str:
         """A torque limit broken at some point whatever the timing (rows that do not move)."""
@@ -347,41 +351,109 @@ class ConvexClarabel(Backend):
         return lam * original + (1.0 - lam) * b_fast
 
     def _solve(self, x0: Retiming | None) -> RawResult:
-        """SCP on the current check points, then a dense check of every interval; intervals that
-        break a limit between check points get their worst point added, and the SCP resumes.
-        Each solve starts on the set-up's check points (the model is rebuilt after a refined solve)."""
+        """Sequential convex programming (SCP) with the dense check after every step: each step
+        solves the restriction at the last iterate on the current check points, and an interval
+        whose solution breaks a limit between its check points gets its worst point added
+        before the next step. Those points ride on the SCP's own steps instead of each costing a
+        solve after it has settled; only points added after a converged step count against
+        refine_rounds. Done when a step has converged (_converged) and passes the
+        dense check. Each solve starts on the set-up's check points."""
         if self.static_violation:
             return RawResult(Status.INFEASIBLE, None, message=self.static_violation)
-        self.checks = self._setup_checks
+        self.checks, self._settings = self._setup_checks, self._setup_settings
         self._clarabel_s = 0.0  # Clarabel's own time over this solve's conic solves
         self._time_excess = 0.0
         b, a = self._start_b(x0), None
         history: list[IterationRecord] = []
-        nit, rounds = 0, 0
-        while True:
-            status, b, a, its, message = self._scp(b, a, history)
-            nit += its
-            if status is not Status.OPTIMAL and status is not Status.OPTIMAL_INACCURATE:
+        previous, rounds, steps = np.inf, 0, 0   # steps: since check points were last added
+        added = 0   # rounds of added points, counting those while the SCP moved
+        # points added on the way to convergence do not count against refine_rounds; this bounds the steps
+        max_steps = self.options["scp_max_iter"] * (self.options["refine_rounds"] + 1)
+        for nit in itertools.count(1):
+            steps += 1
+            status, b_next, a_next, message = self._step(b, a)
+            if not status.success:
                 return RawResult(status, None, nit=nit, message=message, history=tuple(history))
+            value = self._last_solution.objective
+            converged = self._converged(status, b, b_next, a_next, previous, value)
+            b, a = b_next, a_next
             bad, theta, worst_ratio = self.grid.worst_violations(b, a=a)
-            history[-1] = IterationRecord(history[-1].objective, max(worst_ratio - 1.0, 0.0))
-            if bad.size == 0:
+            history.append(IterationRecord(value, max(worst_ratio - 1.0, 0.0)))
+            if bad.size == 0 and converged:
                 break
-            if rounds == self.options["refine_rounds"]:
+            if bad.size and converged:   # a refinement round: the SCP settled on too few points
+                if rounds == self.options["refine_rounds"]:
+                    return RawResult(Status.MAX_ITER, None, nit=nit, history=tuple(history),
+                                     message=f"limits still exceeded between check points after {rounds} refinement "
+                                             f"rounds (worst ratio {worst_ratio:.5f}); raise K or refine_rounds",
+                                     last_retiming=self.grid.retiming(b, a), refine_rounds=rounds)
+                rounds += 1
+            if bad.size:   # a model on fewer points is no yardstick for the settling test
+                self.checks = CheckPoints.concatenate([self.checks, self.grid.check_points(bad, theta)])
+                previous, steps, added = np.inf, 0, added + 1
+            else:
+                previous = value
+            if steps == self.options["scp_max_iter"] or nit == max_steps:
                 return RawResult(Status.MAX_ITER, None, nit=nit, history=tuple(history),
-                                 message=f"limits still exceeded between check points after {rounds} refinement "
-                                         f"rounds (worst ratio {worst_ratio:.5f}); raise K or refine_rounds",
-                                 last_retiming=self.grid.retiming(b, a), refine_rounds=rounds)
-            self.checks = CheckPoints.concatenate([self.checks, self.grid.check_points(bad, theta)])
-            rounds += 1
+                                 message=f"SCP did not settle in {nit} iterations", refine_rounds=rounds)
         return RawResult(
-            status, self.grid.retiming(b, a), objective=history[-1].objective * self.d_ref, nit=nit,
-            message=f"{message}; {rounds} refinement round(s), {len(self.checks)} check points, "
-                    f"worst dense limit ratio {worst_ratio:.5f}",
-            history=tuple(history), refine_rounds=rounds,
+            status, self.grid.retiming(b, a), objective=value * self.d_ref, nit=nit,
+            message=f"SCP converged in {nit} iteration(s); {added} refinement round(s) ({rounds} after it had "
+                    f"settled), {len(self.checks)} check points, worst dense limit ratio {worst_ratio:.5f}",
+            history=tuple(history), refine_rounds=added, floor_solve=self._last_solution,
             extras={"b": b, "a": a, "grid_damage": self.grid.damage(b, a),
                     "clarabel_solve_s": self._clarabel_s,
                     "check_points": len(self.checks), "dense_limit_ratio": worst_ratio})
+
+    @property
+    def _iterates(self) -> bool:
+        """Whether the SCP takes more than one step: only the constant acceleration without
+        viscous friction has an exact restriction."""
+        return bool(np.any(self.grid.viscous)) or self.grid.linear
+
+    def _step(self, b: np.ndarray, a: np.ndarray | None
+              ) -> tuple[Status, np.ndarray, np.ndarray | None, str]:
+        """One SCP step: the restriction at the iterate (b, a; a None: the chord of b) on the
+        current check points, solved; (status, b, a of its solution, message on a failure).
+        A Clarabel try that solved a model where the first stopped short goes first from then
+        on: the next step's model is a neighbour of this one (seen with rate limits: the first
+        try ended InsufficientProgress at most steps, a wasted solve each time)."""
+        self._b_tangent, self._a_tangent = b, a
+        self.deadline.check()
+        solution = self.conic_model().solve(self._settings, self.deadline)
+        self._clarabel_s += solution.solve_time_s
+        self._last_solution = solution
+        if solution.status is Status.OPTIMAL and solution.settings is not None:
+            self._settings = (solution.settings,) + tuple(s for s in self._settings if s is not solution.settings)
+        if solution.clarabel_status == "MaxTime":   # Clarabel stopped at the time left
+            self.deadline.check()
+        status = solution.status
+        if not status.success:
+            message = (f"no timing meets the limits within the cycle time {self.problem.cycle_time_s:.4f} s"
+                       f"{boundary_note(self.problem)}" if status is Status.INFEASIBLE
+                       else f"Clarabel status '{solution.clarabel_status}'")
+            return status, b, a, message
+        b_next, a_next = np.maximum(solution.beta, 0.0) * self.b_ref, a
+        if self.grid.linear:
+            a_next = solution.alpha * self.b_ref
+        return status, b_next, a_next, ""
+
+    def _converged(self, status: Status, b_tangent: np.ndarray, b: np.ndarray, a: np.ndarray | None,
+                   previous: float, value: float) -> bool:
+        """Whether the SCP may stop at the step from tangent point b_tangent to its solution (b,
+        a) of objective value (previous: the step before's on the same check points, inf if
+        none). Without viscous friction the constant acceleration's restriction is exact: one
+        step. Else: the restriction is exact at its solution to scp_tol (_tangent_gap; trusted
+        on a fully solved step only), or the objective changed by less than scp_tol and, with
+        the linear acceleration (whose time correction is set here), the motion fits the cycle
+        time. Every iterate meets the limits and, without the linear acceleration's time
+        correction, the objective never rises."""
+        tol = self.options["scp_tol"]
+        fits = self._correct_time(b, a) if self.grid.linear else True
+        if not self._iterates:
+            return True
+        tight = (not self.grid.linear and status is Status.OPTIMAL and self._tangent_gap(b_tangent, b) <= tol)
+        return tight or (abs(previous - value) <= tol * abs(value) and fits)
 
     def _tangent_gap(self, b_tangent: np.ndarray, b: np.ndarray) -> float:
         """How far the restriction built at b_tangent is from the exact limits at its solution b,
@@ -400,42 +472,6 @@ class ConvexClarabel(Backend):
         excess = (np.sqrt(scaled(b)) - np.sqrt(x_bar)) ** 2 / (2.0 * np.sqrt(x_bar))
         share = np.abs(ch.viscous) * np.sqrt(b_ref) / self.grid.limits
         return float(np.max(share * excess[:, None], initial=0.0))
-
-    def _scp(self, b_tangent: np.ndarray, a_tangent: np.ndarray | None, history: list
-             ) -> tuple[Status, np.ndarray, np.ndarray | None, int, str]:
-        """Sequential convex programming from the tangent point (b_tangent, a_tangent; a None:
-        the chord of b). Every iterate meets the limits and, without the linear acceleration's
-        time correction, the objective never rises; stop when it changes by less than scp_tol
-        and (linear acceleration) the motion fits the cycle time."""
-        previous = np.inf
-        iterates = bool(np.any(self.grid.viscous)) or self.grid.linear
-        for it in range(1, self.options["scp_max_iter"] + 1):
-            self._b_tangent, self._a_tangent = b_tangent, a_tangent
-            self.deadline.check()
-            solution = self.conic_model().solve(self._settings, self.deadline)
-            self._clarabel_s += solution.solve_time_s
-            if solution.clarabel_status == "MaxTime":   # Clarabel stopped at the time left
-                self.deadline.check()
-            status = solution.status
-            if not status.success:
-                message = (f"no timing meets the limits within the cycle time {self.problem.cycle_time_s:.4f} s"
-                           f"{boundary_note(self.problem)}" if status is Status.INFEASIBLE
-                           else f"Clarabel status '{solution.clarabel_status}'")
-                return status, b_tangent, a_tangent, it, message
-            value = solution.objective
-            history.append(IterationRecord(value, 0.0))
-            b_next = np.maximum(solution.beta, 0.0) * self.b_ref
-            tight = (not self.grid.linear and status is Status.OPTIMAL
-                     and self._tangent_gap(b_tangent, b_next) <= self.options["scp_tol"])
-            b_tangent, fits = b_next, True
-            if self.grid.linear:
-                a_tangent = solution.alpha * self.b_ref
-                fits = self._correct_time(b_tangent, a_tangent)
-            settled = abs(previous - value) <= self.options["scp_tol"] * abs(value)
-            if not iterates or tight or (settled and fits):
-                return status, b_tangent, a_tangent, it, f"SCP converged in {it} iteration(s)"
-            previous = value
-        return Status.MAX_ITER, b_tangent, a_tangent, it, f"SCP did not settle in {it} iterations"
 
     def _correct_time(self, b: np.ndarray, a: np.ndarray) -> bool:
         """Set the next step's time excess (linear acceleration): its motion time less the
