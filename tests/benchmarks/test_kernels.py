@@ -4,7 +4,6 @@ In the normal test run (--benchmark-disable) each runs once as a test; CI also r
 folder with benchmarks enabled and writes the JSON beside the reports. No speed is asserted.
 """
 
-import clarabel
 import numpy as np
 import pytest
 
@@ -68,6 +67,12 @@ def convex_xz_k100(xz):
     return solved_once(ConvexClarabel(xz, 100))
 
 
+@pytest.fixture(scope="module")
+def convex_xz_k1000(xz):
+    """The convex back-end on m16ib-xz at K = 1000 (issue 23: at most 2 s), set up and solved once."""
+    return solved_once(ConvexClarabel(xz, 1000))
+
+
 @pytest.mark.benchmark(group="convex")
 def test_convex_solve_m16ib_xz_k100(benchmark, convex_xz_k100):
     """SCP steps, refinement rounds, dense checks."""
@@ -75,23 +80,28 @@ def test_convex_solve_m16ib_xz_k100(benchmark, convex_xz_k100):
 
 
 @pytest.mark.benchmark(group="convex")
-def test_convex_solve_m16ib_xz_k100_jerk_limited(benchmark, xz):
-    """The same solve with jerk limits at the original's peak (linear acceleration, rate rows):
-    issue 21 asks it to stay within 3x of test_convex_solve_m16ib_xz_k100."""
-    backend = ConvexClarabel(limited_to_original(xz, jerk_factor=1.0), 100)
+def test_convex_solve_m16ib_xz_k1000(benchmark, convex_xz_k1000):
+    benchmark_solve(benchmark, convex_xz_k1000)
+
+
+@pytest.mark.benchmark(group="convex")
+@pytest.mark.parametrize("torque_rate", [None, 1.0], ids=["jerk", "jerk-and-torque-rate"])
+def test_convex_solve_m16ib_xz_k100_rate_limited(benchmark, xz, torque_rate):
+    """The same solve with jerk limits (and torque-rate limits) at the original's peaks (linear
+    acceleration, rate rows): issue 21 asks it to stay within 3x of test_convex_solve_m16ib_xz_k100."""
+    backend = ConvexClarabel(limited_to_original(xz, jerk_factor=1.0, torque_rate_factor=torque_rate), 100)
     raw = benchmark.pedantic(backend.solve, rounds=3, iterations=1)
     assert raw.status.success
 
 
 @pytest.mark.benchmark(group="convex")
-def test_clarabel_alone_on_the_final_conic_data_m16ib_xz_k100(benchmark, convex_xz_k100):
-    """Clarabel alone on the back-end's final model (its floor per conic solve)."""
-    model = convex_xz_k100.conic_model()
-    P, q, A, h, cones = model.clarabel_data()
-    settings = convex_xz_k100._settings[0]
-    solution = benchmark.pedantic(lambda: clarabel.DefaultSolver(P, q, A, h, cones, settings).solve(), rounds=3,
-                                  iterations=1)
-    assert str(solution.status) in ("Solved", "AlmostSolved")
+@pytest.mark.parametrize("size", [100, 1000])
+def test_clarabel_alone_on_the_final_conic_data_m16ib_xz(benchmark, request, size):
+    """Clarabel alone on the back-end's final model, with the settings that solved it (the
+    floor of test_convex_solve_m16ib_xz_k*: issue 23 asks those within 1.5x of it)."""
+    final = request.getfixturevalue(f"convex_xz_k{size}").solve().floor_solve
+    assert final.status.success
+    benchmark.pedantic(final.time_alone_s, rounds=3, iterations=1)
 
 
 @pytest.mark.benchmark(group="dp")
