@@ -77,6 +77,9 @@ from .time_optimal import minimum_cycle_time
 #: path-speed cap allows, counts as constant: a joint that barely moves would otherwise hand
 #: Clarabel near-empty rows, which it does not survive (seen: one 1e-12 row stalled K = 200).
 NEGLIGIBLE = 1e-6
+#: The viscous restriction's tangent point of sqrt is at least this share of b_ref (a finite
+#: slope where the iterate rests, b_p = 0).
+VISCOUS_TANGENT_FLOOR = 1e-6
 #: The rate restriction's tangent point is at least this share of b_ref (finite slope at rests).
 RATE_TANGENT_FLOOR = 1e-2
 #: Presolve box of the linear acceleration: a quadratic b within [0, b_max] on an interval has
@@ -206,11 +209,10 @@ class ConvexClarabel(Backend):
         n_int, P = N - 1, grid.n_points
         regular = _Rows(grid, np.repeat(np.arange(n_int), P), np.tile(grid.theta, n_int))
         rows_of_joints = []
-        for j in self.problem.life_joints:
-            reducer = robot.reducers[j]
+        weights = grid.damage_weights
+        for k, (j, exponent) in enumerate(zip(self.problem.life_joints, self.problem.life_exponents, strict=True)):
             tau_ref = float(np.abs(tau0[:, :, j]).max()) or robot.torque_max_nm[j]
-            weight = (grid.ds * grid.quadrature[None, :] * np.abs(grid.dq_ds[:, :, j])
-                      * tau_ref ** reducer.life_exponent / reducer.life_lambda / self.d_ref).ravel()
+            weight = (weights[:, :, k] * tau_ref ** exponent / self.d_ref).ravel()
             m = grid.m_out[:, :, j].ravel() * b_ref / tau_ref
             c = grid.c_out[:, :, j].ravel() * b_ref / tau_ref
             g = grid.G[:, :, j].ravel() / tau_ref
@@ -218,22 +220,28 @@ class ConvexClarabel(Backend):
             moving = swing > NEGLIGIBLE * np.maximum(np.abs(g), 1.0)
             r = np.flatnonzero((weight > 0) & moving)
             fixed = (weight > 0) & ~moving
-            constant = float(np.sum(weight[fixed] * np.abs(g[fixed]) ** reducer.life_exponent))
+            constant = float(np.sum(weight[fixed] * np.abs(g[fixed]) ** exponent))
             rows = _Rows(grid, regular.i[r], regular.theta[r])
             rows_of_joints.append(DamageRows(rows.core(b=c[r], a=m[r]), g[r],
-                                             weight[r], float(reducer.life_exponent), constant))
+                                             weight[r], float(exponent), constant))
         return tuple(rows_of_joints)
 
     def _alpha_box(self, beta_max: float) -> float:
         """The largest scaled |a| any b within [0, beta_max] allows (the presolve's box)."""
         return beta_max / (2.0 * self.grid.ds) * (LINEAR_ALPHA_FACTOR if self.grid.linear else 1.0)
 
+    def _at_checks(self, b: np.ndarray, a: np.ndarray | None = None) -> np.ndarray:
+        """b / b_ref at each check point of node values b: the chord between the nodes (the
+        constant acceleration, and any start point), or with the linear acceleration's node
+        values a its quadratic (SGrid.state_at)."""
+        ch = self.checks
+        if a is None:
+            return ((1.0 - ch.theta) * b[ch.interval] + ch.theta * b[ch.interval + 1]) / self.b_ref
+        return self.grid.state_at(b, a, ch.interval, ch.theta)[0] / self.b_ref
+
     def _tangent_b(self) -> np.ndarray:
-        """b / b_ref of the SCP iterate at each check point (the chord for the start point)."""
-        ch, b_bar = self.checks, self._b_tangent
-        if self._a_tangent is None:
-            return ((1.0 - ch.theta) * b_bar[ch.interval] + ch.theta * b_bar[ch.interval + 1]) / self.b_ref
-        return self.grid.state_at(b_bar, self._a_tangent, ch.interval, ch.theta)[0] / self.b_ref
+        """b / b_ref of the SCP iterate at each check point."""
+        return self._at_checks(self._b_tangent, self._a_tangent)
 
     def conic_model(self) -> ConicModel:
         """The scaled conic model on the current check points and SCP tangent point."""
@@ -241,7 +249,7 @@ class ConvexClarabel(Backend):
         N = grid.n_nodes
         # tangent of sqrt at each check point's b_p / b_ref of the SCP iterate (floored: finite slope)
         x_point = self._tangent_b()
-        x = np.maximum(x_point, 1e-6)
+        x = np.maximum(x_point, VISCOUS_TANGENT_FLOOR)
         tan_offset, tan_slope = 0.5 * np.sqrt(x), 0.5 / np.sqrt(x)
         # speed limits and path-speed cap, on the points where they bind at all
         bound = ch.b_max / b_ref
@@ -463,14 +471,9 @@ class ConvexClarabel(Backend):
         one only by that slack, so once it is below scp_tol the step would not change the answer
         and is not taken (it was the confirming solve of every SCP run); the SCP trusts it only
         on a fully solved step."""
-        ch, b_ref = self.checks, self.b_ref
-
-        def scaled(values):
-            return ((1.0 - ch.theta) * values[ch.interval] + ch.theta * values[ch.interval + 1]) / b_ref
-
-        x_bar = np.maximum(scaled(b_tangent), 1e-6)   # the floor conic_model puts on the tangent point
-        excess = (np.sqrt(scaled(b)) - np.sqrt(x_bar)) ** 2 / (2.0 * np.sqrt(x_bar))
-        share = np.abs(ch.viscous) * np.sqrt(b_ref) / self.grid.limits
+        x_bar = np.maximum(self._at_checks(b_tangent), VISCOUS_TANGENT_FLOOR)   # as conic_model's
+        excess = (np.sqrt(self._at_checks(b)) - np.sqrt(x_bar)) ** 2 / (2.0 * np.sqrt(x_bar))
+        share = np.abs(self.checks.viscous) * np.sqrt(self.b_ref) / self.grid.limits
         return float(np.max(share * excess[:, None], initial=0.0))
 
     def _correct_time(self, b: np.ndarray, a: np.ndarray) -> bool:

@@ -1,10 +1,10 @@
 """The convex reference (s grid, cvxpy + Clarabel)."""
 
 import dataclasses
-import warnings
 
 import numpy as np
 import pytest
+from conic_reference import solve_statement
 
 from pathlife.models import RobotModel
 from pathlife.models.errors import ProblemError
@@ -96,10 +96,7 @@ def test_the_direct_conic_model_reaches_cvxpys_optimum(case):
     model = backend.conic_model()
     direct = model.solve(backend._settings)
     statement, beta, _ = model.as_cvxpy()
-    with warnings.catch_warnings():  # 10/3 is rational: cvxpy's SOC tower is exact
-        warnings.filterwarnings("ignore", message="Power atom with exponent")
-        statement.solve(solver="CLARABEL")
-    assert direct.status is Status.OPTIMAL and statement.status == "optimal"
+    assert direct.status is Status.OPTIMAL and solve_statement(statement) == "optimal"
     assert direct.objective == pytest.approx(statement.value, rel=1e-6)
     assert np.abs(direct.beta - beta.value).max() <= 1e-4 * np.abs(beta.value).max()
 

@@ -2,10 +2,10 @@
 items 1 and 3): a continuous along s, the retiming reproduces the optimised b(s), and the
 1 kHz evaluator finds every rate within its limit."""
 
-import warnings
 
 import numpy as np
 import pytest
+from conic_reference import solve_statement
 from solver_agreement import assert_agrees_with_convex
 
 from pathlife.problems import evaluate, load_problem
@@ -101,10 +101,7 @@ def test_the_linear_conic_model_reaches_cvxpys_optimum(planar_jerk):
     model = backend.conic_model()
     direct = model.solve(backend._settings)
     statement, beta, alpha = model.as_cvxpy()
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Power atom with exponent")
-        statement.solve(solver="CLARABEL")
-    assert direct.status is Status.OPTIMAL and statement.status == "optimal"
+    assert direct.status is Status.OPTIMAL and solve_statement(statement) == "optimal"
     assert direct.objective == pytest.approx(statement.value, rel=1e-6)
     assert np.abs(direct.beta - beta.value).max() <= 1e-4 * np.abs(beta.value).max()
 

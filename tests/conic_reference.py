@@ -1,0 +1,22 @@
+"""The convex back-end's conic model stated in cvxpy (ConicModel.as_cvxpy), solved as the
+reference the direct assembly is held to: by Clarabel through cvxpy with the back-end's own
+tries of settings (solvers/_conic.py, TRIES), the first that ends optimal. cvxpy's SOC tower
+for |tau|^(10/3) is as badly scaled as the direct model, and one setting that ends inaccurate
+on it says nothing about the model."""
+
+from __future__ import annotations
+
+import warnings
+
+from pathlife.solvers._conic import TRIES
+
+
+def solve_statement(statement) -> str:
+    """Solve the cvxpy Problem `statement` in place; its final status."""
+    with warnings.catch_warnings():  # 10/3 is rational: cvxpy's SOC tower is exact
+        warnings.filterwarnings("ignore", message="Power atom with exponent")
+        for settings in TRIES:
+            statement.solve(solver="CLARABEL", **settings)
+            if statement.status == "optimal":
+                break
+    return statement.status
