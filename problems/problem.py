@@ -9,6 +9,14 @@ with m = M f', c = M f'' + C(q, f') f', g = gravity, from pinocchio RNEA
 (Ir = reflected rotor inertia). m, c, g are computed on a fine uniform s grid and
 interpolated by cubic splines; sign(f'(s)) (JointPath.coulomb_sign: 0 where the path does not
 move the joint) and f'(s) are taken from the path exactly.
+
+The drive-torque rate without its Coulomb term (what problems/sampling.py measures), with
+v = sddd, is linear in six coefficients of s (ProjectedDynamics.torque_rate_terms) times the
+monomials TORQUE_RATE_MONOMIALS of (sd, sdd, v):
+    d tau_drv/dt = m_drv v + sd (P_a sdd + P_b sd^2 + P_0) + Q_a sdd + Q_b sd^2,
+    P_a = m_drv' + 2 c_drv,  P_b = c_drv',  P_0 = g',  Q_a = fv f',  Q_b = fv f''
+(m_drv' = m' + Ir f'', c_drv' = c' + Ir f'''; Q: the viscous term's d(fv qd)/dt = fv qdd).
+The s grid (a' = d sdd/ds, so sd a' = v) and the time grid both build their rate rows on it.
 """
 
 from __future__ import annotations
@@ -28,6 +36,13 @@ from .retiming import Retiming
 OBJECTIVES = ("worst", "sum")
 DEFAULT_DYNAMICS_NODES = 16001  # spline error <= 2.5e-7 of the torque limit on m16ib-xz
 DEFAULT_PATH_SPEED_CAP = 3.0
+
+
+def torque_rate_monomials(sd, sdd, v) -> tuple:
+    """The monomials of (sd, sdd, v) that torque_rate_terms' six coefficients multiply, in
+    their order: (v, sd sdd, sd^3, sd, sdd, sd^2). Plain arithmetic, so NumPy arrays and
+    CasADi symbols alike."""
+    return (v, sd * sdd, sd ** 3, sd, sdd, sd ** 2)
 
 
 @dataclass(frozen=True)
@@ -68,14 +83,30 @@ class ProjectedDynamics:
         m = robot.rnea(q, zero, d1) - g
         c = robot.rnea(q, d1, d2) - g
         self._spline = CubicSpline(self.s_nodes, np.stack([m, c, g], axis=1), axis=0)
-        self._spline_ds = (self._spline.derivative(1), self._spline.derivative(2))
+        self._spline_ds = tuple(self._spline.derivative(k) for k in (1, 2, 3))
 
     def slopes_at(self, s, order: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(d^k m/ds^k, d^k c/ds^k, d^k g/ds^k) for k = order (1 or 2) of the reducer-side
-        coefficients, each (len(s), n): the splines' derivatives."""
+        """(d^k m/ds^k, d^k c/ds^k, d^k g/ds^k) for k = order (0 to 3; 0 the values) of the
+        reducer-side coefficients, each (len(s), n): the splines' derivatives (the third is
+        piecewise constant, jumping at the nodes)."""
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
-        dm, dc, dg = np.moveaxis(self._spline_ds[order - 1](s), 1, 0)
+        dm, dc, dg = np.moveaxis((self._spline, *self._spline_ds)[order](s), 1, 0)
         return dm, dc, dg
+
+    def torque_rate_terms(self, s, order: int = 0) -> np.ndarray:
+        """The k-th s-derivative, k = order (0 to 2), of the drive-torque rate's coefficients
+        (m_drv, P_a, P_b, P_0, Q_a, Q_b) of the module docstring, stacked (6, len(s), n):
+        with m_drv^(k) = m^(k) + Ir f^(k+1) and c_drv^(k) = c^(k) + Ir f^(k+2),
+            P_a^(k) = m_drv^(k+1) + 2 c_drv^(k),  P_b^(k) = c_drv^(k+1),  P_0^(k) = g^(k+1),
+            Q_a^(k) = fv f^(k+1),  Q_b^(k) = fv f^(k+2).
+        d tau_drv/dt = sum_i terms[i] * torque_rate_monomials(sd, sdd, v)[i]."""
+        m, c, g = self.slopes_at(s, order)
+        dm, dc, dg = self.slopes_at(s, order + 1)
+        path = self.path
+        f = (path.dq_ds, path.d2q_ds2, path.d3q_ds3, path.d4q_ds4, path.d5q_ds5)[order:order + 3]
+        f1, f2, f3 = (derivative(s) for derivative in f)     # f^(k+1), f^(k+2), f^(k+3)
+        ir, fv = self.robot.reflected_inertia_kgm2, self.robot.viscous_friction_nm_s_per_rad
+        return np.stack([m + ir * f1, (dm + ir * f2) + 2.0 * (c + ir * f2), dc + ir * f3, dg, fv * f1, fv * f2])
 
     def at(self, s) -> PathCoefficients:
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)

@@ -30,7 +30,7 @@ steps where a joint starts or reverses, whatever the timing) are both "rate chan
     jerk:         qddd = sd (f' a' + 3 f'' a + f''' b)                      (V = 0)
     torque rate:  d tau_drv/dt = sd (m_drv a' + (m_drv' + 2 c_drv) a + c_drv' b + g')
                                  + fv (f' a + f'' b)                      (V: d(fv qd)/dt = fv qdd)
-with m_drv' = m' + Ir f'', c_drv' = c' + Ir f''' from the projected dynamics' slopes. The
+with m_drv' = m' + Ir f'', c_drv' = c' + Ir f''' (ProjectedDynamics.torque_rate_terms). The
 time of an interval is no longer 2 ds / (sd_i + sd_{i+1}): SGrid.motion_time integrates
 ds / sqrt(b(s)) on the quadratic b, and SGrid.retiming builds s(t) from it.
 At a rest end f' = f'' = 0, so a free a_0 there moves no joint: the joints start smoothly.
@@ -179,20 +179,18 @@ class SGrid:
                            np.hstack([coeff.c_drv, d2]), np.hstack([coeff.g, zero]),
                            np.hstack([coeff.viscous_nm_s, zero]),
                            np.hstack([fc * sign.max(axis=1), zero]), np.hstack([fc * sign.min(axis=1), zero]),
-                           self.problem.path_speed_max_sq(coeff.dq_ds), *self._rate_channels(s, coeff))
+                           self.problem.path_speed_max_sq(coeff.dq_ds), *self._rate_channels(s))
 
-    def _rate_channels(self, s: np.ndarray, coeff) -> tuple[np.ndarray, ...]:
-        """(rate_da, rate_a, rate_b, rate_0, rate_qa, rate_qb) at s (CheckPoints; module docstring)."""
-        path, robot, jerk, rate = self.problem.path, self.problem.robot, self.jerk_joints, self.torque_rate_joints
-        d1, d2, d3 = path.dq_ds(s), path.d2q_ds2(s), path.d3q_ds3(s)
-        dm, dc, dg = self.problem.dynamics.slopes_at(s)
-        ir, fv = robot.reflected_inertia_kgm2, robot.viscous_friction_nm_s_per_rad
+    def _rate_channels(self, s: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(rate_da, rate_a, rate_b, rate_0, rate_qa, rate_qb) at s (CheckPoints; module docstring):
+        the jerk's (f', 3 f'', f''', 0, 0, 0), then the torque rate's, the projected dynamics'
+        ProjectedDynamics.torque_rate_terms."""
+        path, jerk, rate = self.problem.path, self.jerk_joints, self.torque_rate_joints
         zero = np.zeros((s.size, jerk.size))
-        m_slope, c_slope = dm + ir * d2, dc + ir * d3
-        return (np.hstack([d1[:, jerk], coeff.m_drv[:, rate]]),
-                np.hstack([3.0 * d2[:, jerk], (m_slope + 2.0 * coeff.c_drv)[:, rate]]),
-                np.hstack([d3[:, jerk], c_slope[:, rate]]), np.hstack([zero, dg[:, rate]]),
-                np.hstack([zero, (fv * d1)[:, rate]]), np.hstack([zero, (fv * d2)[:, rate]]))
+        jerk_terms = (path.dq_ds(s)[:, jerk], 3.0 * path.d2q_ds2(s)[:, jerk], path.d3q_ds3(s)[:, jerk],
+                      zero, zero, zero)
+        rate_terms = self.problem.dynamics.torque_rate_terms(s)[:, :, rate]
+        return tuple(np.hstack([j, r]) for j, r in zip(jerk_terms, rate_terms, strict=True))
 
     def regular_points(self) -> CheckPoints:
         """The grid's own P points of every interval, rows ordered (interval, point)."""

@@ -12,7 +12,10 @@ step is a function of (s, sd, sdd)(tau), each LINEAR in (z_k, v_k).
 Limits hold at the knots and, with interior = m, at m points inside every step
 (tau = p dt / (m + 1)); m = 0 is the paper's knot-only formulation. Optional joint
 acceleration and jerk limits (qdd = f'' sd^2 + f' sdd, qddd = f^(3) sd^3 + 3 f'' sd sdd + f' v)
-hold at the same points, the jerk also at the end of every step (v jumps at the knots). The cost of joint i,
+hold at the same points, the jerk also at the end of every step (v jumps at the knots), and so
+does the optional drive-torque-rate limit on d tau_drv/dt without its Coulomb term (the
+evaluator's torque rate), m_drv v + sd ((m_drv' + 2 c_drv) sdd + c_drv' sd^2 + g') + fv qdd, the
+coefficients of ProjectedDynamics.torque_rate_terms (shared with the s grid). The cost of joint i,
 integral |f_i'(s)| sd |tau_out,i|^c dt / lambda_i, is the paper's rectangle rule on the knots
 (dt sum_k J_k, eq. 9) for m = 0 and composite Simpson over the m + 2 points of every step
 for odd m. Variables are scaled to the original duration T0: S = s, V = sd T0, A = sdd T0^2,
@@ -32,7 +35,7 @@ from scipy.interpolate import PPoly
 from ..models.errors import ProblemError
 from .boundaries import moving_ends, pinned_path_speed
 from .evaluate import S_TOLERANCE
-from .problem import Problem
+from .problem import Problem, torque_rate_monomials
 from .retiming import Retiming
 from .s_grid import VERIFY_RATE_HZ, VERIFY_TOLERANCE, simpson_weights
 
@@ -178,8 +181,9 @@ class TimeGrid:
         self.step, self.tau, self.maps = self._base_points
 
     def worst_violations(self, x: np.ndarray, tolerance: float = VERIFY_TOLERANCE):
-        """Dense check of the drive-torque, speed, acceleration and jerk limits inside every step, at points
-        VERIFY_RATE_HZ apart in the original timing (at least 16 a step), and of sd >= 0.
+        """Dense check of the drive-torque, speed, acceleration, jerk and torque-rate limits inside
+        every step, at points VERIFY_RATE_HZ apart in the original timing (at least 16 a step;
+        each step's end with its own jerk, so a knot is checked on both sides), and of sd >= 0.
         Returns (steps, taus, max_ratio): for every gap between two neighbouring transcription
         points in which a limit ratio exceeds 1 + tolerance, the (step, tau) of its worst dense
         point (one point a step was too few: the optimum moved the breach to the next gap, round
@@ -192,14 +196,18 @@ class TimeGrid:
         maps = self._linear_maps(tau)
         pv = self._values(x, step, maps)
         robot = self.problem.robot
-        accel, _, jerk, _ = self.kinematic_values(x, self.points_at(step, tau))
+        dense = self.points_at(step, tau)
+        accel, _, jerk, _ = self.kinematic_values(x, dense)
+        rate, _ = self.torque_rate_values(x, dense)
+        rate_max = robot.torque_rate_max_nm_s[np.isfinite(robot.torque_rate_max_nm_s)]
         ratio = np.maximum.reduce([(pv.tau_up / robot.torque_max_nm).max(axis=1),
                                    (-pv.tau_lo / robot.torque_max_nm).max(axis=1),
                                    (pv.speed / robot.speed_max_rad_s).max(axis=1),
                                    (np.abs(accel) / robot.accel_max_rad_s2[np.isfinite(robot.accel_max_rad_s2)]
                                     ).max(axis=1, initial=0.0),
                                    (np.abs(jerk) / robot.jerk_max_rad_s3[np.isfinite(robot.jerk_max_rad_s3)]
-                                    ).max(axis=1, initial=0.0)])
+                                    ).max(axis=1, initial=0.0),
+                                   (np.abs(rate) / rate_max).max(axis=1, initial=0.0)])
         # the gap of every dense point: keys step + tau / dt, searched among the points' keys
         shrink = 1.0 - 1e-9
         keys = np.sort(self.step + self.tau / self.dt * shrink)
@@ -267,7 +275,8 @@ class TimeGrid:
         """(step, maps) of the acceleration ("accel") or jerk ("jerk") rows (see points_at).
         Acceleration: the grid's points. Jerk: those and the end of every step but the last,
         because the jerk v_k is constant in a step and jumps at the knots, so each knot is
-        checked with both steps' jerks."""
+        checked with both steps' jerks. The torque-rate rows, linear in v as well, are at the
+        jerk points."""
         step, tau = self.step, self.tau
         if kind == "jerk":
             inner = np.arange(self.K - 1)
@@ -333,6 +342,41 @@ class TimeGrid:
                             (0, 1): 3.0 * f4 * sd ** 2 + 3.0 * f3 * sdd, (0, 2): 3.0 * f3 * sd, (0, 3): f2,
                             (1, 1): 6.0 * f3 * sd, (1, 2): 3.0 * f2})
         return h_accel[:, a_j], h_jerk[:, j_j]
+
+    def torque_rate_values(self, x: np.ndarray, points) -> tuple[np.ndarray, np.ndarray]:
+        """At points = (step, maps) from kinematic_points("jerk"): the drive-torque rate without
+        its Coulomb term of the joints with a torque-rate limit, d tau_drv/dt = sum_i C_i(s)
+        mu_i(sd, sdd, v) [N m/s] (C = ProjectedDynamics.torque_rate_terms, mu =
+        torque_rate_monomials), (n_points, joints), and its gradient w.r.t. the points' scaled
+        (S, V, A, U), (n_points, joints, 4): d/ds = sum_i C_i' mu_i, d/d(sd, sdd, v) = sum_i C_i
+        d mu_i. Without such joints, empty arrays (and no spline is evaluated)."""
+        S, sd, sdd, v = self._kinematic_states(x, points)
+        joints = np.isfinite(self.problem.robot.torque_rate_max_nm_s)
+        if not joints.any():
+            return np.zeros((S.size, 0)), np.zeros((S.size, 0, 4))
+        terms, slopes = (self.problem.dynamics.torque_rate_terms(S, k)[:, :, joints] for k in (0, 1))
+        monomials = np.stack(torque_rate_monomials(sd, sdd, v))            # (6, n_points, 1)
+        d_monomials, _ = _monomial_derivatives(sd, sdd)
+        rate = (terms * monomials).sum(axis=0)
+        drate = np.concatenate([(slopes * monomials).sum(axis=0)[..., None],
+                                np.einsum("ipj,ipzw->pjw", terms, d_monomials)], axis=-1)
+        return rate, drate * self._kinematic_scale()
+
+    def torque_rate_hessians(self, x: np.ndarray, points) -> np.ndarray:
+        """Second derivatives of torque_rate_values' rate w.r.t. each point's scaled (S, V, A, U),
+        (n_points, joints, 4, 4). In physical (s, w), w = (sd, sdd, v): ss sum_i C_i'' mu_i,
+        s-w sum_i C_i' d mu_i / dw, w-w' sum_i C_i d^2 mu_i / dw dw'."""
+        S, sd, sdd, v = self._kinematic_states(x, points)
+        joints = np.isfinite(self.problem.robot.torque_rate_max_nm_s)
+        terms, slopes, curvatures = (self.problem.dynamics.torque_rate_terms(S, k)[:, :, joints] for k in (0, 1, 2))
+        monomials = np.stack(torque_rate_monomials(sd, sdd, v))
+        d_monomials, h_monomials = _monomial_derivatives(sd, sdd)
+        h = np.zeros(terms.shape[1:] + (4, 4))
+        h[..., 0, 0] = (curvatures * monomials).sum(axis=0)
+        h[..., 0, 1:] = h[..., 1:, 0] = np.einsum("ipj,ipzw->pjw", slopes, d_monomials)
+        h[..., 1:, 1:] = np.einsum("ipj,ipzwu->pjwu", terms, h_monomials)
+        scale = self._kinematic_scale()
+        return h * (scale[:, None] * scale[None, :])
 
     def point_states(self, x: np.ndarray) -> np.ndarray:
         """(S, V, A) at every point, (n_points, 3)."""
@@ -460,3 +504,17 @@ class TimeGrid:
         coeffs = np.stack([jerk / 6, rows[:, 2] / 2 / T0 ** 2, rows[:, 1] / T0, rows[:, 0]])
         breaks = np.arange(self.K + 1) * self.dt * T0
         return Retiming(PPoly(coeffs, breaks))
+
+
+def _monomial_derivatives(sd: np.ndarray, sdd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Gradients (6, n_points, 1, 3) and Hessians (6, n_points, 1, 3, 3) w.r.t. (sd, sdd, v) of
+    torque_rate_monomials (v, sd sdd, sd^3, sd, sdd, sd^2), for sd, sdd (n_points, 1)."""
+    zero, one = np.zeros_like(sd), np.ones_like(sd)
+    gradients = np.stack([np.stack(row, axis=-1) for row in ((zero, zero, one), (sdd, sd, zero),
+                                                             (3.0 * sd ** 2, zero, zero), (one, zero, zero),
+                                                             (zero, one, zero), (2.0 * sd, zero, zero))])
+    hessians = np.zeros((6,) + sd.shape + (3, 3))
+    hessians[1, ..., 0, 1] = hessians[1, ..., 1, 0] = 1.0
+    hessians[2, ..., 0, 0] = 6.0 * sd
+    hessians[5, ..., 0, 0] = 2.0
+    return gradients, hessians

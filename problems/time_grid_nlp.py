@@ -10,7 +10,8 @@ NLP (problems/time_grid.py, scaled variables x; bounds 0 <= S <= 1, 0 <= V <= ka
         -2 d_i^-3 grad d_i grad d_i^T / ref (negative definite: the model stays convex)
     subject to E x = e (exact dynamics, s_0 = 0, s_K = 1) and c(x) <= 0: drive torque / limit
     - 1 (both signs) and speed / limit - 1 at every point; where the robot has them, joint
-    acceleration / limit - 1 and jerk / limit - 1 (both signs; TimeGrid.kinematic_points).
+    acceleration / limit - 1, jerk / limit - 1 and drive-torque rate / limit - 1 (both signs;
+    TimeGrid.kinematic_points, TimeGrid.torque_rate_values).
 The NLP holds the bounds, the dynamics rows, the limit rows with their sparse Jacobians and the
 one-step Hessian blocks of the Lagrangian (eq. 13); each back-end brings its own method.
 """
@@ -66,6 +67,7 @@ class TimeGridNLP:
         self.tau_max, self.speed_max = robot.torque_max_nm, robot.speed_max_rad_s
         self.accel_max = robot.accel_max_rad_s2[np.isfinite(robot.accel_max_rad_s2)]
         self.jerk_max = robot.jerk_max_rad_s3[np.isfinite(robot.jerk_max_rad_s3)]
+        self.torque_rate_max = robot.torque_rate_max_nm_s[np.isfinite(robot.torque_rate_max_nm_s)]
         lb = np.full(self.n, -np.inf)
         ub = np.full(self.n, np.inf)
         lb[0:self.n_x:4], ub[0:self.n_x:4] = 0.0, 1.0
@@ -138,13 +140,29 @@ class TimeGridNLP:
         return goal * self.d_ref if self.problem.objective == "worst" else goal
 
     def kinematic_blocks(self) -> tuple[tuple, tuple]:
-        """The (step, maps) of the acceleration rows and of the jerk rows (TimeGrid.kinematic_points)."""
+        """The (step, maps) of the acceleration rows and of the jerk rows (TimeGrid.kinematic_points);
+        the torque-rate rows are at the jerk rows' points."""
         return self.grid.kinematic_points("accel"), self.grid.kinematic_points("jerk")
+
+    def _optional_limits(self, x):
+        """(points, limits, values, hessians) of each optional limit the robot has, in the row
+        order: acceleration, jerk, drive-torque rate; values(points) gives (value, gradient),
+        hessians(points) the second derivatives (TimeGrid)."""
+        grid = self.grid
+        accel_points, jerk_points = self.kinematic_blocks()
+        kinds = ((accel_points, self.accel_max, lambda p: grid.kinematic_values(x, p)[0:2],
+                  lambda p: grid.kinematic_hessians(x, p)[0]),
+                 (jerk_points, self.jerk_max, lambda p: grid.kinematic_values(x, p)[2:4],
+                  lambda p: grid.kinematic_hessians(x, p)[1]),
+                 (jerk_points, self.torque_rate_max, lambda p: grid.torque_rate_values(x, p),
+                  lambda p: grid.torque_rate_hessians(x, p)))
+        return [kind for kind in kinds if kind[1].size]
 
     def inequalities(self, y, damages=None):
         """(c, sparse Jacobian J): c <= 0. Rows: torque up, torque down, speed (point-major), then
-        the acceleration rows up and down and the jerk rows up and down (joints with such limits),
-        then the epigraph rows D_i - t (epigraph form only), then the linear path rows G y - h."""
+        the acceleration rows up and down, the jerk rows up and down and the drive-torque-rate
+        rows up and down (joints with such limits, point-major), then the epigraph rows D_i - t
+        (epigraph form only), then the linear path rows G y - h."""
         grid, x = self.grid, y[:self.n_x]
         pv = grid.point_values(x)
         d_tau = grid.chain_sparse(pv.dtau / self.tau_max[None, :, None])
@@ -152,14 +170,12 @@ class TimeGridNLP:
         c = [(pv.tau_up / self.tau_max - 1.0).ravel(), (-pv.tau_lo / self.tau_max - 1.0).ravel(),
              (pv.speed / self.speed_max - 1.0).ravel()]
         J = [d_tau, -d_tau, d_speed]
-        accel_points, jerk_points = self.kinematic_blocks()
-        for points, limit, pick in ((accel_points, self.accel_max, 0), (jerk_points, self.jerk_max, 2)):
-            if limit.size:
-                values = grid.kinematic_values(x, points)
-                value, grad = values[pick] / limit, values[pick + 1] / limit[None, :, None]
-                d_value = grid.chain_sparse(grad, points)
-                c += [(value - 1.0).ravel(), (-value - 1.0).ravel()]
-                J += [d_value, -d_value]
+        for points, limit, values, _ in self._optional_limits(x):
+            value, grad = values(points)
+            value, grad = value / limit, grad / limit[None, :, None]
+            d_value = grid.chain_sparse(grad, points)
+            c += [(value - 1.0).ravel(), (-value - 1.0).ravel()]
+            J += [d_value, -d_value]
         n_limit_rows = sum(part.size for part in c)
         if self.form == "epigraph":
             value, grad = damages if damages is not None else self.damages(y)
@@ -186,16 +202,13 @@ class TimeGridNLP:
                      + np.einsum("pj,pjab->pab", m_sp / self.speed_max, h_speed))
         blocks = grid.step_blocks(per_point)
         offset = 3 * n_pts * n
-        accel_points, jerk_points = self.kinematic_blocks()
-        for points, limit, pick in ((accel_points, self.accel_max, 0), (jerk_points, self.jerk_max, 1)):
-            if limit.size:
-                rows = points[0].size * limit.size
-                m_kin_up, m_kin_lo = (mu[offset + k * rows:offset + (k + 1) * rows].reshape(-1, limit.size)
-                                      for k in range(2))
-                hess = grid.kinematic_hessians(x, points)[pick]
-                blocks += grid.step_blocks(np.einsum("pj,pjab->pab", (m_kin_up - m_kin_lo) / limit, hess),
-                                           points=points)
-                offset += 2 * rows
+        for points, limit, _, hessians in self._optional_limits(x):
+            rows = points[0].size * limit.size
+            m_kin_up, m_kin_lo = (mu[offset + k * rows:offset + (k + 1) * rows].reshape(-1, limit.size)
+                                  for k in range(2))
+            blocks += grid.step_blocks(np.einsum("pj,pjab->pab", (m_kin_up - m_kin_lo) / limit, hessians(points)),
+                                       points=points)
+            offset += 2 * rows
         _, _, h_density = grid.point_hessians(x, quadrature=True)
         if self.problem.objective == "sum":
             joint_weight = 1.0 / self.damages(y)[0] ** 2 / self.sum_ref

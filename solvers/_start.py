@@ -13,7 +13,8 @@ start all the same.
 The original timing is the start instead when the DP's timing, sampled on the back-end's time
 grid (TimeGridNLP.start), has the worse objective: a coarse time grid cannot follow it,
 and a solve from such a start runs out of iterations or of refinement rounds; when the
-DP or the solve from its timing fails; and for jerk limits, which the s grid cannot impose.
+DP or the solve from its timing fails; and for jerk or drive-torque-rate limits, which the s
+grid cannot impose (its sdd jumps at every node).
 The message and RawResult.start say which start the result came from.
 """
 
@@ -45,11 +46,20 @@ DP_START_NODES = 50
 DP_START_LEVELS = 50
 
 
+def rate_limits_unmet_by_dp(problem: Problem) -> str:
+    """The kinds of rate limit the problem's robot has that the DP's s grid cannot impose
+    ("jerk", "torque-rate" or both joined by "or"; '' if none): its timing is no start there."""
+    robot = problem.robot
+    return " or ".join(kind for kind, has in (("jerk", robot.has_jerk_limits),
+                                              ("torque-rate", robot.has_torque_rate_limits)) if has)
+
+
 def dp_start(problem: Problem, start: str) -> GriddedDP | None:
-    """The set-up DP of start "dp" (None for "original", and for a jerk-limited problem)."""
+    """The set-up DP of start "dp" (None for "original", and for a problem with jerk or
+    torque-rate limits)."""
     if start not in STARTS:
         raise SolverOptionError(f"start must be one of {STARTS}, got {start!r}")
-    if start == "original" or problem.robot.has_jerk_limits:
+    if start == "original" or rate_limits_unmet_by_dp(problem):
         return None
     return GriddedDP(problem, DP_START_NODES, **{**GriddedDP.default_options, "levels": DP_START_LEVELS})
 
@@ -76,10 +86,11 @@ def solved_from_start(nlp: TimeGridNLP, dp: GriddedDP | None, start: str,
     original = nlp.start()
     breach = nlp.violation(original)
     broken = breach > BROKEN_START_VIOLATION
-    if dp is None and broken and not nlp.problem.robot.has_jerk_limits:
+    unmet = rate_limits_unmet_by_dp(nlp.problem)
+    if dp is None and broken and not unmet:
         dp = dp_start(nlp.problem, "dp")
     if dp is None:
-        why = "the s grid cannot impose jerk limits; " if start == "dp" or broken else ""
+        why = f"the s grid cannot impose {unmet} limits; " if start == "dp" or broken else ""
         return _started(solve_from(original), "original", f"started from the original timing ({why}start={start!r})")
     first, nit = dp.solve(deadline=deadline), 0
     why_dp = (f"the original timing breaks the limits by {breach:.2g}; " if broken else "")
@@ -107,7 +118,11 @@ def _started(raw: RawResult, where: str, note: str) -> RawResult:
 
 class StartedBackend(Backend):
     """A time-grid back-end with the option `start`: its DP start is set up with it, and a solve
-    without x0 goes through solved_from_start. Subclasses set self.nlp and define _solve_from."""
+    without x0 goes through solved_from_start. Subclasses set self.nlp and define _solve_from.
+    The shared NLP (problems/time_grid_nlp.py) has rows for jerk and drive-torque-rate limits,
+    so every such back-end imposes both."""
+
+    imposes_torque_rate_limits = True
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)

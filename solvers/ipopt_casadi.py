@@ -9,12 +9,16 @@ quadrature, bounds and linear rows, taken from one TimeGridNLP:
     minimise t
     s.t. E x = e;  D_i(x) / d_ref <= t;  path rows G x <= h;
          -1 <= tau_drv / tau_max <= 1 and +-f'(S) sd / speed_max <= 1 at every point,
-         and where the robot has them -1 <= qdd / accel_max <= 1 at every point and
-         -1 <= qddd / jerk_max <= 1 at the jerk points (TimeGrid.kinematic_points).
+         and where the robot has them -1 <= qdd / accel_max <= 1 at every point, and
+         -1 <= qddd / jerk_max <= 1 and -1 <= (d tau_drv/dt) / torque_rate_max <= 1 at the jerk
+         points (TimeGrid.kinematic_points), the torque rate without its Coulomb term, the
+         coefficients of ProjectedDynamics.torque_rate_terms times torque_rate_monomials.
 The speed limit |f'| sd <= max is written as its two smooth halves. The path-dependent
 coefficients m(s), c(s), g(s), f'(s), f''(s), f^(3)(s) enter through one CasADi B-spline interpolant
-(cubic, on the projected dynamics' 16001 nodes), so CasADi's AD gives exact first and second
-derivatives; the per-point functions are mapped over the points (Function.map). The Coulomb
+(cubic, on the projected dynamics' 16001 nodes), and where the robot has torque-rate limits its
+six rate coefficients through a second one (only then: it costs every point an evaluation), so
+CasADi's AD gives exact first and second derivatives of that model; the per-point functions are
+mapped over the points (Function.map). The Coulomb
 term is piecewise constant in x (TimeGrid.coulomb_nm): it is a parameter, fixed at the start
 of a solve and re-solved (warm) until the signs at the solution agree.
 
@@ -56,7 +60,7 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
-from ..problems.problem import Problem
+from ..problems.problem import Problem, torque_rate_monomials
 from ..problems.time_grid_nlp import TimeGridNLP
 from ._sqp_refine import add_time_points, verified, worse
 from ._start import STARTS, TIME_GRID_INTERIOR, StartedBackend
@@ -199,32 +203,40 @@ class IpoptCasadi(StartedBackend):
         single_blas_thread()
         form = "paper" if problem.objective == "sum" else "epigraph"
         self.nlp = TimeGridNLP(problem, K, self.options["interior"], form)
-        self._coefficients = self._interpolant()
+        self._coefficients = self._interpolant("coefficients", self._path_coefficients)
+        self._rate_terms = (self._interpolant("torque_rate_terms", self._torque_rate_terms)
+                            if problem.robot.has_torque_rate_limits else None)
         self._pinned_s = np.empty(0)
         self._last = None
         self._build(np.empty(0, dtype=int))
         self._solver(warm=False)
 
     # --- the model -------------------------------------------------------------------------
-    def _interpolant(self) -> ca.Function:
-        """s -> (m, c, g, f', f'', f^(3)) stacked, (6 n,), a cubic B-spline through the projected
-        dynamics' nodes and EDGE_NODES more on either side that hold the end values (as the shared
-        NLP clips s to [0, 1]): CasADi's B-spline is 0 outside its grid, and a point at
-        S = -5e-40, which the path rows' tolerance allows, lost its limit rows that way (clipping
-        S with fmin/fmax instead broke IPOPT's step computation at S = 0 on m16ib-xz)."""
-        dynamics, path = self.problem.dynamics, self.problem.path
-        inner = dynamics.s_nodes
+    def _interpolant(self, name: str, columns) -> ca.Function:
+        """s -> columns(s) (an (n_s, k n) array) as a (k n,) cubic B-spline through the projected
+        dynamics' nodes and EDGE_NODES more on either side that hold the end values (columns clip
+        s to [0, 1], as the shared NLP does): CasADi's B-spline is 0 outside its grid, and a point
+        at S = -5e-40, which the path rows' tolerance allows, lost its limit rows that way
+        (clipping S with fmin/fmax instead broke IPOPT's step computation at S = 0 on m16ib-xz)."""
+        inner = self.problem.dynamics.s_nodes
         h = inner[1] - inner[0]
         edge = h * np.arange(1, EDGE_NODES + 1)
         s = np.concatenate([-edge[::-1], inner, 1.0 + edge])
-        c = dynamics.at(s)      # clipped to [0, 1]: the edge nodes hold the end values
-        values = np.hstack([c.m_out, c.c_out, c.g, path.dq_ds(s), path.d2q_ds2(s), path.d3q_ds3(s)])
-        return ca.interpolant("coefficients", "bspline", [s], values.ravel(order="C"))
+        return ca.interpolant(name, "bspline", [s], columns(s).ravel(order="C"))
+
+    def _path_coefficients(self, s: np.ndarray) -> np.ndarray:
+        """(m, c, g, f', f'', f^(3)) at s, (n_s, 6 n)."""
+        c, path = self.problem.dynamics.at(s), self.problem.path
+        return np.hstack([c.m_out, c.c_out, c.g, path.dq_ds(s), path.d2q_ds2(s), path.d3q_ds3(s)])
+
+    def _torque_rate_terms(self, s: np.ndarray) -> np.ndarray:
+        """ProjectedDynamics.torque_rate_terms at s, (n_s, 6 n)."""
+        return np.hstack(list(self.problem.dynamics.torque_rate_terms(s)))
 
     def _point_functions(self) -> tuple[ca.Function, ca.Function, ca.Function]:
         """The limit rows at one point, (S, V, A, Coulomb up, Coulomb down) -> (4 n + 2 n_accel,),
-        the jerk rows at one jerk point, (S, V, A, U) -> (2 n_jerk,), and the damage density
-        per life joint at one point, (S, V, A) -> (L,) [1/h]."""
+        the jerk and torque-rate rows at one jerk point, (S, V, A, U) -> (2 n_jerk + 2 n_rate,),
+        and the damage density per life joint at one point, (S, V, A) -> (L,) [1/h]."""
         problem, robot = self.problem, self.problem.robot
         n, T0, dt = robot.n_joints, self.nlp.grid.T0, self.nlp.grid.dt
         S, V, A, U = ca.SX.sym("S"), ca.SX.sym("V"), ca.SX.sym("A"), ca.SX.sym("U")
@@ -239,6 +251,13 @@ class IpoptCasadi(StartedBackend):
         jerk_joints = np.flatnonzero(np.isfinite(robot.jerk_max_rad_s3)).tolist()
         accel = (f2 * sd ** 2 + f1 * sdd)[accel_joints] / ca.DM(robot.accel_max_rad_s2[accel_joints])
         jerk = (f3 * sd ** 3 + 3.0 * f2 * sd * sdd + f1 * v)[jerk_joints] / ca.DM(robot.jerk_max_rad_s3[jerk_joints])
+        rate = ca.SX(0, 1)
+        if self._rate_terms is not None:
+            rate_joints = np.flatnonzero(np.isfinite(robot.torque_rate_max_nm_s)).tolist()
+            terms = self._rate_terms(S)
+            rate = sum(terms[k * n:(k + 1) * n] * monomial
+                       for k, monomial in enumerate(torque_rate_monomials(sd, sdd, v)))
+            rate = rate[rate_joints] / ca.DM(robot.torque_rate_max_nm_s[rate_joints])
         limits = ca.vertcat((base + coulomb_up) / tau_max - 1.0, -(base + coulomb_lo) / tau_max - 1.0,
                             f1 * sd / speed_max - 1.0, -f1 * sd / speed_max - 1.0, accel - 1.0, -accel - 1.0)
         joints = list(problem.life_joints)
@@ -246,7 +265,7 @@ class IpoptCasadi(StartedBackend):
             ca.fabs(f1[j]) * sd * ca.fabs(m[j] * sdd + c[j] * sd ** 2 + g[j]) ** robot.reducers[j].life_exponent
             / robot.reducers[j].life_lambda for j in joints])
         return (ca.Function("limits", [S, V, A, coulomb_up, coulomb_lo], [limits]),
-                ca.Function("jerk", [S, V, A, U], [ca.vertcat(jerk - 1.0, -jerk - 1.0)]),
+                ca.Function("rates", [S, V, A, U], [ca.vertcat(jerk - 1.0, -jerk - 1.0, rate - 1.0, -rate - 1.0)]),
                 ca.Function("density", [S, V, A], [density]))
 
     def _state_map(self, step: np.ndarray, maps: np.ndarray) -> ca.DM:
@@ -269,7 +288,7 @@ class IpoptCasadi(StartedBackend):
         nlp, grid = self.nlp, self.nlp.grid
         n, n_p, L, K = self.problem.robot.n_joints, grid.step.size, len(self.problem.life_joints), grid.K
         n_pin = self._pinned_s.size
-        limits_fn, jerk_fn, density_fn = self._point_functions()
+        limits_fn, rates_fn, density_fn = self._point_functions()
         z = ca.MX.sym("z", nlp.n + L * (K + 1) + n_pin)
         x = z[:nlp.n_x]
         accumulated = ca.reshape(z[nlp.n:nlp.n + L * (K + 1)], L, K + 1)
@@ -286,12 +305,12 @@ class IpoptCasadi(StartedBackend):
         V_all, A_all = ca.horzcat(states[1, :], pin_V), ca.horzcat(states[2, :], pin_A)
         limits = limits_fn.map(n_all)(S_all, V_all, A_all, ca.reshape(coulomb[:n * n_all], n, n_all),
                                       ca.reshape(coulomb[n * n_all:], n, n_all))
-        jerk_step, jerk_maps = grid.kinematic_points("jerk")
+        jerk_step, jerk_maps = grid.kinematic_points("jerk")     # the jerk and torque-rate rows' points
         n_jerk = jerk_step.size + n_pin
         jerk_states = ca.reshape(ca.mtimes(self._state_map(jerk_step, jerk_maps), x), 4, jerk_step.size)
-        jerk = jerk_fn.map(n_jerk)(ca.horzcat(jerk_states[0, :], ca.DM(self._pinned_s).T),
-                                   ca.horzcat(jerk_states[1, :], pin_V), ca.horzcat(jerk_states[2, :], pin_A),
-                                   ca.horzcat(jerk_states[3, :], rows[3, :]))
+        rates = rates_fn.map(n_jerk)(ca.horzcat(jerk_states[0, :], ca.DM(self._pinned_s).T),
+                                     ca.horzcat(jerk_states[1, :], pin_V), ca.horzcat(jerk_states[2, :], pin_A),
+                                     ca.horzcat(jerk_states[3, :], rows[3, :]))
         n_q = grid.q_step.size
         q_states = ca.reshape(ca.mtimes(self._state_map(grid.q_step, grid.q_maps), x), 3, n_q)
         density = density_fn.map(n_q)(q_states[0, :], q_states[1, :], q_states[2, :])  # (L, n_q)
@@ -306,11 +325,11 @@ class IpoptCasadi(StartedBackend):
         g = ca.vertcat(ca.mtimes(_dm(nlp.E_x), x) - ca.DM(nlp.e),
                        ca.vec(accumulated[:, 1:] - accumulated[:, :-1] - step_damage),
                        (pin_S - ca.DM(self._pinned_s).T).T,
-                       epigraph_rows, ca.mtimes(_dm(nlp.G), x) - ca.DM(nlp.h), ca.vec(limits), ca.vec(jerk))
+                       epigraph_rows, ca.mtimes(_dm(nlp.G), x) - ca.DM(nlp.h), ca.vec(limits), ca.vec(rates))
         n_eq = nlp.E_x.shape[0] + L * K + n_pin
-        n_limits, n_jerk_rows = limits.numel(), jerk.numel()
+        n_limits, n_rate_rows = limits.numel(), rates.numel()
         n_epigraph = epigraph_rows.numel()
-        self._lbg = np.concatenate([np.zeros(n_eq), np.full(n_epigraph + nlp.G.shape[0] + n_limits + n_jerk_rows,
+        self._lbg = np.concatenate([np.zeros(n_eq), np.full(n_epigraph + nlp.G.shape[0] + n_limits + n_rate_rows,
                                                             -np.inf)])
         self._ubg = np.zeros(self._lbg.size)
         free = np.full(L * K, np.inf)
@@ -322,7 +341,7 @@ class IpoptCasadi(StartedBackend):
         self._callback = (_DeadlineCallback(self, self._lbz.size, self._lbg.size, coulomb.numel())
                           if self.options["time_limit_s"] is not None else None)
         self._built_for = (n_p, pin_step.copy())
-        self._blocks = [nlp.E_x.shape[0] + L * K, n_pin, n_epigraph + nlp.G.shape[0], n_limits, n_jerk_rows]  # of g
+        self._blocks = [nlp.E_x.shape[0] + L * K, n_pin, n_epigraph + nlp.G.shape[0], n_limits, n_rate_rows]  # of g
 
     @staticmethod
     def _ipopt_options(options: dict, warm: bool) -> dict:

@@ -7,7 +7,7 @@ from __future__ import annotations
 from functools import cache
 
 from pathlife.problems import Problem, evaluate, load_problem
-from pathlife.solvers import solve
+from pathlife.solvers import Solution, solve
 
 #: The convex reference is solved on a fine grid: its life is within 0.1 % of the K -> inf value
 #: on both embedded cases (measured: m16ib-xz 41.340 kh at K = 200, 41.365 kh at K = 1000).
@@ -29,10 +29,10 @@ def _catalog(problem_name: str) -> Problem:
     return load_problem(problem_name)
 
 
-def assert_agrees_with_convex(problem: str | Problem, solver: str, K: int, rtol: float, **options) -> None:
+def assert_agrees_with_convex(problem: str | Problem, solver: str, K: int, rtol: float, **options) -> Solution:
     """`solver` on `problem` (a catalog name or a Problem) at size K is feasible at 1 kHz and
     within rtol of the optimum (below it by at most rtol: discretisation; above it by at most
-    0.1 %: the reference's own grid error)."""
+    0.1 %: the reference's own grid error). Returns the solution, for further checks."""
     problem = _catalog(problem) if isinstance(problem, str) else problem
     solution = solve(problem, solver, K=K, **options)
     assert solution.success, f"{solver}: {solution.status}: {solution.message}"
@@ -41,3 +41,4 @@ def assert_agrees_with_convex(problem: str | Problem, solver: str, K: int, rtol:
     optimum = convex_optimum_kh(problem)
     assert evaluation.worst_life_kh >= optimum * (1.0 - rtol), (solver, evaluation.worst_life_kh, optimum)
     assert evaluation.worst_life_kh <= optimum * (1.0 + 1e-3), (solver, evaluation.worst_life_kh, optimum)
+    return solution
