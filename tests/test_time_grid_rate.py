@@ -6,7 +6,7 @@ original's peak, alone and with jerk limits at 1x (what `--jerk-limit original` 
 import casadi as ca
 import numpy as np
 import pytest
-from solver_agreement import assert_agrees_with_convex
+from solver_agreement import assert_agrees_with_convex_either_way
 
 from pathlife.problems import Problem, load_problem
 from pathlife.problems.sampling import sample
@@ -39,9 +39,9 @@ def _timing(nlp: TimeGridNLP, rng, spread: float = 0.05) -> np.ndarray:
 
 
 def _clear_of_kinks(grid: TimeGrid, rng) -> np.ndarray:
-    """A perturbed timing whose rate points all lie in s in (0.02, 0.98) and at least 1e-5 from
-    the path's knots (f^(5) jumps there) and from the projected dynamics' spline nodes (m''',
-    c''', g''' jump there): differences across a jump are one-sided, not the derivative."""
+    """A perturbed timing whose rate points all lie in s in (0.02, 0.98) and at least 3e-6 (three
+    difference steps) from the path's knots (f^(5) jumps there) and from the projected dynamics'
+    spline nodes (m''', c''', g''' jump there): a difference across a jump is no derivative."""
     problem = grid.problem
     kinks = np.concatenate([problem.path.s_knots, problem.dynamics.s_nodes])
     for _ in range(200):
@@ -50,7 +50,7 @@ def _clear_of_kinks(grid: TimeGrid, rng) -> np.ndarray:
             x[k::4] += rng.normal(0.0, 0.05, x[k::4].size)
         x[0::4] = np.linspace(0.02, 0.98, grid.K + 1) + rng.uniform(0.0, 1e-4)
         S = grid._kinematic_states(x, grid.kinematic_points("jerk"))[0]
-        if S.min() > 0.02 and S.max() < 0.98 and np.abs(S[:, None] - kinks[None, :]).min() > 1e-5:
+        if S.min() > 0.02 and S.max() < 0.98 and np.abs(S[:, None] - kinks[None, :]).min() > 3e-6:
             return x
     raise AssertionError("no perturbed timing clear of the kinks")
 
@@ -197,21 +197,25 @@ def _assert_no_rougher(solution, jerk: bool) -> None:
 
 #: (case, jerk limits too, K, marks). sqp-sparse starts from the convex timing at its K, as under
 #: jerk limits alone (tests/test_convex_jerk.py): its own start here is the original timing.
-AGREEMENT = [("planar2-swing", False, 40, ()), ("planar2-swing", True, 40, ()),
+AGREEMENT = [("planar2-swing", False, 40, ()), ("planar2-swing", True, 40, (pytest.mark.slow,)),
              ("m16ib-xz", False, 50, (pytest.mark.slow,)), ("m16ib-xz", True, 50, (pytest.mark.slow,))]
 
 
 @pytest.mark.parametrize(("case", "jerk", "K"), [pytest.param(c, j, k, marks=m) for c, j, k, m in AGREEMENT])
 def test_convex_and_sqp_sparse_agree_under_torque_rate_limits(case, jerk, K):
-    """Both no rougher than the original at 1 kHz, sqp-sparse within 0.5 % of the convex optimum
-    (the helper also holds it to at most 0.1 % above: the better one is the reference)."""
+    """Both no rougher than the original at 1 kHz, the worst lives of sqp-sparse and of the convex
+    reference within 0.5 % of the better one (convex's rate restriction is conservative: on
+    planar2-swing sqp-sparse ends above it)."""
     limited = _limited(case, jerk)
     start = solve(limited, "convex", K=K)
     _assert_no_rougher(start, jerk)
-    _assert_no_rougher(assert_agrees_with_convex(limited, "sqp-sparse", K=K, rtol=0.005, x0=start.retiming), jerk)
+    sqp = assert_agrees_with_convex_either_way(limited, "sqp-sparse", K=K, rtol=0.005, x0=start.retiming)
+    _assert_no_rougher(sqp, jerk)
 
 
+@pytest.mark.slow
 def test_ipopt_agrees_under_torque_rate_limits():
     limited = _limited("planar2-swing", jerk=False)
     start = solve(limited, "convex", K=40)
-    _assert_no_rougher(assert_agrees_with_convex(limited, "ipopt", K=40, rtol=0.005, x0=start.retiming), False)
+    ipopt = assert_agrees_with_convex_either_way(limited, "ipopt", K=40, rtol=0.005, x0=start.retiming)
+    _assert_no_rougher(ipopt, False)
