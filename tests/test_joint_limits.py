@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from nlp_checks import assert_lagrangian_blocks_match
 from solver_agreement import assert_agrees_with_convex
 
 from pathlife.cli.entry import main
@@ -143,13 +144,7 @@ def test_the_nlp_rows_and_their_lagrangian_blocks_include_the_new_limits(accel_l
     last = first + 2 * n_points * n + 2 * nlp.grid.kinematic_points("jerk")[0].size * n
     mu = np.zeros(c.size)
     mu[first:last] = rng.uniform(0.0, 1.0, last - first)
-    blocks = nlp.lagrangian_blocks(y, mu, 0) - nlp.lagrangian_blocks(y, np.zeros(c.size), 0)
-    analytic = np.zeros((nlp.n, nlp.n))
-    for k in range(nlp.grid.K):
-        analytic[4 * k:4 * k + 4, 4 * k:4 * k + 4] = blocks[k]
-    numeric_h = np.array([(nlp.inequalities(y + h * e)[1].T @ mu - nlp.inequalities(y - h * e)[1].T @ mu) / (2 * h)
-                          for e in np.eye(nlp.n)]).T
-    assert np.allclose(numeric_h, analytic, rtol=1e-4, atol=1e-5 * np.abs(analytic).max())
+    assert_lagrangian_blocks_match(nlp, y, mu, h)
 
 
 # --- the back-ends ------------------------------------------------------------------------------

@@ -6,6 +6,7 @@ original's peak, alone and with jerk limits at 1x (what `--jerk-limit original` 
 import casadi as ca
 import numpy as np
 import pytest
+from nlp_checks import assert_lagrangian_blocks_match
 from solver_agreement import assert_agrees_with_convex_either_way
 
 from pathlife.problems import Problem, load_problem
@@ -127,14 +128,7 @@ def test_the_nlp_has_rate_rows_and_their_lagrangian_blocks(rate_limited, rng):
     assert np.allclose(numeric[smooth], J.toarray()[smooth], rtol=1e-5, atol=1e-6 * abs(J).max())
     mu = np.zeros(c.size)
     mu[first:first + n_rate] = rng.uniform(0.0, 1.0, n_rate)
-    blocks = nlp.lagrangian_blocks(y, mu, 0) - nlp.lagrangian_blocks(y, np.zeros(c.size), 0)
-    analytic = np.zeros((nlp.n, nlp.n))
-    for k in range(nlp.grid.K):
-        analytic[4 * k:4 * k + 4, 4 * k:4 * k + 4] = blocks[k]
-    numeric_h = np.array([(nlp.inequalities(y + h * e)[1].T @ mu - nlp.inequalities(y - h * e)[1].T @ mu) / (2 * h)
-                          for e in np.eye(nlp.n)]).T
-    assert np.abs(analytic).max() > 0
-    assert np.allclose(numeric_h, analytic, rtol=1e-4, atol=1e-5 * np.abs(analytic).max())
+    assert_lagrangian_blocks_match(nlp, y, mu, h)
 
 
 def test_the_dense_check_sees_the_torque_rate(rate_limited, rng):
@@ -197,7 +191,7 @@ def _assert_no_rougher(solution, jerk: bool) -> None:
 
 #: (case, jerk limits too, K, marks). sqp-sparse starts from the convex timing at its K, as under
 #: jerk limits alone (tests/test_convex_jerk.py): its own start here is the original timing.
-AGREEMENT = [("planar2-swing", False, 40, ()), ("planar2-swing", True, 40, (pytest.mark.slow,)),
+AGREEMENT = [("planar2-swing", False, 40, (pytest.mark.slow,)), ("planar2-swing", True, 40, (pytest.mark.slow,)),
              ("m16ib-xz", False, 50, (pytest.mark.slow,)), ("m16ib-xz", True, 50, (pytest.mark.slow,))]
 
 
