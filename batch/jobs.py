@@ -17,7 +17,7 @@ job, the same field names as columns, `options` as JSON text):
     jerk_limit = "original"       # no rougher than the original: "original" or a factor, "2x"
     torque_rate_limit = "2x"      # likewise for the drive-torque rate (problems/smoothness.py)
     options = { interior = 3 }    # back-end options, checked against the back-end's rules
-    figures = false               # also write the three PNG figures (slow: about 1 s a job)
+    figures = false               # also write the three PNG figures (plotting time in every job)
     out = "cell3/weld"            # the job's folder inside the batch folder (default: its name)
     q_start = [0.0, -0.5, 0.3, 0.0, 0.8, 0.0]   # waypoints: the IK seed, rad (or "q1,q2,...")
     blend_m = 0.05                # waypoints: corner blend distance, m

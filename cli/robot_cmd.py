@@ -1,5 +1,5 @@
 """`pathlife robot init` and `pathlife robot check`: a robot TOML from a URDF, and what the loader
-makes of one. Imports no solver back-end (models/ only), so both answer in well under 2 s."""
+makes of one. Imports no solver back-end (models/ only): neither waits for a solver library."""
 
 from __future__ import annotations
 

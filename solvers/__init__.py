@@ -184,8 +184,8 @@ def _objection(problem: Problem, judged: Evaluation, original: Evaluation) -> st
     judgement of it and of the original timing: the re-timing breaks a limit at the controller
     rate, or, at a cycle time the original timing fits and where the original is feasible (an
     infeasible one is no yardstick, problems/baseline.py), it is worse than the original (a
-    back-end judges its own grid model, whose quadrature can be too coarse: DP on m16ib-xz with
-    3 speed levels at K = 20 claimed a gain and was 1.3 % worse at 1 kHz)."""
+    back-end judges its own grid model, whose quadrature can be too coarse: a DP with a few speed
+    levels on a coarse grid can claim a gain that the 1 kHz verdict does not find)."""
     if not judged.feasible:
         return f"judged at 1 kHz it breaks a limit ({'; '.join(judged.violations)})"
     if problem.cycle_time_s < problem.original_cycle_time_s or not original.feasible:

@@ -31,7 +31,7 @@ from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ..problems.s_grid import SGrid
 
-DEFAULT_GRID = 2001  # T_min within 0.07 % of the 4001-point value on both embedded cases
+DEFAULT_GRID = 2001  # toppra's grid points: doubling them barely moves T_min (docs/solvers.md)
 
 
 class _PathForToppra(AbstractGeometricPath):
