@@ -15,7 +15,7 @@ job, the same field names as columns, `options` as JSON text):
     cycle_time_s = 2.1            # default: the motion's own duration
     objective = "worst"
     jerk_limit = "original"       # no rougher than the original: "original" or a factor, "2x"
-    torque_rate_limit = "2x"      # likewise for the drive-torque rate (problems/smoothness.py)
+    torque_rate_limit = "2x"      # the drive-torque rate's own factor (default: jerk_limit's; "none")
     options = { interior = 3 }    # back-end options, checked against the back-end's rules
     figures = false               # also write the three PNG figures (plotting time in every job)
     out = "cell3/weld"            # the job's folder inside the batch folder (default: its name)
@@ -290,7 +290,7 @@ def _factor(table: dict, key: str, where: str) -> str | None:
     value = _text(table, key, where)
     if value is not None:
         try:
-            parse_factor(value, key)
+            parse_factor(value, key, allow_none=key == "torque_rate_limit")
         except PathlifeError as exc:
             raise JobError(f"{where}: {exc}") from None
     return value

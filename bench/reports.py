@@ -87,7 +87,7 @@ def write_reports(measured: Measurements, sweep: Sweep, out: Path, label: str) -
         "named) at each K, and where a back-end is slower |",
         "| `knot_only.md` | the paper's knot-only formulation: what it claims vs what the 1 kHz evaluator measures |",
         "| `smoothness.md`, `smoothness.csv`, `smoothness_*.png` | worst life and roughness (jerk, torque rate, "
-        "torque step over the original's) with no jerk limit and 1x, 2x, 4x the original's peak jerk |",
+        "torque step over the original's) with no limit and no rougher than 1x, 2x, 4x the original |",
         "| `fig3_joints_*.png` | joint trajectories, original vs life-optimal (best back-end) |",
         "| `fig4_tcp_*.png`, `fig5_mapping_*.png` | TCP positions over time; where the TCP is at the same instants |",
         "| `fig6_7_costs_*.png` | instantaneous and cumulative reducer cost |",

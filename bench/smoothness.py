@@ -1,8 +1,9 @@
 """The price of smoothness (issue 21): worst life against "no rougher than the original".
 
-On each case, each back-end solves with no jerk limit and with every joint's jerk limited to
-1x, 2x and 4x the original motion's peak at 1 kHz (problems/smoothness.py,
-limited_to_original). Every row is the common evaluator's verdict: the worst life, its gain
+On each case, each back-end solves with no limit and "no rougher than" 1x, 2x and 4x the
+original motion at 1 kHz: every joint's jerk and drive-torque rate limited to that multiple of
+the original's peaks, as `--jerk-limit original|2x|4x` sets them (problems/smoothness.py,
+roughness_factors and limited_to_original). Every row is the common evaluator's verdict: the worst life, its gain
 over the original timing's, and the largest (over the joints) peak jerk, peak torque rate and
 torque step over the original's. A back-end that refuses a setting (a SolverOptionError: an
 s-grid back-end that cannot impose jerk limits) is a skipped row with its reason, never a
@@ -22,16 +23,17 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ..models.errors import PathlifeError  # noqa: E402
-from ..problems import evaluate, load_problem  # noqa: E402
+from ..problems import evaluate  # noqa: E402
 from ..problems.evaluate import Evaluation, joint_label  # noqa: E402
 from ..problems.smoothness import limited_to_original  # noqa: E402
 from ..runs.outputs import write_atomic, write_frame  # noqa: E402
 from ..solvers import solve  # noqa: E402
+from .cases import bench_problem  # noqa: E402
 from .runner import size_options  # noqa: E402
 
 PROBLEMS = ("m16ib-xz", "planar2-swing")
 SOLVERS = ("convex", "sqp-sparse")
-#: Jerk limits as factors of the original's peak; None: no jerk limit.
+#: Jerk and torque-rate limits as factors of the original's peaks; None: no limit.
 JERK_FACTORS = (None, 1.0, 2.0, 4.0)
 REPORT_FILE = "smoothness.md"
 
@@ -74,7 +76,7 @@ def run_smoothness(problems=PROBLEMS, solvers=SOLVERS, K: int = 100, factors=JER
         return None
     rows, evaluations, torque_max_nm = [], {}, {}
     for name in problems:
-        base = load_problem(name)
+        base = bench_problem(name)
         torque_max_nm[name] = base.robot.torque_max_nm
         original = evaluate(base, base.original_retiming())
         evaluations[name, "original", "none"] = original
@@ -86,7 +88,8 @@ def run_smoothness(problems=PROBLEMS, solvers=SOLVERS, K: int = 100, factors=JER
             for solver in solvers:
                 identity = {"problem": name, "solver": solver, "jerk_limit": label, "K": K}
                 try:
-                    problem = base if factor is None else limited_to_original(base, jerk_factor=factor)
+                    problem = base if factor is None else limited_to_original(base, jerk_factor=factor,
+                                                                              torque_rate_factor=factor)
                     solution = solve(problem, solver, K=K, **size_options(solver, K))
                 except PathlifeError as exc:
                     rows.append({**identity, "status": "skipped", "feasible": False, "message": str(exc)})
@@ -112,15 +115,16 @@ def smoothness_markdown(rows: pd.DataFrame) -> str:
     """One table per problem: a row per (jerk limit, solver), the original first; a skipped
     row says why in its note."""
     lines = ["# The price of smoothness", "",
-             "Worst-case reducer life when every joint's jerk is limited to a multiple of the original "
-             "motion's peak (`pathlife solve --jerk-limit original|2x|4x`), judged by the common evaluator "
+             "Worst-case reducer life when every joint's jerk and drive-torque rate are limited to a multiple "
+             "of the original motion's peaks (`pathlife solve --jerk-limit original|2x|4x`), judged by the "
+             "common evaluator "
              "at 1 kHz. Ratios are the largest over the joints of each peak over the original's: jerk, "
              "drive-torque rate (without the Coulomb term) and the torque step between samples.", ""]
     for name, group in rows.groupby("problem", sort=False):
         K = group["K"].dropna()
         lines += [f"## {name}" + (f", K = {int(K.iloc[0])}" if len(K) else ""), "",
-                  "| solver | jerk limit | status | worst life (kh) | gain | jerk / orig | torque rate / orig "
-                  "| torque step / orig | largest step (N m) | setup (s) | solve (s) | note |",
+                  "| solver | jerk & torque-rate limit | status | worst life (kh) | gain | jerk / orig "
+                  "| torque rate / orig | torque step / orig | largest step (N m) | setup (s) | solve (s) | note |",
                   "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for row in group.to_dict("records"):
             skipped = row["status"] == "skipped"

@@ -365,11 +365,12 @@ def _solve_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--option", action="append", metavar="KEY=VALUE",
                    help="a back-end option (repeatable), e.g. --option refine_rounds=8")
     p.add_argument("--jerk-limit", metavar="original|FACTORx",
-                   help="no rougher than the original: limit each joint's jerk to this multiple of the original "
-                        "motion's peak (at --export-rate-hz), e.g. original, 2x; a tighter limit in the robot "
-                        "file is kept")
-    p.add_argument("--torque-rate-limit", metavar="original|FACTORx",
-                   help="likewise for the drive-torque rate (N m/s, without the Coulomb term)")
+                   help="no rougher than the original: limit each joint's jerk and drive-torque rate to this "
+                        "multiple of the original motion's peaks (at --export-rate-hz), e.g. original, 2x; a "
+                        "tighter limit in the robot file is kept")
+    p.add_argument("--torque-rate-limit", metavar="original|FACTORx|none",
+                   help="the drive-torque rate's own multiple (N m/s, without the Coulomb term), or none; "
+                        "default: that of --jerk-limit")
     p.add_argument("--json", action="store_true")
     p.add_argument("--out", metavar="DIR", help="write the sampled trajectory (CSV), the JSON and figures here")
     p.add_argument("--export-rate-hz", type=_positive_hz, default=DEFAULT_RATE_HZ,

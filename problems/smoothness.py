@@ -9,8 +9,9 @@ on the drive torque, the one the torque limit applies to and the drive must deli
 its Coulomb term, tau = tau_drv - fc sign(qd): that one steps where a joint starts, stops or
 reverses, at places the path fixes, whatever the timing (problems/sampling.py).
 The original motion (s = t / T_original) sets the scale: "no rougher than the original" is a
-jerk (torque-rate) limit of a factor times the original's peak, joint by joint
-(`limited_to_original`), judged afterwards by the same numbers at the same rate.
+jerk and a torque-rate limit of a factor times the original's peaks, joint by joint
+(`limited_to_original`; the settings, `roughness_factors`), judged afterwards by the same
+numbers at the same rate.
 """
 
 from __future__ import annotations
@@ -111,14 +112,33 @@ def check_factor(factor, what: str) -> float:
 _FACTOR = re.compile(r"^\s*(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?\s*x\s*$")
 
 
-def parse_factor(text, option: str) -> float:
-    """'original' -> 1.0, '2x' -> 2.0, '1.5x' -> 1.5 (a number > 0 then 'x'); anything else a
-    ProblemError naming `option` and the accepted forms."""
+def parse_factor(text, option: str, allow_none: bool = False) -> float | None:
+    """'original' -> 1.0, '2x' -> 2.0, '1.5x' -> 1.5 (a number > 0 then 'x'), and with
+    allow_none 'none' -> None; anything else a ProblemError naming `option` and the accepted
+    forms."""
     if isinstance(text, str) and text.strip() == "original":
         return 1.0
+    if allow_none and isinstance(text, str) and text.strip() == "none":
+        return None
     if isinstance(text, str) and _FACTOR.match(text):
         value = float(text.strip()[:-1])
         if value > 0 and math.isfinite(value):
             return value
-    raise ProblemError(f"{option}: give 'original' or a factor of the original's peak such as '2x' or '0.5x', "
+    forms = "'original', 'none'" if allow_none else "'original'"
+    raise ProblemError(f"{option}: give {forms} or a factor of the original's peak such as '2x' or '0.5x', "
                        f"got {text!r}")
+
+
+def roughness_factors(jerk_limit: str | None, torque_rate_limit: str | None) -> tuple[float | None, float | None]:
+    """The (jerk, torque-rate) factors of the settings `--jerk-limit` and `--torque-rate-limit`
+    (parse_factor's forms; None: no such limit).
+
+    "No rougher than the original" is one promise about both: a jerk limit alone does not bound
+    the drive-torque rate (d tau/dt = M qddd + terms in qd and qdd, which a faster timing raises
+    even at the original's peak jerk), so a jerk limit given as a multiple of the original's also
+    caps the torque rate at that multiple unless torque_rate_limit says otherwise ('none': no
+    torque-rate limit, or its own factor)."""
+    jerk = None if jerk_limit is None else parse_factor(jerk_limit, "--jerk-limit")
+    if torque_rate_limit is None:
+        return jerk, jerk
+    return jerk, parse_factor(torque_rate_limit, "--torque-rate-limit", allow_none=True)

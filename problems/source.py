@@ -16,17 +16,18 @@ from .motion import WAYPOINT_BLEND_M, load_motion_csv, load_waypoints_csv
 from .problem import Problem
 from .ros_trajectory import is_ros_trajectory, load_ros_motion
 from .sampling import DEFAULT_RATE_HZ
-from .smoothness import limited_to_original, parse_factor
+from .smoothness import limited_to_original, roughness_factors
 
 
 def problem_from_source(*, jerk_limit: str | None = None, torque_rate_limit: str | None = None,
                         limit_rate_hz: float = DEFAULT_RATE_HZ, **source) -> Problem:
     """The problem `source` names (named_problem's arguments), with "no rougher than the
     original" limits where asked: jerk_limit and torque_rate_limit are 'original' or a factor
-    such as '2x' of the original's peaks at limit_rate_hz (problems/smoothness.py); a bad one is
-    a ProblemError naming --jerk-limit / --torque-rate-limit, raised before anything is loaded."""
-    jerk = None if jerk_limit is None else parse_factor(jerk_limit, "--jerk-limit")
-    torque_rate = None if torque_rate_limit is None else parse_factor(torque_rate_limit, "--torque-rate-limit")
+    such as '2x' of the original's peaks at limit_rate_hz, and a jerk limit caps the torque rate
+    at the same factor unless torque_rate_limit is given ('none' for no torque-rate limit;
+    problems/smoothness.py, roughness_factors); a bad one is a ProblemError naming --jerk-limit /
+    --torque-rate-limit, raised before anything is loaded."""
+    jerk, torque_rate = roughness_factors(jerk_limit, torque_rate_limit)
     problem = named_problem(**source)
     if jerk is None and torque_rate is None:
         return problem

@@ -17,7 +17,7 @@ from pathlife.cli.entry import main
 from pathlife.models import ModelError, RobotModel
 from pathlife.models.errors import ProblemError
 from pathlife.problems import evaluate, load_problem
-from pathlife.problems.smoothness import limited_to_original, original_roughness, parse_factor
+from pathlife.problems.smoothness import limited_to_original, original_roughness, parse_factor, roughness_factors
 from pathlife.problems.source import problem_from_source
 from pathlife.solvers import SOLVERS, SolverOptionError, solve
 
@@ -142,6 +142,7 @@ def test_solve_no_rougher_than_twice_the_original_at_500_hz(tmp_path, capsys):
     verdict = record["optimized"]
     assert verdict["rate_hz"] == 500.0 and record["original"]["rate_hz"] == 500.0 and verdict["feasible"]
     assert max(verdict["jerk_vs_original"]) <= 2.0 * (1 + 1e-3)
+    assert max(verdict["torque_rate_vs_original"]) <= 2.0 * (1 + 1e-3)
     assert max(verdict["max_jerk_ratio"]) <= 1 + 1e-3
     assert record["original"]["jerk_vs_original"] == [1.0, 1.0]
     assert (tmp_path / "trajectory_500hz.csv").exists() and not (tmp_path / "trajectory_1khz.csv").exists()
@@ -182,10 +183,40 @@ def test_a_batch_job_asks_for_the_originals_roughness(tmp_path, monkeypatch):
         load_jobs(jobs, tmp_path / "out")
 
 
-def test_problem_from_source_applies_the_limits(planar):
-    limited = problem_from_source(problem="planar2-swing", jerk_limit="original", limit_rate_hz=1000.0)
-    assert limited.robot.jerk_max_rad_s3 == pytest.approx(original_roughness(planar).peak_jerk_rad_s3, rel=1e-12)
-    assert not limited.robot.has_torque_rate_limits
+def test_a_jerk_limit_caps_the_torque_rate_at_the_same_multiple_unless_told(planar):
+    """No rougher than the original is one promise about the jerk and the drive-torque rate:
+    --jerk-limit alone sets both; --torque-rate-limit gives the rate its own factor or none."""
+    peaks = original_roughness(planar)
+    limited = problem_from_source(problem="planar2-swing", jerk_limit="2x", limit_rate_hz=1000.0)
+    assert limited.robot.jerk_max_rad_s3 == pytest.approx(2.0 * peaks.peak_jerk_rad_s3, rel=1e-12)
+    assert limited.robot.torque_rate_max_nm_s == pytest.approx(2.0 * peaks.peak_torque_rate_nm_s, rel=1e-12)
+    own = problem_from_source(problem="planar2-swing", jerk_limit="2x", torque_rate_limit="3x")
+    assert own.robot.torque_rate_max_nm_s == pytest.approx(3.0 * peaks.peak_torque_rate_nm_s, rel=1e-12)
+    jerk_only = problem_from_source(problem="planar2-swing", jerk_limit="original", torque_rate_limit="none")
+    assert jerk_only.robot.has_jerk_limits and not jerk_only.robot.has_torque_rate_limits
+    rate_only = problem_from_source(problem="planar2-swing", torque_rate_limit="original")
+    assert rate_only.robot.has_torque_rate_limits and not rate_only.robot.has_jerk_limits
+
+
+def test_none_is_a_torque_rate_setting_only():
+    assert roughness_factors(None, "none") == (None, None)
+    with pytest.raises(ProblemError, match=r"^--jerk-limit: give 'original' or a factor"):
+        roughness_factors("none", None)
+
+
+@pytest.mark.slow
+def test_no_rougher_than_the_original_with_the_default_back_end(capsys):
+    """Issue 21's test: `pathlife solve --problem m16ib-xz --jerk-limit original` succeeds with the
+    default back-end, every joint's peak jerk within 1.001 of the original's, and no torque step
+    between the 1 kHz samples larger than the original's largest."""
+    code = main(["solve", "--problem", "m16ib-xz", "--jerk-limit", "original", "--json"])
+    record = json.loads(capsys.readouterr().out)
+    assert code == 0 and record["solver"] == "convex", record["message"]
+    verdict, original = record["optimized"], record["original"]
+    assert verdict["feasible"] and verdict["rate_hz"] == 1000.0
+    assert max(r for r in verdict["jerk_vs_original"] if r is not None) <= 1.001
+    assert max(verdict["max_torque_step_nm"]) <= max(original["max_torque_step_nm"])
+    assert max(r for r in verdict["torque_step_vs_original"] if r is not None) <= 1.001
 
 
 # --- the price of smoothness, on a tiny sweep ------------------------------------------------------
@@ -202,6 +233,7 @@ def test_the_smoothness_report_on_a_tiny_sweep(tmp_path):
     for row in rows[rows["jerk_limit"] == "2x"].to_dict("records"):
         if SOLVERS[row["solver"]].imposes_jerk_limits:
             assert row["status"] == "optimal" and row["feasible"] and row["jerk_vs_original"] <= 2.0 * (1 + 1e-3)
+            assert row["torque_rate_vs_original"] <= 2.0 * (1 + 1e-3)
         else:
             assert row["status"] == "skipped" and "cannot impose" in row["message"] and row["message"] in text
     unlimited = rows[rows["jerk_limit"] == "none"]
