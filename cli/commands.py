@@ -83,8 +83,10 @@ def _cmd_solvers(args) -> int:
             continue
         cls = SOLVERS[name]
         print(f"{name:<12} {'available':<12} {cls.transcription:<10} {cls.description}")
-        print(f"{'':<12} objectives: {', '.join(cls.objectives)}; jerk limits: "
-              f"{'imposed' if cls.imposes_jerk_limits else 'not imposed (refused)'}")
+        def imposed(yes: bool) -> str:
+            return "imposed" if yes else "not imposed (refused)"
+        print(f"{'':<12} objectives: {', '.join(cls.objectives)}; jerk limits: {imposed(cls.imposes_jerk_limits)}; "
+              f"torque-rate limits: {imposed(cls.imposes_torque_rate_limits)}")
         print(f"{'':<12} options: " + ", ".join(f"{key}={value!r}" for key, value in cls.default_options.items()))
         if problem is not None:
             why = cls.supports(problem)
