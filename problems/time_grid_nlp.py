@@ -62,7 +62,9 @@ class TimeGridNLP:
                     for j, d in zip(problem.life_joints, start_damage, strict=True) if d <= 0.0]
             raise SolverOptionError(f"the sum of lives is infinite: life joint(s) {', '.join(idle)} do not move "
                                     f"under load on this path; use objective 'worst' or drop them from life_joints")
-        self.sum_ref = float(np.sum(self.d_ref / start_damage))
+        #: the sum objective's scale, the start's sum of scaled lives (the worst life needs none:
+        #: there a joint the start does not load has no finite life to sum)
+        self.sum_ref = float(np.sum(self.d_ref / start_damage)) if problem.objective == "sum" else 1.0
         robot = problem.robot
         self.tau_max, self.speed_max = robot.torque_max_nm, robot.speed_max_rad_s
         self.accel_max = robot.accel_max_rad_s2[np.isfinite(robot.accel_max_rad_s2)]
