@@ -20,8 +20,10 @@ optimum; the best time-feasible max_k D_k found is the upper bound; their relati
 is reported as extras["duality_gap"]. The level discretisation adds a grid gap on top, which
 the optional refinement (a second pass on refine_levels levels, default M / 4, in a band of
 +- refine_band coarse level spacings around the first solution) shrinks.
-Transitions are tabulated once per grid (in setup for the first pass) in a band of reachable
-levels; the DP passes then only add w.D + mu T. Inner loops are numba (@njit, cache=True).
+Transitions are tabulated once per grid (in setup for the first pass) in the band of reachable
+levels of every (node, level), stored ragged (Tables: only the band, its rows one after
+another); a refinement round computes again only the intervals it gave new check points.
+The DP passes then only add w.D + mu T. Inner loops are numba (@njit, cache=True).
 Threads: only the tabulation (_band, _tabulate: every transition's check points, a few calls
 per solve) runs parallel over intervals, one thread region per call. The sweeps are serial:
 a parallel sweep needs a region per node (the backward recursion orders the nodes), and
@@ -31,11 +33,13 @@ to numba (all cores; its first available of TBB, OpenMP and its workqueue): with
 or two threads and either layer took the same time under a competing busy process (a few
 large regions per solve lose at most a time slice each to a descheduled thread), and
 pinning one layer would impose it on every numba user in the process. A sweep reads, per
-(node, level), only the admissible band's entries, and w.D summed once per joint weights
+(node, level), only its band's contiguous entries, and w.D summed once per joint weights
 (_weighted).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numba
 import numpy as np
@@ -48,28 +52,28 @@ from .base import Backend, IterationRecord, RawResult, Rule, SolverOptionError, 
 
 
 # --- numba kernels --------------------------------------------------------------------------
-@numba.njit(cache=True, parallel=True)
-def _band(levels, ds, starts, theta, coef_a, coef_b, g, visc, c_hi, c_lo, b_max, limit):
-    """For every interval j and level m: the first and last admissible level m' at j + 1
-    (lo > hi when none). Admissibility at the interval's check points rows starts[j]:starts[j+1]."""
-    n_int = levels.shape[0] - 1
-    M = levels.shape[1]
-    n = limit.size
-    lo = np.full((n_int, M), M, dtype=np.int64)
-    hi = np.full((n_int, M), -1, dtype=np.int64)
-    for j in numba.prange(n_int):
-        for m in range(M):
-            b0 = levels[j, m] ** 2
-            for mp in range(M):
-                b1 = levels[j + 1, mp] ** 2
-                if levels[j, m] + levels[j + 1, mp] <= 0.0:
-                    continue
-                if _admissible(b0, b1, ds, starts[j], starts[j + 1], theta, coef_a, coef_b, g, visc,
-                               c_hi, c_lo, b_max, limit, n):
-                    if mp < lo[j, m]:
-                        lo[j, m] = mp
-                    hi[j, m] = mp
-    return lo, hi
+@dataclass(frozen=True)
+class Tables:
+    """The transitions of one level grid, ragged: for every (node j, level m) only its band
+    of levels m' = lo[j, m] .. lo[j, m] + count[j, m] - 1 at j + 1 (from its first to its last
+    admissible one) is stored, at entries offset[j M + m] .. offset[j M + m + 1] of time
+    [s] (inf where a transition inside the band is inadmissible) and damage (per life joint,
+    relative to d_ref). Rows (j, m) follow each other, so a sweep reads one contiguous run."""
+
+    lo: np.ndarray       # (n_int, M) int64
+    count: np.ndarray    # (n_int, M) int64, 0: no admissible transition
+    offset: np.ndarray   # (n_int M + 1,) int64
+    time: np.ndarray     # (entries,) float32: the sweeps are memory-bound, sums stay float64
+    damage: np.ndarray   # (entries, L) float32
+
+    @property
+    def band_width(self) -> int:
+        return int(self.count.max())
+
+    def band(self, j: int, m: int) -> slice:
+        """The entries of the band of (j, m) in time and damage."""
+        row = j * self.lo.shape[1] + m
+        return slice(int(self.offset[row]), int(self.offset[row + 1]))
 
 
 @numba.njit(cache=True)
@@ -87,76 +91,118 @@ def _admissible(b0, b1, ds, r0, r1, theta, coef_a, coef_b, g, visc, c_hi, c_lo, 
     return True
 
 
+@numba.njit(cache=True)
+def _moves(levels, j, m, mp, ds, starts, theta, coef_a, coef_b, g, visc, c_hi, c_lo, b_max, limit):
+    """Whether the transition from level m at node j to level mp at j + 1 moves (sd + sd' > 0)
+    and is admissible at the interval's check points rows starts[j]:starts[j+1]."""
+    if levels[j, m] + levels[j + 1, mp] <= 0.0:
+        return False
+    return _admissible(levels[j, m] ** 2, levels[j + 1, mp] ** 2, ds, starts[j], starts[j + 1], theta, coef_a,
+                       coef_b, g, visc, c_hi, c_lo, b_max, limit, limit.size)
+
+
 @numba.njit(cache=True, parallel=True)
-def _tabulate(levels, ds, lo, width, starts, theta, coef_a, coef_b, g, visc, c_hi, c_lo, b_max, limit,
-              theta_reg, out_m, out_c, out_g, weight, exponent):
-    """Time and per-life-joint damage of every transition in the band [lo, lo + width);
-    inadmissible ones get time = inf."""
-    n_int, M = lo.shape
-    n = limit.size
-    P, L = weight.shape[1], weight.shape[2]
-    time = np.full((n_int, M, width), np.inf, dtype=np.float32)   # float32: the sweeps are
-    damage = np.zeros((n_int, M, width, L), dtype=np.float32)      # memory-bound; sums stay float64
+def _band(levels, ds, todo, starts, theta, coef_a, coef_b, g, visc, c_hi, c_lo, b_max, limit):
+    """For every interval j with todo[j] and level m: the first and last admissible level m'
+    at j + 1 (lo > hi when none; the other intervals keep lo = M, hi = -1). The first is
+    searched upwards and the last downwards, each stopping at its first admissible level,
+    so the levels inside the band are not checked here (_tabulate checks them)."""
+    n_int = levels.shape[0] - 1
+    M = levels.shape[1]
+    lo = np.full((n_int, M), M, dtype=np.int64)
+    hi = np.full((n_int, M), -1, dtype=np.int64)
     for j in numba.prange(n_int):
-        for m in range(M):
-            b0 = levels[j, m] ** 2
-            for w in range(width):
-                mp = lo[j, m] + w
-                if mp >= M:
-                    break
-                b1 = levels[j + 1, mp] ** 2
-                speed_sum = levels[j, m] + levels[j + 1, mp]
-                if speed_sum <= 0.0:
-                    continue
-                if not _admissible(b0, b1, ds, starts[j], starts[j + 1], theta, coef_a, coef_b, g, visc,
-                                   c_hi, c_lo, b_max, limit, n):
-                    continue
-                time[j, m, w] = 2.0 * ds / speed_sum
-                a = (b1 - b0) / (2.0 * ds)
+        if todo[j]:
+            for m in range(M):
+                for mp in range(M):
+                    if _moves(levels, j, m, mp, ds, starts, theta, coef_a, coef_b, g, visc, c_hi, c_lo, b_max,
+                              limit):
+                        lo[j, m] = mp
+                        break
+                for mp in range(M - 1, lo[j, m] - 1, -1):
+                    if _moves(levels, j, m, mp, ds, starts, theta, coef_a, coef_b, g, visc, c_hi, c_lo, b_max,
+                              limit):
+                        hi[j, m] = mp
+                        break
+    return lo, hi
+
+
+@numba.njit(cache=True, parallel=True)
+def _tabulate(levels, ds, lo, offset, todo, kept_offset, kept_time, kept_damage, starts, theta, coef_a, coef_b, g,
+              visc, c_hi, c_lo, b_max, limit, theta_reg, out_m, out_c, out_g, weight, exponent):
+    """Time and per-life-joint damage of every band entry (Tables), inadmissible ones
+    time = inf. Intervals with todo[j] False keep their entries from the kept tables
+    (kept_offset, kept_time, kept_damage: same levels, same band): a refinement round adds
+    check points to a few intervals only."""
+    n_int, M = lo.shape
+    L = weight.shape[2]
+    P = weight.shape[1]
+    time = np.empty(offset[-1], dtype=np.float32)
+    damage = np.empty((offset[-1], L), dtype=np.float32)
+    for j in numba.prange(n_int):
+        if not todo[j]:
+            src, dst = kept_offset[j * M], offset[j * M]
+            for e in range(offset[(j + 1) * M] - dst):
+                time[dst + e] = kept_time[src + e]
                 for k in range(L):
-                    total = 0.0
-                    for p in range(P):
-                        bp = (1.0 - theta_reg[p]) * b0 + theta_reg[p] * b1
-                        tau = out_m[j, p, k] * a + out_c[j, p, k] * bp + out_g[j, p, k]
-                        total += weight[j, p, k] * np.abs(tau) ** exponent[k]
-                    damage[j, m, w, k] = total
+                    damage[dst + e, k] = kept_damage[src + e, k]
+        else:
+            for m in range(M):
+                b0 = levels[j, m] ** 2
+                first = offset[j * M + m]
+                for w in range(offset[j * M + m + 1] - first):
+                    e, mp = first + w, lo[j, m] + w
+                    time[e] = np.inf
+                    damage[e, :] = 0.0
+                    if _moves(levels, j, m, mp, ds, starts, theta, coef_a, coef_b, g, visc, c_hi, c_lo, b_max,
+                              limit):
+                        b1 = levels[j + 1, mp] ** 2
+                        time[e] = 2.0 * ds / (levels[j, m] + levels[j + 1, mp])
+                        a = (b1 - b0) / (2.0 * ds)
+                        for k in range(L):
+                            total = 0.0
+                            for p in range(P):
+                                bp = (1.0 - theta_reg[p]) * b0 + theta_reg[p] * b1
+                                tau = out_m[j, p, k] * a + out_c[j, p, k] * bp + out_g[j, p, k]
+                                total += weight[j, p, k] * np.abs(tau) ** exponent[k]
+                            damage[e, k] = total
     return time, damage
 
 
 @numba.njit(cache=True)
-def _weighted(damage, count, w_joint, out):
-    """out[j, m, w] = w.D of every admissible-band transition (w < count[j, m]), float32 as
-    the damage it sums; computed once per joint weights, so the sweeps of the time-price
-    search read one number per transition instead of one per life joint. Serial: one pass
-    costs about a sweep, too little for a thread region to pay when the cores are shared."""
-    n_int, M = count.shape
+def _weighted(damage, w_joint, out):
+    """out[e] = w.D of every band entry, float32 as the damage it sums; computed once per
+    joint weights, so the sweeps of the time-price search read one number per transition
+    instead of one per life joint. Serial: one pass costs about a sweep, too little for a
+    thread region to pay when the cores are shared."""
     L = w_joint.size
-    for j in range(n_int):
-        for m in range(M):
-            for w in range(count[j, m]):
-                total = 0.0
-                for k in range(L):
-                    total += w_joint[k] * damage[j, m, w, k]
-                out[j, m, w] = total
+    for e in range(damage.shape[0]):
+        total = 0.0
+        for k in range(L):
+            total += w_joint[k] * damage[e, k]
+        out[e] = total
 
 
 @numba.njit(cache=True)
-def _sweep(time, weighted, damage, lo, count, mu):
+def _sweep(time, weighted, damage, lo, offset, mu):
     """Backward DP: value[j, m] = min over the band of w.D + mu T + value[j + 1, m'], with
-    w.D from _weighted and the band of (j, m) its first count[j, m] entries (the rest are
-    inadmissible). Returns the optimal level sequence, its time and its per-joint damage.
+    w.D from _weighted (Tables' ragged layout: the band of (j, m) is the entries offset[j M +
+    m] .. offset[j M + m + 1], a contiguous run). Returns the optimal level sequence, its
+    time and its per-joint damage.
     Serial: node j needs node j + 1 done, so a parallel sweep opens one thread region per
     node, whose start-up and barrier cost more than the node's work, and far more when
     another process holds a core (every node waits for the slowest thread)."""
-    n_int, M, width = time.shape
-    L = damage.shape[3]
+    n_int, M = lo.shape
+    L = damage.shape[1]
     value = np.zeros((n_int + 1, M))
     choice = np.full((n_int, M), -1, dtype=np.int64)
     for j in range(n_int - 1, -1, -1):
+        ahead = value[j + 1]
         for m in range(M):
+            first, base = offset[j * M + m], lo[j, m]
             best = np.inf
-            for w in range(count[j, m]):  # inadmissible: time inf, so cost inf (mu > 0)
-                cost = mu * time[j, m, w] + value[j + 1, lo[j, m] + w] + weighted[j, m, w]
+            for w in range(offset[j * M + m + 1] - first):  # inadmissible: time inf, so cost inf (mu > 0)
+                cost = mu * time[first + w] + ahead[base + w] + weighted[first + w]
                 if cost < best:
                     best = cost
                     choice[j, m] = w
@@ -173,11 +219,11 @@ def _sweep(time, weighted, damage, lo, count, mu):
         return path, np.inf, total_damage
     path[0] = m
     for j in range(n_int):
-        w = choice[j, m]
-        total_time += np.float64(time[j, m, w])
+        e = offset[j * M + m] + choice[j, m]
+        total_time += np.float64(time[e])
         for k in range(L):
-            total_damage[k] += np.float64(damage[j, m, w, k])
-        m = lo[j, m] + w
+            total_damage[k] += np.float64(damage[e, k])
+        m = lo[j, m] + choice[j, m]
         path[j + 1] = m
     return path, total_time, total_damage
 
@@ -220,10 +266,10 @@ class GriddedDP(Backend):
         self.mvc = self._maximum_velocity_curve()
         self.levels = self._pinned(np.linspace(0.0, 1.0, M)[None, :] * self.mvc[:, None])
         self._tables = self._tabulate(self.levels, self.checks)  # the first call also compiles (or loads) the kernels
-        lo, time, damage, count = self._tables   # one sweep compiles (or loads) the sweep's kernels in
-        weighted = np.empty(time.shape, dtype=np.float32)  # setup, not in the timed solve
-        _weighted(damage, count, np.full(len(joints), 1.0 / len(joints)), weighted)
-        _sweep(time, weighted, damage, lo, count, 1.0)
+        t = self._tables   # one sweep compiles (or loads) the sweep's kernels in setup, not in the timed solve
+        weighted = np.empty(t.time.shape, dtype=np.float32)
+        _weighted(t.damage, np.full(len(joints), 1.0 / len(joints)), weighted)
+        _sweep(t.time, weighted, t.damage, t.lo, t.offset, 1.0)
 
     def _pinned(self, levels: np.ndarray) -> np.ndarray:
         """levels with the boundary rule's nodes at the original's path speed (all their levels)."""
@@ -256,33 +302,48 @@ class GriddedDP(Backend):
             lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
         return np.sqrt(np.where(top_ok, b_hi, lo))
 
-    def _tabulate(self, levels: np.ndarray, checks: CheckPoints):
+    def _tabulate(self, levels: np.ndarray, checks: CheckPoints, kept: Tables | None = None,
+                  changed: np.ndarray | None = None) -> Tables:
+        """The Tables of `levels` under `checks`. With `kept` (the tables of the same levels
+        under fewer check points) only the intervals `changed` (those given new points) are
+        computed again; the others' points, and so their transitions, are the same."""
         grid = self.grid
-        n_int = grid.n_nodes - 1
+        n_int, M = grid.n_nodes - 1, levels.shape[1]
         starts, f = _points_by_interval(checks, n_int)
         args = (f["theta"], f["m"], f["c"], f["g"], f["viscous"], f["coulomb_hi"], f["coulomb_lo"],
                 f["b_max"], grid.limits)
-        lo, hi = _band(levels, grid.ds, starts, *args)
+        todo = np.ones(n_int, dtype=bool)
+        if kept is not None:
+            todo[:] = False
+            todo[changed] = True
+        lo, hi = _band(levels, grid.ds, todo, starts, *args)
         count = np.maximum(hi - lo + 1, 0)   # admissible band of each (j, m); 0: none
-        width = int(max(1, count.max()))
-        lo = np.minimum(lo, levels.shape[1] - 1)
-        time, damage = _tabulate(levels, grid.ds, lo, width, starts, *args, *self._damage_data)
-        return lo, time, damage, count
+        lo = np.minimum(lo, M - 1)
+        if kept is None:
+            kept = Tables(lo, count, np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.float32),
+                          np.zeros((0, self._damage_data[1].shape[2]), dtype=np.float32))
+        else:
+            lo, count = np.where(todo[:, None], lo, kept.lo), np.where(todo[:, None], count, kept.count)
+        offset = np.zeros(n_int * M + 1, dtype=np.int64)
+        np.cumsum(count, out=offset[1:])
+        time, damage = _tabulate(levels, grid.ds, lo, offset, todo, kept.offset, kept.time, kept.damage, starts,
+                                 *args, *self._damage_data)
+        return Tables(lo, count, offset, time, damage)
 
     # --- the Lagrangian outer loop ------------------------------------------------------------
-    def _optimise(self, tables, cycle_s: float, weights: np.ndarray, mu: float, iterations: int, first_step: float):
+    def _optimise(self, tables: Tables, cycle_s: float, weights: np.ndarray, mu: float, iterations: int,
+                  first_step: float):
         """(best levels path or None, upper bound, lower bound, passes, mu, weights), starting
         from joint weights `weights` and time price `mu`."""
-        lo, time, damage, count = tables
-        weighted = np.empty(time.shape, dtype=np.float32)
+        weighted = np.empty(tables.time.shape, dtype=np.float32)
         best_path, upper, lower, passes = None, np.inf, -np.inf, 0
 
         def sweep(price):
-            return _sweep(time, weighted, damage, lo, count, price)
+            return _sweep(tables.time, weighted, tables.damage, tables.lo, tables.offset, price)
 
         for it in range(iterations):
             self.deadline.check()   # between weight updates (a sweep takes milliseconds)
-            _weighted(damage, count, weights, weighted)
+            _weighted(tables.damage, weights, weighted)
             # bracket the least time price whose optimum meets the cycle time
             path, t, d = sweep(mu)
             passes += 1
@@ -359,7 +420,7 @@ class GriddedDP(Backend):
                                      message=f"limits still exceeded between check points after {rounds} rounds "
                                              f"(worst ratio {worst_ratio:.5f})", refine_rounds=rounds)
                 checks = CheckPoints.concatenate([checks, self.grid.check_points(bad, theta)])
-                tables = self._tabulate(levels, checks)
+                tables = self._tabulate(levels, checks, kept=tables, changed=bad)
                 self.deadline.check()
                 rounds += 1
             if stage == "coarse" and self.options["refine"]:
@@ -381,4 +442,4 @@ class GriddedDP(Backend):
             history=tuple(history), refine_rounds=rounds,
             extras={"b": b, "duality_gap": gap, "upper_bound": upper * self.d_ref,
                     "lower_bound": lower * self.d_ref, "time_price": mu, "joint_weights": weights,
-                    "levels": levels.shape[1], "band_width": tables[1].shape[2], "grid_damage": self.grid.damage(b)})
+                    "levels": levels.shape[1], "band_width": tables.band_width, "grid_damage": self.grid.damage(b)})

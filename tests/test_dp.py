@@ -81,25 +81,54 @@ def test_a_success_worse_than_the_original_at_1khz_is_not_a_success(xz):
 
 
 def test_the_sweep_is_the_dynamic_programme_over_the_whole_table(planar):
-    """The numba sweep (serial, reading only each band's first count entries and w.D summed
-    once) gives the optimal value of a plain numpy backward recursion over the full table,
-    and every entry past a band's count is inadmissible."""
-    from pathlife.solvers.dp_numba import GriddedDP, _sweep, _weighted
+    """The numba sweep (serial, reading only each band's entries of the ragged tables and w.D
+    summed once) gives the optimal value of a plain numpy backward recursion over the full
+    level-to-level table, and every transition outside a band is inadmissible."""
+    from pathlife.solvers.dp_numba import GriddedDP, _admissible, _points_by_interval, _sweep, _weighted
 
     dp = GriddedDP(planar, 20, levels=15)
-    lo, time, damage, count = dp._tables
-    width = time.shape[2]
-    assert all(np.isinf(time[j, m, count[j, m]:]).all() for j in range(time.shape[0]) for m in range(time.shape[1]))
-    weights = np.linspace(1.0, 2.0, damage.shape[3]) / np.linspace(1.0, 2.0, damage.shape[3]).sum()
+    t = dp._tables
+    n_int, M = t.lo.shape
+    L = t.damage.shape[1]
+    grid = dp.grid
+    starts, f = _points_by_interval(dp.checks, n_int)
+    full_time = np.full((n_int, M, M), np.inf)
+    full_damage = np.zeros((n_int, M, M, L))
+    for j in range(n_int):
+        for m in range(M):
+            inside = t.lo[j, m] + np.arange(t.count[j, m])
+            full_time[j, m, inside], full_damage[j, m, inside] = t.time[t.band(j, m)], t.damage[t.band(j, m)]
+            for mp in np.setdiff1d(np.arange(M), inside):
+                b0, b1 = dp.levels[j, m] ** 2, dp.levels[j + 1, mp] ** 2
+                moves = dp.levels[j, m] + dp.levels[j + 1, mp] > 0.0
+                assert not (moves and _admissible(b0, b1, grid.ds, starts[j], starts[j + 1], f["theta"], f["m"],
+                                                  f["c"], f["g"], f["viscous"], f["coulomb_hi"], f["coulomb_lo"],
+                                                  f["b_max"], grid.limits, grid.limits.size))
+    weights = np.linspace(1.0, 2.0, L) / np.linspace(1.0, 2.0, L).sum()
     mu = 2.0
-    weighted = np.empty(time.shape, dtype=np.float32)
-    _weighted(damage, count, weights, weighted)
-    path, total_time, total_damage = _sweep(time, weighted, damage, lo, count, mu)
-    n_int, M = lo.shape
+    weighted = np.empty(t.time.shape, dtype=np.float32)
+    _weighted(t.damage, weights, weighted)
+    path, total_time, total_damage = _sweep(t.time, weighted, t.damage, t.lo, t.offset, mu)
     value = np.zeros(M)
     for j in range(n_int - 1, -1, -1):
-        nxt = lo[j][:, None] + np.arange(width)[None, :]
-        ahead = np.where(nxt < M, value[np.minimum(nxt, M - 1)], np.inf)
-        value = np.min(mu * time[j].astype(float) + damage[j].astype(float) @ weights + ahead, axis=1)
-    assert path[0] >= 0
+        value = np.min(mu * full_time[j] + full_damage[j] @ weights + value[None, :], axis=1)
+    assert path[0] >= 0 and np.isfinite(value.min())
     assert mu * total_time + weights @ total_damage == pytest.approx(value.min(), rel=1e-6)
+
+
+def test_a_refinement_round_recomputes_only_its_intervals_and_gets_the_full_tables(xz):
+    """Tables kept from fewer check points (only the start of some intervals), updated for
+    the points those intervals get back, equal tables built from scratch with all points."""
+    from pathlife.problems.s_grid import CheckPoints
+    from pathlife.solvers.dp_numba import GriddedDP
+
+    dp = GriddedDP(xz, 30, levels=25)
+    changed = np.array([0, 7, 8, 21])
+    c = dp.checks
+    keep = ~(np.isin(c.interval, changed) & (c.theta > 0.0))
+    fewer = CheckPoints(*(getattr(c, f)[keep] for f in CheckPoints.__dataclass_fields__))
+    kept = dp._tabulate(dp.levels, fewer)
+    updated = dp._tabulate(dp.levels, dp.checks, kept=kept, changed=changed)
+    assert (kept.count != dp._tables.count).any()  # the points given back do remove transitions
+    for field in ("lo", "count", "offset", "time", "damage"):
+        np.testing.assert_array_equal(getattr(updated, field), getattr(dp._tables, field))

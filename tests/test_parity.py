@@ -56,24 +56,23 @@ def test_dp_admissibility_is_the_grids_limit_check(dp):
 
 def test_dp_tabulated_damage_is_the_grids_damage(dp):
     """The damage the DP tabulates along a level path, summed, is SGrid.damage of that path."""
-    lo, time, damage, _ = dp._tables
+    t = dp._tables
     rng = np.random.default_rng(11)
     checked = 0
     for _ in range(200):
         m = [int(rng.integers(0, dp.levels.shape[1]))]
-        for j in range(lo.shape[0]):  # walk the admissible band
-            width = np.flatnonzero(np.isfinite(time[j, m[-1]]))
+        for j in range(t.lo.shape[0]):  # walk the admissible band
+            width = np.flatnonzero(np.isfinite(t.time[t.band(j, m[-1])]))
             if width.size == 0:
                 break
-            m.append(int(lo[j, m[-1]] + rng.choice(width)))
+            m.append(int(t.lo[j, m[-1]] + rng.choice(width)))
         if len(m) != dp.levels.shape[0]:
             continue
         b = dp.levels[np.arange(len(m)), m] ** 2
-        steps = [m[j + 1] - lo[j, m[j]] for j in range(len(m) - 1)]
-        tabulated = sum(damage[j, m[j], steps[j]].astype(float) for j in range(len(steps))) * dp.d_ref
+        entries = [t.band(j, m[j]).start + m[j + 1] - t.lo[j, m[j]] for j in range(len(m) - 1)]
+        tabulated = sum(t.damage[e].astype(float) for e in entries) * dp.d_ref
         assert tabulated == pytest.approx(dp.grid.damage(b), rel=1e-5)  # float32 tables
-        assert sum(float(time[j, m[j], steps[j]]) for j in range(len(steps))) == pytest.approx(
-            dp.grid.interval_times(b).sum(), rel=1e-5)
+        assert sum(float(t.time[e]) for e in entries) == pytest.approx(dp.grid.interval_times(b).sum(), rel=1e-5)
         checked += 1
     assert checked > 10
 

@@ -102,41 +102,37 @@ def test_dp_solve_planar_30x30(benchmark, planar):
     assert solution.success
 
 
-@pytest.fixture(scope="module")
-def dp_xz_100x100(xz):
-    """The DP on m16ib-xz at K = 100 with 100 levels, set up (tables built, kernels compiled)."""
-    return GriddedDP(xz, 100, **{**GriddedDP.default_options, "levels": 100})
+@pytest.fixture(scope="module", params=[100, 200], ids=lambda n: f"{n}x{n}")
+def dp_xz(request, xz):
+    """The DP on m16ib-xz at K = n with n levels (200: the issue's size), set up (tables built,
+    kernels compiled)."""
+    return GriddedDP(xz, request.param, **{**GriddedDP.default_options, "levels": request.param})
 
 
 @pytest.mark.benchmark(group="dp")
-def test_dp_tabulation_100x100(benchmark, dp_xz_100x100):
-    """The transition tables (band search and every transition's check points, parallel)."""
-    lo, time, damage, count = benchmark.pedantic(dp_xz_100x100._tabulate, args=(dp_xz_100x100.levels,
-                                                                                 dp_xz_100x100.checks),
-                                                 rounds=3, iterations=1)
-    assert count.max() > 0 and np.isfinite(time).any()
-
-
-@pytest.fixture(scope="module")
-def dp_xz_200x200(xz):
-    """The DP on m16ib-xz at K = 200 with 200 levels (the issue's size), set up and solved once."""
-    return solved_once(GriddedDP(xz, 200, **{**GriddedDP.default_options, "levels": 200}))
+def test_dp_tabulation(benchmark, dp_xz):
+    """The first pass's tables (band search and every band transition's check points and
+    damage, parallel over intervals; part of the set-up)."""
+    tables = benchmark.pedantic(dp_xz._tabulate, args=(dp_xz.levels, dp_xz.checks), rounds=3, iterations=1)
+    assert tables.count.max() > 0 and np.isfinite(tables.time).any()
 
 
 @pytest.mark.benchmark(group="dp")
-def test_dp_solve_m16ib_xz_200x200(benchmark, dp_xz_200x200):
-    """Weight and time-price search, refinement, dense checks."""
-    benchmark_solve(benchmark, dp_xz_200x200)
-
-
-@pytest.mark.benchmark(group="dp")
-def test_dp_sweep_kernel_100x100(benchmark, dp_xz_100x100):
-    lo, time, damage, count = dp_xz_100x100._tables
-    weights = np.full(damage.shape[3], 1.0 / damage.shape[3])
-    weighted = np.empty(time.shape, dtype=np.float32)
-    _weighted(damage, count, weights, weighted)
-    path, total_time, total_damage = benchmark(_sweep, time, weighted, damage, lo, count, 1.0)
+def test_dp_sweep_kernel(benchmark, dp_xz):
+    """One backward sweep over the ragged tables (a solve runs a few hundred)."""
+    tables = dp_xz._tables
+    weights = np.full(tables.damage.shape[1], 1.0 / tables.damage.shape[1])
+    weighted = np.empty(tables.time.shape, dtype=np.float32)
+    _weighted(tables.damage, weights, weighted)
+    path, total_time, total_damage = benchmark(_sweep, tables.time, weighted, tables.damage, tables.lo,
+                                               tables.offset, 1.0)
     assert path[0] >= 0 and np.isfinite(total_time)
+
+
+@pytest.mark.benchmark(group="dp")
+def test_dp_solve_m16ib_xz(benchmark, dp_xz):
+    """Weight and time-price search, refinement, dense checks (the solve alone, warm)."""
+    benchmark_solve(benchmark, solved_once(dp_xz))
 
 
 @pytest.mark.parametrize("solver", ["sqp-sparse", "sqp-dense", "slsqp", "ipopt"])
