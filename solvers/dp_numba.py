@@ -14,7 +14,9 @@ original's path speed (the boundary rule, problems/boundaries.py: SGrid.pinned_n
 The worst-case objective and the cycle time are handled by Lagrangian relaxation: for joint
 weights w (on the simplex) and a time price mu the DP minimises sum_k w_k D_k + mu T exactly
 on the grid; mu is bisected (on a log scale) to the least price whose optimum meets the cycle
-time, and w is moved towards the joints with the largest damage (multiplicative weights).
+time, in a bracket walked out from the previous weights' price in growing steps (the price
+moves little between weight updates), and w is moved towards the joints with the largest
+damage (multiplicative weights).
 Every evaluated (w, mu) gives a lower bound w.D(x) + mu (T(x) - T) on the grid's min-max
 optimum; the best time-feasible max_k D_k found is the upper bound; their relative difference
 is reported as extras["duality_gap"]. The level discretisation adds a grid gap on top, which
@@ -237,6 +239,12 @@ def _points_by_interval(checks: CheckPoints, n_int: int):
     return starts, fields
 
 
+#: The time-price search (GriddedDP._least_feasible_price): its first bracket step (a factor),
+#: and the prices beyond which no price meets the cycle time (above) or every one does (below).
+PRICE_STEP = 1.05
+MAX_PRICE, MIN_PRICE = 1e12, 1e-12
+
+
 class GriddedDP(Backend):
     name = "dp"
     description = "phase-plane dynamic programming on the s grid (numba), Lagrangian time and joint weights"
@@ -344,39 +352,11 @@ class GriddedDP(Backend):
         for it in range(iterations):
             self.deadline.check()   # between weight updates (a sweep takes milliseconds)
             _weighted(tables.damage, weights, weighted)
-            # bracket the least time price whose optimum meets the cycle time
-            path, t, d = sweep(mu)
-            passes += 1
-            if path[0] < 0:
+            found = self._least_feasible_price(sweep, cycle_s, mu)
+            passes += found[4]
+            if found[0] is None:
                 return None, np.inf, np.inf, passes, mu, weights
-            mu_lo = mu_hi = mu
-            while t > cycle_s:
-                mu_lo, mu_hi = mu_hi, mu_hi * 4.0
-                if mu_hi > 1e12:
-                    return None, np.inf, np.inf, passes, mu, weights
-                path, t, d = sweep(mu_hi)
-                passes += 1
-            feasible = (path, t, d)
-            if mu_lo == mu_hi:  # mu already feasible: walk down to find a bracket
-                while mu_lo > 1e-12:
-                    mu_lo /= 4.0
-                    p2, t2, d2 = sweep(mu_lo)
-                    passes += 1
-                    if t2 > cycle_s:
-                        break
-                    feasible, mu_hi = (p2, t2, d2), mu_lo
-                else:
-                    mu_lo = 0.0
-            while mu_hi > mu_lo * (1.0 + self.options["mu_rtol"]) and mu_lo > 0.0:
-                mid = np.sqrt(mu_lo * mu_hi)
-                p2, t2, d2 = sweep(mid)
-                passes += 1
-                if t2 <= cycle_s:
-                    feasible, mu_hi = (p2, t2, d2), mid
-                else:
-                    mu_lo = mid
-            path, t, d = feasible
-            mu = mu_hi
+            path, t, d, mu = found[:4]
             lower = max(lower, float(weights @ d + mu * (t - cycle_s)))
             worst = float(d.max())
             if worst < upper:
@@ -386,6 +366,45 @@ class GriddedDP(Backend):
             weights = weights * np.exp(step * (d / max(worst, 1e-300) - 1.0))
             weights /= weights.sum()
         return best_path, upper, lower, passes, mu, weights
+
+    def _least_feasible_price(self, sweep, cycle_s: float, mu: float):
+        """(path, time, damage, price, sweeps) of the optimum at the least time price, within
+        a factor 1 + mu_rtol, whose optimum meets the cycle time, searched from mu; path None
+        when no price up to MAX_PRICE does (or no level sequence meets the limits). The time
+        of the optimum falls as the price rises. The bracket is walked from mu in factors that
+        start at PRICE_STEP and square at every step (the price moves little between two
+        weight updates, but far from the first guess), then bisected on a log scale."""
+        path, t, d = sweep(mu)
+        passes, factor = 1, PRICE_STEP
+        if path[0] < 0:
+            return None, None, None, mu, passes
+        mu_lo = mu_hi = mu
+        while t > cycle_s:
+            mu_lo, mu_hi = mu_hi, mu_hi * factor
+            if mu_hi > MAX_PRICE:
+                return None, None, None, mu, passes
+            path, t, d = sweep(mu_hi)
+            passes, factor = passes + 1, factor * factor
+        feasible = (path, t, d)
+        if mu_lo == mu_hi:  # mu already feasible: walk down to find a bracket
+            while mu_lo > MIN_PRICE:
+                mu_lo /= factor
+                p2, t2, d2 = sweep(mu_lo)
+                passes, factor = passes + 1, factor * factor
+                if t2 > cycle_s:
+                    break
+                feasible, mu_hi = (p2, t2, d2), mu_lo
+            else:
+                mu_lo = 0.0   # every price down to MIN_PRICE meets the cycle time
+        while mu_hi > mu_lo * (1.0 + self.options["mu_rtol"]) and mu_lo > 0.0:
+            mid = np.sqrt(mu_lo * mu_hi)
+            p2, t2, d2 = sweep(mid)
+            passes += 1
+            if t2 <= cycle_s:
+                feasible, mu_hi = (p2, t2, d2), mid
+            else:
+                mu_lo = mid
+        return (*feasible, mu_hi, passes)
 
     def _b_of(self, levels: np.ndarray, path: np.ndarray) -> np.ndarray:
         return levels[np.arange(levels.shape[0]), path] ** 2
