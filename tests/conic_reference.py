@@ -8,6 +8,10 @@ from __future__ import annotations
 
 import warnings
 
+import numpy as np
+import pytest
+
+from pathlife.solvers import Status
 from pathlife.solvers._conic import TRIES
 
 
@@ -20,3 +24,15 @@ def solve_statement(statement) -> str:
             if statement.status == "optimal":
                 break
     return statement.status
+
+
+def assert_direct_model_meets_cvxpy(backend) -> None:
+    """The model `backend` (a ConvexClarabel) assembles for Clarabel and the same model stated in
+    cvxpy have the same optimum: objective within 1e-6 relative, b within 1e-4 of its largest
+    value (where the optimum is flat b is not unique to more)."""
+    model = backend.conic_model()
+    direct = model.solve(backend._settings)
+    statement, beta, _ = model.as_cvxpy()
+    assert direct.status is Status.OPTIMAL and solve_statement(statement) == "optimal"
+    assert direct.objective == pytest.approx(statement.value, rel=1e-6)
+    assert np.abs(direct.beta - beta.value).max() <= 1e-4 * np.abs(beta.value).max()

@@ -4,7 +4,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conic_reference import solve_statement
+from conic_reference import assert_direct_model_meets_cvxpy
 
 from pathlife.models import RobotModel
 from pathlife.models.errors import ProblemError
@@ -92,13 +92,7 @@ def test_the_direct_conic_model_reaches_cvxpys_optimum(case):
     stated in cvxpy (its SOC forms and its exact SOC tower for |tau|^(10/3)) have the same
     optimum: objective within 1e-6 relative (measured 1e-9 and below), b within 1e-4 of its
     largest value (measured 2e-5; where the optimum is flat b is not unique to more)."""
-    backend = ConvexClarabel(load_problem(case), 20)
-    model = backend.conic_model()
-    direct = model.solve(backend._settings)
-    statement, beta, _ = model.as_cvxpy()
-    assert direct.status is Status.OPTIMAL and solve_statement(statement) == "optimal"
-    assert direct.objective == pytest.approx(statement.value, rel=1e-6)
-    assert np.abs(direct.beta - beta.value).max() <= 1e-4 * np.abs(beta.value).max()
+    assert_direct_model_meets_cvxpy(ConvexClarabel(load_problem(case), 20))
 
 
 def test_an_unknown_clarabel_setting_is_a_clear_error(planar):

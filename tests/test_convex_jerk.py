@@ -5,7 +5,7 @@ items 1 and 3): a continuous along s, the retiming reproduces the optimised b(s)
 
 import numpy as np
 import pytest
-from conic_reference import solve_statement
+from conic_reference import assert_direct_model_meets_cvxpy
 from solver_agreement import assert_agrees_with_convex
 
 from pathlife.problems import evaluate, load_problem
@@ -13,7 +13,7 @@ from pathlife.problems.retiming import Retiming
 from pathlife.problems.s_grid import SGrid
 from pathlife.problems.sampling import sample
 from pathlife.problems.smoothness import limited_to_original
-from pathlife.solvers import SolverOptionError, Status, solve
+from pathlife.solvers import SolverOptionError, solve
 from pathlife.solvers.convex_clarabel import ConvexClarabel
 
 
@@ -97,13 +97,7 @@ def test_the_linear_acceleration_has_no_torque_steps(planar):
 def test_the_linear_conic_model_reaches_cvxpys_optimum(planar_jerk):
     """The linear acceleration's zero rows, pins and rate rows assembled for Clarabel and stated
     in cvxpy have the same optimum (as test_convex's check of the constant one)."""
-    backend = ConvexClarabel(planar_jerk, 20)
-    model = backend.conic_model()
-    direct = model.solve(backend._settings)
-    statement, beta, alpha = model.as_cvxpy()
-    assert direct.status is Status.OPTIMAL and solve_statement(statement) == "optimal"
-    assert direct.objective == pytest.approx(statement.value, rel=1e-6)
-    assert np.abs(direct.beta - beta.value).max() <= 1e-4 * np.abs(beta.value).max()
+    assert_direct_model_meets_cvxpy(ConvexClarabel(planar_jerk, 20))
 
 
 def test_jerk_no_rougher_than_the_original_on_m16ib_xz():
