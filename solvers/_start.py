@@ -46,20 +46,12 @@ DP_START_NODES = 50
 DP_START_LEVELS = 50
 
 
-def rate_limits_unmet_by_dp(problem: Problem) -> str:
-    """The kinds of rate limit the problem's robot has that the DP's s grid cannot impose
-    ("jerk", "torque-rate" or both joined by "or"; '' if none): its timing is no start there."""
-    robot = problem.robot
-    return " or ".join(kind for kind, has in (("jerk", robot.has_jerk_limits),
-                                              ("torque-rate", robot.has_torque_rate_limits)) if has)
-
-
 def dp_start(problem: Problem, start: str) -> GriddedDP | None:
     """The set-up DP of start "dp" (None for "original", and for a problem with jerk or
     torque-rate limits)."""
     if start not in STARTS:
         raise SolverOptionError(f"start must be one of {STARTS}, got {start!r}")
-    if start == "original" or rate_limits_unmet_by_dp(problem):
+    if start == "original" or GriddedDP.unimposed_rate_limits(problem):
         return None
     return GriddedDP(problem, DP_START_NODES, **{**GriddedDP.default_options, "levels": DP_START_LEVELS})
 
@@ -86,7 +78,7 @@ def solved_from_start(nlp: TimeGridNLP, dp: GriddedDP | None, start: str,
     original = nlp.start()
     breach = nlp.violation(original)
     broken = breach > BROKEN_START_VIOLATION
-    unmet = rate_limits_unmet_by_dp(nlp.problem)
+    unmet = " or ".join(GriddedDP.unimposed_rate_limits(nlp.problem))
     if dp is None and broken and not unmet:
         dp = dp_start(nlp.problem, "dp")
     if dp is None:

@@ -282,11 +282,21 @@ class Backend(ABC):
         if problem.objective not in cls.objectives:
             return f"optimises objective {' or '.join(repr(o) for o in cls.objectives)} only, not {problem.objective!r}"
         why = f" ({cls.rate_limit_refusal})" if cls.rate_limit_refusal else ""
-        if problem.robot.has_jerk_limits and not cls.imposes_jerk_limits:
+        unmet = cls.unimposed_rate_limits(problem)
+        if "jerk" in unmet:
             return f"cannot impose the robot's jerk limits{why or ' on its ' + cls.transcription}"
-        if problem.robot.has_torque_rate_limits and not cls.imposes_torque_rate_limits:
+        if "torque-rate" in unmet:
             return f"cannot impose the robot's torque-rate limits (torque_rate_max_nm_s){why}"
         return ""
+
+    @classmethod
+    def unimposed_rate_limits(cls, problem: Problem) -> list[str]:
+        """The kinds of rate limit ("jerk", "torque-rate") the problem's robot has and this
+        back-end cannot impose (its capability attributes), in that order."""
+        robot = problem.robot
+        kinds = (("jerk", robot.has_jerk_limits, cls.imposes_jerk_limits),
+                 ("torque-rate", robot.has_torque_rate_limits, cls.imposes_torque_rate_limits))
+        return [kind for kind, has, imposed in kinds if has and not imposed]
 
     @classmethod
     def validate_options(cls, options: dict) -> None:
