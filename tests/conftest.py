@@ -22,6 +22,12 @@ def xz():
     return load_problem("m16ib-xz")
 
 
+@pytest.fixture(scope="session")
+def planar():
+    """The small two-joint embedded case (built once per test session)."""
+    return load_problem("planar2-swing")
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261212)

@@ -15,11 +15,6 @@ from pathlife.solvers.convex_clarabel import ConvexClarabel
 
 
 @pytest.fixture(scope="module")
-def planar():
-    return load_problem("planar2-swing")
-
-
-@pytest.fixture(scope="module")
 def planar_solution(planar):
     return solve(planar, "convex", K=60)
 

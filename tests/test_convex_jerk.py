@@ -18,11 +18,6 @@ from pathlife.solvers.convex_clarabel import ConvexClarabel
 
 
 @pytest.fixture(scope="module")
-def planar():
-    return load_problem("planar2-swing")
-
-
-@pytest.fixture(scope="module")
 def planar_jerk(planar):
     return limited_to_original(planar, jerk_factor=1.0)
 

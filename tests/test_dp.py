@@ -3,13 +3,8 @@
 import numpy as np
 import pytest
 
-from pathlife.problems import evaluate, load_problem
+from pathlife.problems import evaluate
 from pathlife.solvers import SolverOptionError, Status, solve
-
-
-@pytest.fixture(scope="module")
-def planar():
-    return load_problem("planar2-swing")
 
 
 def test_dp_on_m16ib_is_feasible_and_close_to_convex(xz):

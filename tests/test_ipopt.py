@@ -8,11 +8,6 @@ from pathlife.solvers import SolverOptionError, Status, solve
 from pathlife.solvers.ipopt_casadi import IpoptCasadi
 
 
-@pytest.fixture(scope="module")
-def planar():
-    return load_problem("planar2-swing")
-
-
 def test_ipopt_and_the_sparse_sqp_reach_the_same_point_of_the_same_nlp(planar):
     """Same NLP, two methods: the evaluated lives agree within 0.1 % (measured 0.00 %)."""
     ipopt = solve(planar, "ipopt", K=20)

@@ -21,11 +21,6 @@ PLANAR_TOML = Path(__file__).parents[1] / "models" / "planar2" / "planar2.toml"
 
 
 @pytest.fixture(scope="module")
-def planar():
-    return load_problem("planar2-swing")
-
-
-@pytest.fixture(scope="module")
 def original_peaks(planar):
     """Peak |qdd| [rad/s^2] and |jerk| [rad/s^3] per joint of the original motion at 1 kHz."""
     trace = evaluate(planar, planar.original_retiming()).trace

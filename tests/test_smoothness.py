@@ -16,17 +16,12 @@ from pathlife.bench.smoothness import run_smoothness, write_smoothness
 from pathlife.cli.entry import main
 from pathlife.models import ModelError, RobotModel
 from pathlife.models.errors import ProblemError
-from pathlife.problems import evaluate, load_problem
+from pathlife.problems import evaluate
 from pathlife.problems.smoothness import limited_to_original, original_roughness, parse_factor, roughness_factors
 from pathlife.problems.source import problem_from_source
 from pathlife.solvers import SOLVERS, SolverOptionError, solve
 
 PLANAR_TOML = Path(__file__).parents[1] / "models" / "planar2" / "planar2.toml"
-
-
-@pytest.fixture(scope="module")
-def planar():
-    return load_problem("planar2-swing")
 
 
 # --- the robot file -------------------------------------------------------------------------

@@ -20,11 +20,6 @@ from pathlife.solvers.sqp_dense import DampedBFGS
 from pathlife.solvers.sqp_sparse import SparseSQP
 
 
-@pytest.fixture(scope="module")
-def planar():
-    return load_problem("planar2-swing")
-
-
 def test_sqp_epigraph_form_agrees(planar):
     """The epigraph form (no fixed worst joint) reaches the paper form's point (measured: both
     7.352 kh; it stopped at 7.129 kh before the merit's penalty stopped counting slack prices)."""

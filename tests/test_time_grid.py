@@ -4,13 +4,8 @@ import numpy as np
 import pytest
 
 from pathlife.models import ProblemError
-from pathlife.problems import evaluate, load_problem
+from pathlife.problems import evaluate
 from pathlife.problems.time_grid import TimeGrid
-
-
-@pytest.fixture(scope="module")
-def planar():
-    return load_problem("planar2-swing")
 
 
 def _inside_point(grid, rng):

@@ -20,11 +20,6 @@ from pathlife.solvers.ipopt_casadi import IpoptCasadi
 
 
 @pytest.fixture(scope="module")
-def planar():
-    return load_problem("planar2-swing")
-
-
-@pytest.fixture(scope="module")
 def rate_limited(planar):
     """planar2-swing with every joint's torque-rate limit at 1x the original's peak."""
     return limited_to_original(planar, torque_rate_factor=1.0)

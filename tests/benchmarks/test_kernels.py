@@ -7,21 +7,11 @@ folder with benchmarks enabled and writes the JSON beside the reports. No speed 
 import numpy as np
 import pytest
 
-from pathlife.problems import ProjectedDynamics, evaluate, load_problem
+from pathlife.problems import ProjectedDynamics, evaluate
 from pathlife.problems.smoothness import limited_to_original
 from pathlife.solvers import solve
 from pathlife.solvers.convex_clarabel import ConvexClarabel
 from pathlife.solvers.dp_numba import GriddedDP, _sweep, _weighted
-
-
-@pytest.fixture(scope="module")
-def xz():
-    return load_problem("m16ib-xz")
-
-
-@pytest.fixture(scope="module")
-def planar():
-    return load_problem("planar2-swing")
 
 
 @pytest.mark.benchmark(group="problem")
