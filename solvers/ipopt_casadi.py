@@ -260,10 +260,10 @@ class IpoptCasadi(StartedBackend):
             rate = rate[rate_joints] / ca.DM(robot.torque_rate_max_nm_s[rate_joints])
         limits = ca.vertcat((base + coulomb_up) / tau_max - 1.0, -(base + coulomb_lo) / tau_max - 1.0,
                             f1 * sd / speed_max - 1.0, -f1 * sd / speed_max - 1.0, accel - 1.0, -accel - 1.0)
-        joints = list(problem.life_joints)
         density = ca.vertcat(*[
-            ca.fabs(f1[j]) * sd * ca.fabs(m[j] * sdd + c[j] * sd ** 2 + g[j]) ** robot.reducers[j].life_exponent
-            / robot.reducers[j].life_lambda for j in joints])
+            ca.fabs(f1[j]) * sd * ca.fabs(m[j] * sdd + c[j] * sd ** 2 + g[j]) ** float(exponent) / float(lam)
+            for j, exponent, lam in zip(problem.life_joints, problem.life_exponents, problem.life_lambdas,
+                                        strict=True)])
         return (ca.Function("limits", [S, V, A, coulomb_up, coulomb_lo], [limits]),
                 ca.Function("rates", [S, V, A, U], [ca.vertcat(jerk - 1.0, -jerk - 1.0, rate - 1.0, -rate - 1.0)]),
                 ca.Function("density", [S, V, A], [density]))
