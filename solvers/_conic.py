@@ -5,7 +5,8 @@ ConicModel; this module turns it into Clarabel's standard form A x + s = h, s in
 and states the same model once more in cvxpy (as_cvxpy), as the readable form it is tested
 against. All quantities are scaled (b and a by 1 / b_ref, time by T_original, damage by d_ref).
 
-Variables x = [beta (N), alpha (n_accel), root (N), t, y (N-1), v (one per damage point)];
+Variables x = [beta (N), alpha (n_accel), root (N), t, y (N-1), v (one per damage point)
+and, in the elastic form, e];
 the first 2N + n_accel ("core": beta, alpha, root) are the ones the linear and damage rows act
 on. alpha is one path acceleration per interval (constant acceleration, n_accel = N - 1) or
 per node (linear acceleration, n_accel = N; problems/s_grid.py).
@@ -22,6 +23,12 @@ per node (linear acceleration, n_accel = N; problems/s_grid.py).
                  i.e. v_r >= w_r |tau_r|^c, with tau_r = T_r core + g_r the scaled torque
 Folding the quadrature weight w_r into the cone keeps one cone per damage point and no
 extra linear row per point.
+
+The elastic form (elastic_price > 0) lets the limit rows marked `stretchable` stretch by one
+shared e >= 0 at the price elastic_price e in the objective (an exact penalty: where the
+rows can be met and the price exceeds their multipliers, e = 0). It is the SCP's way on where
+its restriction at an iterate is empty (solvers/convex_clarabel.py): the step then moves
+towards the limits instead of stopping.
 """
 
 from __future__ import annotations
@@ -80,6 +87,18 @@ class ConicModel:
     pinned_beta: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
     linear: bool = False
     pinned_accel_nodes: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=int))
+    stretchable: np.ndarray | None = None   # bool per limit row: may stretch in the elastic form
+    elastic_price: float = 0.0              # > 0: the elastic form (module docstring)
+
+    @property
+    def elastic(self) -> bool:
+        return self.elastic_price > 0.0
+
+    def _stretch_column(self) -> sp.csr_matrix:
+        """-1 on the stretchable limit rows (all of them if none are marked): the column of e."""
+        mask = np.ones(self.limit_rows.shape[0], bool) if self.stretchable is None else self.stretchable
+        rows = np.flatnonzero(mask)
+        return sp.csr_matrix((-np.ones(rows.size), (rows, np.zeros(rows.size, int))), shape=(mask.size, 1))
 
     @property
     def n_accel(self) -> int:
@@ -96,7 +115,8 @@ class ConicModel:
         n_v = sum(d.offset.size for d in self.damage)
         i_beta, i_alpha, i_root = 0, N, N + self.n_accel
         i_t, i_y, i_v = self.n_core, self.n_core + 1, self.n_core + N
-        n_x = i_v + n_v
+        i_e = i_v + n_v   # the stretch e (elastic form only)
+        n_x = i_e + int(self.elastic)
         nodes, ints = np.arange(N), np.arange(N - 1)
         blocks, rhs = [], []
 
@@ -118,10 +138,14 @@ class ConicModel:
         accel_pins = np.asarray(self.pinned_accel_nodes, dtype=int)
         block(np.arange(accel_pins.size), i_alpha + accel_pins, np.ones(accel_pins.size), accel_pins.size, 0.0)
         n_zero = N - 1 + pins.size + accel_pins.size
-        # nonnegative cone: -beta <= 0, -root <= 0, the linear rows, the time budget, the damage sums
+        # nonnegative cone: -beta <= 0, -root <= 0, the linear rows (less e where elastic), the
+        # time budget, the damage sums (and -e <= 0)
         block(nodes, i_beta + nodes, -np.ones(N), N, 0.0)
         block(nodes, i_root + nodes, -np.ones(N), N, 0.0)
-        blocks.append(padded(self.limit_rows))
+        limit_rows = padded(self.limit_rows)
+        if self.elastic:
+            limit_rows = sp.hstack([limit_rows[:, :i_e], self._stretch_column()], format="csr")
+        blocks.append(limit_rows)
         rhs.append(self.limit_bound)
         block(np.zeros(N - 1, dtype=int), i_y + ints, np.ones(N - 1), 1, self.cycle)
         start = i_v
@@ -130,7 +154,9 @@ class ConicModel:
             block(np.zeros(k + 1, dtype=int), np.concatenate([start + np.arange(k), [i_t]]),
                   np.concatenate([np.ones(k), [-1.0]]), 1, -d.constant)
             start += k
-        n_nonneg = 2 * N + self.limit_rows.shape[0] + 1 + len(self.damage)
+        if self.elastic:
+            block([0], [i_e], [-1.0], 1, 0.0)
+        n_nonneg = 2 * N + self.limit_rows.shape[0] + 1 + len(self.damage) + int(self.elastic)
         # SOC(3) per node: s = (beta_i + 1, beta_i - 1, 2 root_i)
         r3 = 3 * nodes
         block(np.concatenate([r3, r3 + 1, r3 + 2]), np.concatenate([i_beta + nodes, i_beta + nodes, i_root + nodes]),
@@ -162,6 +188,8 @@ class ConicModel:
                  + [clarabel.SecondOrderConeT(3)] * (2 * N - 1) + cones_pow)
         q = np.zeros(n_x)
         q[i_t] = 1.0
+        if self.elastic:
+            q[i_e] = self.elastic_price
         return sp.csc_matrix((n_x, n_x)), q, A, h, cones
 
     def solve(self, tries: tuple[clarabel.DefaultSettings, ...], deadline: Deadline | None = None) -> ConicSolution:
@@ -200,7 +228,7 @@ class ConicModel:
         lightly loaded joint has damage weights spanning many decades)."""
         import cvxpy as cp
 
-        problem, beta, alpha = self.as_cvxpy()
+        problem, beta, alpha, t = self.as_cvxpy()
         limit = {} if deadline is None or not np.isfinite(deadline.remaining_s()) else {
             "time_limit": deadline.remaining_s()}
         try:
@@ -213,13 +241,13 @@ class ConicModel:
         status = _CVXPY_STATUS.get(problem.status, "cvxpy: " + str(problem.status))
         x = np.zeros(self.n_core + 1)
         if beta.value is not None:
-            x[:self.n_nodes], x[self.n_core] = beta.value, problem.value
+            x[:self.n_nodes], x[self.n_core] = beta.value, t.value
             x[self.n_nodes:self.n_nodes + self.n_accel] = alpha.value
         return ConicSolution(self, status, x, float(stats.solve_time or 0.0), int(stats.num_iters or 0))
 
     # --- the same model in cvxpy (the readable statement; tests/test_convex.py) ---------------
     def as_cvxpy(self):
-        """(cvxpy Problem, beta Variable, alpha Variable) of the same model, cvxpy's own canonicalisation
+        """(cvxpy Problem, beta, alpha, t Variables) of the same model, cvxpy's own canonicalisation
         (SOC for sqrt and 1/x, its exact SOC tower for |tau|^c with rational c)."""
         import cvxpy as cp
 
@@ -230,17 +258,22 @@ class ConicModel:
         t = cp.Variable(name="worst_damage_scaled")
         core = cp.hstack([beta, alpha, root])
         step = ds * (alpha[:-1] + alpha[1:]) if self.linear else 2.0 * ds * alpha
+        limits, objective = self.limit_rows @ core, t
+        if self.elastic:
+            stretch = cp.Variable(nonneg=True, name="stretch")
+            limits = limits + self._stretch_column().toarray().ravel() * stretch
+            objective = t + self.elastic_price * stretch
         cons = [beta[1:] - beta[:-1] == step,
                 root <= cp.sqrt(beta),
                 cp.sum(2.0 * ds * cp.inv_pos(root[:-1] + root[1:])) <= self.cycle,
-                self.limit_rows @ core <= self.limit_bound]
+                limits <= self.limit_bound]
         if len(self.pinned_nodes):
             cons.append(beta[self.pinned_nodes] == self.pinned_beta)
         if len(self.pinned_accel_nodes):
             cons.append(alpha[self.pinned_accel_nodes] == 0.0)
         for d in self.damage:
             cons.append(d.weight @ cp.power(cp.abs(d.torque_map @ core + d.offset), d.exponent) + d.constant <= t)
-        return cp.Problem(cp.Minimize(t), cons), beta, alpha
+        return cp.Problem(cp.Minimize(objective), cons), beta, alpha, t
 
 
 @dataclass(frozen=True)
@@ -283,6 +316,14 @@ class ConicSolution:
     def objective(self) -> float:
         """The scaled worst damage t."""
         return float(self.x[self.model.n_core])
+
+    @property
+    def stretch(self) -> float:
+        """The elastic form's stretch e of the limit rows (0 otherwise, and for the cvxpy
+        fallback, which does not report it: taken as stretched where the form is elastic)."""
+        if not self.model.elastic:
+            return 0.0
+        return float(self.x[-1]) if self.settings is not None else np.inf
 
 
 #: Clarabel's tries on each model, in order (each with the back-end's `clarabel` option on top).

@@ -38,11 +38,15 @@ place by then (after it has settled, at most refine_rounds more times).
 
 Jerk and drive-torque-rate limits need the linear acceleration (option acceleration;
 problems/s_grid.py): a continuous in s, and each rate channel |sd R + V| <= T with R, V
-affine in (a, b) (jerk: V = 0). That set is not convex. The limit is split at the last
-iterate k: |V| <= w and sd |R| <= T - w, with w = |V_k| + half the iterate's slack for a
-channel with a V (0 for the jerk), which the iterate meets. Then T' / sqrt(b), T' = T - w, is
-convex in b, so its tangent at the iterate's b_k is below it everywhere on b > 0:
-    |R| <= T' / sqrt(b_k) - T' (b - b_k) / (2 b_k^1.5)
+affine in (a, b) (jerk: V = 0). That set is not convex. Each side is split at the last
+iterate k on its own: sd R + V <= T into V <= w+ and sd R <= T - w+, and the lower side
+-(sd R + V) <= T into -V <= w- and -sd R <= T - w-, with w+ = V_k + half the upper side's
+slack T - sd R_k - V_k (w- likewise; 0 for the jerk), which the iterate meets. The split is
+signed: where sd R and V cancel, sd |R| + |V| exceeds T at timings that meet the limit (seen:
+a UR10's viscous torque rate against its dynamic one at the original timing), and a split of
+|V| would exclude them. Then T' / sqrt(b), T' = T - w > 0, is convex in b, so its tangent at
+the iterate's b_k is below it everywhere on b > 0:
+    +-R <= T' / sqrt(b_k) - T' (b - b_k) / (2 b_k^1.5)
 is linear and implies the limit (a conservative restriction, in the same SCP loop as viscous
 friction). The tangent point is floored at RATE_TANGENT_FLOOR b_ref: any tangent point keeps
 the bound below T' / sqrt(b), the floor only keeps the slope finite at a rest (b_k = 0). The
@@ -60,6 +64,7 @@ torques without a rate limit.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 
 import numpy as np
@@ -82,6 +87,17 @@ NEGLIGIBLE = 1e-6
 VISCOUS_TANGENT_FLOOR = 1e-6
 #: The rate restriction's tangent point is at least this share of b_ref (finite slope at rests).
 RATE_TANGENT_FLOOR = 1e-2
+#: The rate restriction's split w stays this share below the limit T, so that T - w > 0 (the
+#: tangent of T' / sqrt(b) is below it only for T' > 0) with a slope that stays finite.
+RATE_SPLIT_MARGIN = 1e-3
+#: The elastic form's price of a unit stretch of the (scaled) limit rows, against the scaled
+#: worst damage (1 at the original timing). It only shapes the steps where the restriction
+#: itself is empty; at 1e4 Clarabel stalled (InsufficientProgress) on such a step.
+ELASTIC_PRICE = 1e2
+#: The SCP gives up after this many elastic steps in a row (the restriction stayed empty).
+ELASTIC_STEPS_MAX = 5
+#: A stretch up to this is Clarabel's accuracy, not a broken row.
+STRETCH_TOL = 1e-7
 #: Presolve box of the linear acceleration: a quadratic b within [0, b_max] on an interval has
 #: |b'| <= 4 b_max / ds there (Markov's inequality), so |a| <= this times b_max / (2 ds).
 LINEAR_ALPHA_FACTOR = 4.0
@@ -293,15 +309,22 @@ class ConvexClarabel(Backend):
         pinned = grid.pinned_nodes()   # the boundary rule: b fixed where the original moves at an end
         moving = moving_ends(self.problem)
         accel_pins = np.array([0] * moving[0] + [N - 1] * moving[1], dtype=int) if grid.linear else np.zeros(0, int)
+        # every limit row may stretch in the elastic form but b >= 0 between the nodes (a sqrt's domain)
+        stretchable = np.ones(sum(r.shape[0] for r in rows), bool)
+        if grid.linear:
+            stretchable[rows[0].shape[0]:rows[0].shape[0] + len(ch)] = False
         return ConicModel(N, grid.ds, self._cycle - self._time_excess, sp.vstack(rows, format="csr"),
                           np.concatenate(bounds), self._damage, pinned, np.full(pinned.size, grid.pinned_b / b_ref),
-                          grid.linear, accel_pins)
+                          grid.linear, accel_pins, stretchable)
 
     def _rate_rows(self, x_point: np.ndarray, rows: list, bounds: list) -> tuple[list, list]:
         """rows, bounds with the rate restriction appended (module docstring): for each rate
-        channel and check point, with x = max(b_k / b_ref, RATE_TANGENT_FLOOR) the tangent point,
-            +-R / U + beta_p / (2 x^1.5) <= 1.5 / sqrt(x),  U = (T - w) / sqrt(b_ref),
-        and, for a channel with a V, +-V <= w."""
+        channel, side sign = +-1 and check point, with x = max(b_k / b_ref, RATE_TANGENT_FLOOR)
+        the tangent point,
+            sign R / U + beta_p / (2 x^1.5) <= 1.5 / sqrt(x),  U = (T - w_sign) / sqrt(b_ref),
+        and, for a channel with a V, sign V <= w_sign. w_sign is capped below T by
+        RATE_SPLIT_MARGIN (T' > 0); only an iterate whose V alone, of the other sign than the
+        rate, exceeds that is left out of its restriction."""
         grid, ch, b_ref = self.grid, self.checks, self.b_ref
         if grid.rate_limits.size == 0:
             return rows, bounds
@@ -311,17 +334,20 @@ class ConvexClarabel(Backend):
         cap = 0.5 / x ** 1.5
         for k, limit in enumerate(grid.rate_limits):
             has_v = bool(np.any(ch.rate_qa[:, k]) or np.any(ch.rate_qb[:, k]))
-            slack = np.maximum(limit - np.abs(sd_r[:, k]) - np.abs(v[:, k]), 0.0)
-            w = np.minimum(np.abs(v[:, k]) + 0.5 * slack, (1.0 - 1e-3) * limit) if has_v else np.zeros(len(ch))
-            scale = np.sqrt(b_ref) / (limit - w)
-            da, a, b = (getattr(ch, f"rate_{n}")[:, k] * b_ref * scale for n in ("da", "a", "b"))
-            r0 = ch.rate_0[:, k] * scale
-            rows += [every.core(b=b + cap, a=a, da=da), every.core(b=cap - b, a=-a, da=-da)]
-            bounds += [1.5 / np.sqrt(x) - r0, 1.5 / np.sqrt(x) + r0]
-            if has_v:
-                qa, qb = ch.rate_qa[:, k] * b_ref / limit, ch.rate_qb[:, k] * b_ref / limit
-                rows += [every.core(b=qb, a=qa), -every.core(b=qb, a=qa)]
-                bounds += [w / limit] * 2
+            qa, qb = ch.rate_qa[:, k] * b_ref / limit, ch.rate_qb[:, k] * b_ref / limit
+            for sign in (1.0, -1.0):
+                if has_v:
+                    slack = np.maximum(limit - sign * (sd_r[:, k] + v[:, k]), 0.0)
+                    w = np.minimum(sign * v[:, k] + 0.5 * slack, (1.0 - RATE_SPLIT_MARGIN) * limit)
+                else:
+                    w = np.zeros(len(ch))
+                scale = sign * np.sqrt(b_ref) / (limit - w)
+                da, a, b = (getattr(ch, f"rate_{n}")[:, k] * b_ref * scale for n in ("da", "a", "b"))
+                rows.append(every.core(b=b + cap, a=a, da=da))
+                bounds.append(1.5 / np.sqrt(x) - ch.rate_0[:, k] * scale)
+                if has_v:
+                    rows.append(sign * every.core(b=qb, a=qa))
+                    bounds.append(w / limit)
         return rows, bounds
 
     def _iterate_rates(self) -> tuple[np.ndarray, np.ndarray]:
@@ -370,6 +396,7 @@ class ConvexClarabel(Backend):
             return RawResult(Status.INFEASIBLE, None, message=self.static_violation)
         self.checks, self._settings = self._setup_checks, self._setup_settings
         self._clarabel_s = 0.0  # Clarabel's own time over this solve's conic solves
+        self._elastic_steps = self._empty_run = 0  # steps solved in the elastic form, and in a row (_step)
         self._time_excess = 0.0
         b, a = self._start_b(x0), None
         history: list[IterationRecord] = []
@@ -383,7 +410,7 @@ class ConvexClarabel(Backend):
             if not status.success:
                 return RawResult(status, None, nit=nit, message=message, history=tuple(history))
             value = self._last_solution.objective
-            converged = self._converged(status, b, b_next, a_next, previous, value)
+            converged = self._converged(status, b, b_next, a_next, previous, value) and not self._stretched
             b, a = b_next, a_next
             bad, theta, worst_ratio = self.grid.worst_violations(b, a=a)
             history.append(IterationRecord(value, max(worst_ratio - 1.0, 0.0)))
@@ -400,13 +427,18 @@ class ConvexClarabel(Backend):
                 self.checks = CheckPoints.concatenate([self.checks, self.grid.check_points(bad, theta)])
                 previous, steps, added = np.inf, 0, added + 1
             else:
-                previous = value
+                previous = np.inf if self._stretched else value
             if steps == self.options["scp_max_iter"] or nit == max_steps:
                 return RawResult(Status.MAX_ITER, None, nit=nit, history=tuple(history),
-                                 message=f"SCP did not settle in {nit} iterations", refine_rounds=rounds)
+                                 message=f"SCP did not settle in {nit} iterations" + (
+                                     " (its last step stretched the limits: no timing found that meets them)"
+                                     if self._stretched else ""), refine_rounds=rounds)
+        elastic = f" ({self._elastic_steps} elastic: the restriction was empty at their iterates)" \
+            if self._elastic_steps else ""
         return RawResult(
             status, self.grid.retiming(b, a), objective=value * self.d_ref, nit=nit,
-            message=f"SCP converged in {nit} iteration(s); {added} refinement round(s) ({rounds} after it had "
+            message=f"SCP converged in {nit} iteration(s){elastic}; {added} refinement "
+                    f"round(s) ({rounds} after it had "
                     f"settled), {len(self.checks)} check points, worst dense limit ratio {worst_ratio:.5f}",
             history=tuple(history), refine_rounds=added, floor_solve=self._last_solution,
             extras={"b": b, "a": a, "grid_damage": self.grid.damage(b, a),
@@ -423,18 +455,28 @@ class ConvexClarabel(Backend):
               ) -> tuple[Status, np.ndarray, np.ndarray | None, str]:
         """One SCP step: the restriction at the iterate (b, a; a None: the chord of b) on the
         current check points, solved; (status, b, a of its solution, message on a failure).
-        A Clarabel try that solved a model where the first stopped short goes first from then
-        on: the next step's model is a neighbour of this one (seen with rate limits: the first
-        try ended InsufficientProgress at most steps, a wasted solve each time)."""
+        A restriction (_iterates) that admits no timing is a statement about the iterate, not
+        the problem: the step is solved again in the elastic form (solvers/_conic.py), which
+        moves towards the limits; while its stretch is above STRETCH_TOL the SCP cannot stop
+        (self._stretched). After ELASTIC_STEPS_MAX such steps in a row the SCP gives up (ERROR,
+        with that reason). Only the exact model's INFEASIBLE is reported as such."""
         self._b_tangent, self._a_tangent = b, a
-        self.deadline.check()
-        solution = self.conic_model().solve(self._settings, self.deadline)
-        self._clarabel_s += solution.solve_time_s
-        self._last_solution = solution
-        if solution.status is Status.OPTIMAL and solution.settings is not None:
-            self._settings = (solution.settings,) + tuple(s for s in self._settings if s is not solution.settings)
-        if solution.clarabel_status == "MaxTime":   # Clarabel stopped at the time left
-            self.deadline.check()
+        model = self.conic_model()
+        solution = self._conic_solve(model)
+        self._stretched = False
+        if solution.status is Status.INFEASIBLE and self._iterates:
+            self._empty_run += 1
+            if self._empty_run <= ELASTIC_STEPS_MAX:
+                solution = self._conic_solve(dataclasses.replace(model, elastic_price=ELASTIC_PRICE))
+                self._stretched = solution.stretch > STRETCH_TOL
+                self._elastic_steps += 1
+            if solution.status is Status.INFEASIBLE:
+                return Status.ERROR, b, a, (
+                    f"the SCP's convex restriction admitted no timing at {self._empty_run} iterate(s) in a row "
+                    "(a restriction is only a part of the feasible set: this does not show that no timing meets "
+                    "the limits); try another back-end (sqp-sparse)")
+        else:
+            self._empty_run = 0
         status = solution.status
         if not status.success:
             message = (f"no timing meets the limits within the cycle time {self.problem.cycle_time_s:.4f} s"
@@ -445,6 +487,21 @@ class ConvexClarabel(Backend):
         if self.grid.linear:
             a_next = solution.alpha * self.b_ref
         return status, b_next, a_next, ""
+
+    def _conic_solve(self, model: ConicModel) -> ConicSolution:
+        """Clarabel on `model` with the back-end's tries, within the deadline. A try that solved
+        a model where the first stopped short goes first from then on: the next step's model is
+        a neighbour of this one (seen with rate limits: the first try ended InsufficientProgress
+        at most steps, a wasted solve each time)."""
+        self.deadline.check()
+        solution = model.solve(self._settings, self.deadline)
+        self._clarabel_s += solution.solve_time_s
+        self._last_solution = solution
+        if solution.status is Status.OPTIMAL and solution.settings is not None:
+            self._settings = (solution.settings,) + tuple(s for s in self._settings if s is not solution.settings)
+        if solution.clarabel_status == "MaxTime":   # Clarabel stopped at the time left
+            self.deadline.check()
+        return solution
 
     def _converged(self, status: Status, b_tangent: np.ndarray, b: np.ndarray, a: np.ndarray | None,
                    previous: float, value: float) -> bool:

@@ -2,19 +2,21 @@
 items 1 and 3): a continuous along s, the retiming reproduces the optimised b(s), and the
 1 kHz evaluator finds every rate within its limit."""
 
+import dataclasses
 
 import numpy as np
 import pytest
-from conic_reference import assert_direct_model_meets_cvxpy
+from conic_reference import assert_direct_model_meets_cvxpy, solve_statement
 from solver_agreement import assert_agrees_with_convex
 
 from pathlife.problems import evaluate, load_problem
 from pathlife.problems.retiming import Retiming
 from pathlife.problems.s_grid import SGrid
 from pathlife.problems.sampling import sample
-from pathlife.problems.smoothness import limited_to_original
-from pathlife.solvers import SolverOptionError, solve
-from pathlife.solvers.convex_clarabel import ConvexClarabel
+from pathlife.problems.smoothness import limited_to_original, roughness_factors
+from pathlife.problems.source import named_problem
+from pathlife.solvers import SolverOptionError, Status, solve
+from pathlife.solvers.convex_clarabel import ELASTIC_PRICE, ConvexClarabel
 
 
 @pytest.fixture(scope="module")
@@ -141,3 +143,72 @@ def test_convex_and_sqp_sparse_agree_under_jerk_limits(case, factor, K):
     start = solve(limited, "convex", K=K)
     assert start.success, start.message
     assert_agrees_with_convex(limited, "sqp-sparse", K=K, rtol=0.005, x0=start.retiming)
+
+
+@pytest.fixture(scope="module")
+def ur10_moving_ends(ur10_toml, real_arm_motions):
+    """The UR10's moving-ends segment (its viscous friction's torque rate runs against the
+    dynamic one at the original timing)."""
+    return named_problem(motion=str(real_arm_motions["ur10"]["moving_ends"]), robot=str(ur10_toml))
+
+
+def test_the_rate_restriction_keeps_a_start_whose_rates_cancel(ur10_moving_ends):
+    """The split of each rate limit is signed per side, so the first restriction contains the
+    original timing wherever it meets the limits, also where sd R and V cancel: there
+    sd |R| + |V| is far above the limit, and a split of |V| left the restriction empty (convex
+    ended INFEASIBLE although the original meets the limits)."""
+    limited = limited_to_original(ur10_moving_ends, jerk_factor=1.05, torque_rate_factor=1.05)
+    backend = ConvexClarabel(limited, 50)
+    grid = backend.grid
+    ch, b0 = backend.checks, grid.original_b()
+    sd_r, v = grid.rates(ch, np.zeros(len(ch)), np.zeros(len(ch)), b0[ch.interval])
+    assert np.all(np.abs(sd_r + v) <= grid.rate_limits), "the original must meet the limits at the check points"
+    assert np.max((np.abs(sd_r) + np.abs(v)) / grid.rate_limits) > 1.5, "the case must have cancelling rates"
+    backend._b_tangent, backend._a_tangent = b0, None   # the SCP's first iterate: the original
+    model = backend.conic_model()
+    x = np.zeros(model.n_core)
+    x[:model.n_nodes] = b0 / backend.b_ref
+    x[model.n_nodes + model.n_accel:] = np.sqrt(x[:model.n_nodes])
+    assert np.max(model.limit_rows @ x - model.limit_bound) <= 1e-9
+
+
+def test_an_empty_restriction_is_an_error_not_a_proof(planar):
+    """A jerk limit far below the original's: the restriction at the original timing is empty,
+    which shows nothing about the problem (a restriction is part of the feasible set): ERROR
+    with that reason, never INFEASIBLE; the original timing is returned."""
+    solution = solve(limited_to_original(planar, jerk_factor=0.05), "convex", K=20)
+    assert solution.status is Status.ERROR and "restriction" in solution.message
+    assert solution.retiming.duration_s == pytest.approx(planar.original_cycle_time_s)
+
+
+def test_the_elastic_form_solves_an_empty_restriction_as_cvxpy_states_it(planar):
+    """Where the restriction at an iterate is empty, the step's elastic form (one shared
+    stretch of the limit rows, priced in the objective) has a solution, with a stretch, and the
+    direct assembly and its cvxpy statement reach the same optimum."""
+    backend = ConvexClarabel(limited_to_original(planar, jerk_factor=0.05), 20)
+    backend._b_tangent, backend._a_tangent = backend.grid.original_b(), None
+    model = backend.conic_model()
+    assert model.solve(backend._settings).status is Status.INFEASIBLE
+    elastic = dataclasses.replace(model, elastic_price=ELASTIC_PRICE)
+    direct = elastic.solve(backend._settings)
+    statement, _, _, _ = elastic.as_cvxpy()
+    assert direct.status is Status.OPTIMAL and solve_statement(statement) == "optimal"
+    assert direct.stretch > 1.0
+    assert direct.objective + ELASTIC_PRICE * direct.stretch == pytest.approx(statement.value, rel=1e-6)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("jerk_limit", ["original", "2x"])
+def test_no_rougher_than_the_original_on_a_ur10_with_moving_ends(ur10_moving_ends, jerk_limit):
+    """--jerk-limit (jerk and torque rate) on a real arm's segment with moving ends, where the
+    original meets the limits: convex succeeds, feasible at 1 kHz, and reaches sqp-sparse's
+    life within 0.5 % (either way: its rate limits are a restriction)."""
+    factor = roughness_factors(jerk_limit, None)
+    limited = limited_to_original(ur10_moving_ends, jerk_factor=factor[0], torque_rate_factor=factor[1])
+    lives = {}
+    for solver in ("convex", "sqp-sparse"):
+        solution = solve(limited, solver, K=50)
+        evaluation = solution.evaluate()
+        assert solution.success and evaluation.feasible, (solver, solution.message, evaluation.violations)
+        lives[solver] = evaluation.worst_life_kh
+    assert abs(lives["convex"] - lives["sqp-sparse"]) <= 0.005 * max(lives.values()), lives
