@@ -1,4 +1,4 @@
-"""Where the time-grid back-ends start (option `start`): the original timing or the DP's.
+"""Where the time-grid back-ends start (option `start`): the original timing or the s grid's.
 
 "original" is the paper's start (its section V: the constant-speed s(t) = t / T). From there
 the sparse SQP on m16ib-xz runs into rests and out of them again (stretched_rest,
@@ -9,12 +9,16 @@ optimum of the s grid, so the SQP has only the last percent to go (docs/sqp.md h
 measurements). The DP's tables are built in the back-end's setup; its solve is part of the
 back-end's solve time. The DP maximises the worst life; for the sum of lives its timing is a
 start all the same.
+Jerk and drive-torque-rate limits the DP cannot impose (its sdd jumps at every node): there the
+s-grid start is the convex back-end's timing on as many nodes, whose linear acceleration imposes
+them (convex_clarabel). From the original timing instead, sqp-sparse under such limits ended
+at poorer local optima (percents below the convex optimum on m16ib-xz) and took more
+iterations; the result's `start` says "convex".
 
 The original timing is the start instead when the DP's timing, sampled on the back-end's time
 grid (TimeGridNLP.start), has the worse objective: a coarse time grid cannot follow it,
 and a solve from such a start runs out of iterations or of refinement rounds; when the
-DP or the solve from its timing fails; and for jerk or drive-torque-rate limits, which the s
-grid cannot impose (its sdd jumps at every node).
+s-grid start or the solve from its timing fails.
 The message and RawResult.start say which start the result came from.
 """
 
@@ -30,6 +34,7 @@ from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ..problems.time_grid_nlp import FORMS, TimeGridNLP
 from .base import Backend, Deadline, RawResult, Rule, SolverOptionError
+from .convex_clarabel import ConvexClarabel
 from .dp_numba import GriddedDP
 
 STARTS = ("original", "dp")
@@ -41,19 +46,35 @@ TIME_GRID_SQP_RULES = {"interior": TIME_GRID_INTERIOR, "form": Rule("str", choic
                        "tol_violation": Rule("float", low=0), "tol_objective": Rule("float", low=0),
                        "refine_rounds": Rule("int", low=0), "rest_restarts": Rule("int", low=0),
                        "start": Rule("str", choices=STARTS)}
-#: The DP start's s grid: coarse on purpose, it only has to put the SQP in the right basin.
+#: The s-grid start's grid: coarse on purpose, it only has to put the SQP in the right basin.
 DP_START_NODES = 50
 DP_START_LEVELS = 50
 
 
-def dp_start(problem: Problem, start: str) -> GriddedDP | None:
-    """The set-up DP of start "dp" (None for "original", and for a problem with jerk or
-    torque-rate limits)."""
+def s_grid_start(problem: Problem, start: str) -> Backend | None:
+    """The set-up s-grid back-end of start "dp" on DP_START_NODES nodes: the DP, or the convex
+    back-end where the problem has rate limits the DP cannot impose (module docstring); None
+    for "original"."""
     if start not in STARTS:
         raise SolverOptionError(f"start must be one of {STARTS}, got {start!r}")
-    if start == "original" or GriddedDP.unimposed_rate_limits(problem):
+    if start == "original":
         return None
+    if GriddedDP.unimposed_rate_limits(problem):
+        return ConvexClarabel(problem, DP_START_NODES)
     return GriddedDP(problem, DP_START_NODES, **{**GriddedDP.default_options, "levels": DP_START_LEVELS})
+
+
+def _timing_of(backend: Backend) -> str:
+    return "the DP's timing" if isinstance(backend, GriddedDP) else "the convex back-end's timing"
+
+
+def _described(backend: Backend, why: str) -> str:
+    """"started from ..." for the s-grid start `backend`, `why` (ending in "; ") inside."""
+    if isinstance(backend, GriddedDP):
+        return f"started from {_timing_of(backend)} ({why}{DP_START_NODES} nodes, {DP_START_LEVELS} levels)"
+    unmet = " or ".join(GriddedDP.unimposed_rate_limits(backend.problem))
+    return (f"started from {_timing_of(backend)} ({why}the DP cannot impose {unmet} limits; "
+            f"{DP_START_NODES} nodes)")
 
 
 #: A start whose largest limit breach on the back-end's grid (TimeGridNLP.violation) exceeds
@@ -61,45 +82,44 @@ def dp_start(problem: Problem, start: str) -> GriddedDP | None:
 BROKEN_START_VIOLATION = 1e-6
 
 
-def solved_from_start(nlp: TimeGridNLP, dp: GriddedDP | None, start: str,
+def solved_from_start(nlp: TimeGridNLP, start_backend: Backend | None, start: str,
                       solve_from: Callable[[np.ndarray], RawResult], deadline: Deadline | None = None) -> RawResult:
-    """solve_from(the DP's timing on the back-end's grid, nlp.start) when there is a DP start and
-    that timing's objective is better than the original timing's; else, and if the DP or the
-    solve from its timing fails, solve_from(nlp.start()) (the original timing). The message and
-    RawResult.start say where the result started. The DP runs under `deadline` (the back-end's
-    time limit).
+    """solve_from(the s-grid start's timing on the back-end's grid, nlp.start) when there is an
+    s-grid start `start_backend` (s_grid_start) and that timing's objective is better than the original
+    timing's; else, and if the s-grid start or the solve from its timing fails,
+    solve_from(nlp.start()) (the original timing). The message and RawResult.start ("dp",
+    "convex" or "original") say where the result started. The s-grid start runs under
+    `deadline` (the back-end's time limit).
 
     An original timing that breaks the limits (by more than BROKEN_START_VIOLATION) is a poor
     start whatever `start` says: the elastic QPs first have to buy feasibility back, and IPOPT
     from the Panda hairpin's original (42 times its torque limit) ran out of time where the DP
-    found a feasible timing in a fraction of a second. There the DP's timing is the start
-    (a DP is set up for it when start is "original"), preferred whatever its objective, since
-    the original's is not that of a feasible timing; if the DP finds none, the original it is."""
+    found a feasible timing in a fraction of a second. There the s-grid start is set up (when
+    start is "original") and preferred whatever its objective, since the original's is not
+    that of a feasible timing; if it finds none, the original it is."""
     original = nlp.start()
     breach = nlp.violation(original)
     broken = breach > BROKEN_START_VIOLATION
-    unmet = " or ".join(GriddedDP.unimposed_rate_limits(nlp.problem))
-    if dp is None and broken and not unmet:
-        dp = dp_start(nlp.problem, "dp")
-    if dp is None:
-        why = f"the s grid cannot impose {unmet} limits; " if start == "dp" or broken else ""
-        return _started(solve_from(original), "original", f"started from the original timing ({why}start={start!r})")
-    first, nit = dp.solve(deadline=deadline), 0
-    why_dp = (f"the original timing breaks the limits by {breach:.2g}; " if broken else "")
-    if not first.status.success:
-        failure = f"{why_dp}the DP start ended {first.status.value}"
+    if start_backend is None and broken:
+        start_backend = s_grid_start(nlp.problem, "dp")
+    if start_backend is None:
+        return _started(solve_from(original), "original", f"started from the original timing (start={start!r})")
+    found, nit = start_backend.solve(deadline=deadline), 0
+    why = f"the original timing breaks the limits by {breach:.2g}; " if broken else ""
+    if not found.status.success:
+        failure = f"{why}the {start_backend.name} start ended {found.status.value}"
     else:
-        from_dp = nlp.start(nlp.grid.states_of(first.retiming))
-        on_grid, at_original = nlp.goal(from_dp), nlp.goal(original)
+        from_start = nlp.start(nlp.grid.states_of(found.retiming))
+        on_grid, at_original = nlp.goal(from_start), nlp.goal(original)
         if on_grid >= at_original and not broken:
-            failure = (f"on this grid the DP's timing is worse than the original: objective {on_grid:.4g} "
-                       f"against {at_original:.4g}")
+            failure = (f"on this grid {_timing_of(start_backend)} is worse than the original: objective "
+                       f"{on_grid:.4g} against {at_original:.4g}")
         else:
-            raw = solve_from(from_dp)
+            raw = solve_from(from_start)
             if raw.status.success:
-                return _started(raw, "dp", f"started from the DP's timing ({why_dp}{DP_START_NODES} nodes, "
-                                           f"{DP_START_LEVELS} levels)")
-            failure, nit = f"{why_dp}the solve from the DP's timing ended {raw.status.value}", raw.nit
+                return _started(raw, start_backend.name, _described(start_backend, why))
+            failure = f"{why}the solve from {_timing_of(start_backend)} ended {raw.status.value}"
+            nit = raw.nit
     raw = solve_from(original)
     return _started(replace(raw, nit=raw.nit + nit), "original", f"started from the original timing ({failure})")
 
@@ -109,7 +129,7 @@ def _started(raw: RawResult, where: str, note: str) -> RawResult:
 
 
 class StartedBackend(Backend):
-    """A time-grid back-end with the option `start`: its DP start is set up with it, and a solve
+    """A time-grid back-end with the option `start`: its s-grid start is set up with it, and a solve
     without x0 goes through solved_from_start. Subclasses set self.nlp and define _solve_from.
     The shared NLP (problems/time_grid_nlp.py) has rows for jerk and drive-torque-rate limits,
     so every such back-end imposes both."""
@@ -118,12 +138,12 @@ class StartedBackend(Backend):
 
     def __init__(self, problem: Problem, K: int, **options):
         super().__init__(problem, K, **options)
-        self.dp = dp_start(problem, self.options["start"])
+        self.start_backend = s_grid_start(problem, self.options["start"])
 
     def _solve(self, x0: Retiming | None) -> RawResult:
         if x0 is not None:
             return self._solve_from(self.nlp.start(self.nlp.grid.states_of(x0)))
-        return solved_from_start(self.nlp, self.dp, self.options["start"], self._solve_from, self.deadline)
+        return solved_from_start(self.nlp, self.start_backend, self.options["start"], self._solve_from, self.deadline)
 
     @abstractmethod
     def _solve_from(self, y0: np.ndarray) -> RawResult:

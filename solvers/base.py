@@ -186,7 +186,7 @@ class RawResult:
     #: Refinement rounds a refining back-end ran (after them its result passed the dense check,
     #: or at MAX_ITER still did not).
     refine_rounds: int | None = None
-    #: Where a time-grid back-end started: "original" or "dp" (solvers/_start.py).
+    #: Where a time-grid back-end started: "original", "dp" or "convex" (solvers/_start.py).
     start: str | None = None
     #: The last inner solve (convex: Clarabel on its final conic data), to be timed alone.
     floor_solve: InnerSolve | None = field(default=None, repr=False, compare=False)

@@ -128,11 +128,11 @@ def test_torque_rate_limits_hold_at_1khz(planar):
     assert 0.99 < max(r for r in evaluation.max_torque_rate_ratio if r is not None) <= 1.001
 
 
-#: (case, jerk factor, sqp-sparse K, marks). sqp-sparse starts from the convex timing at its K:
-#: its own start where jerk limits are set, the original timing, leaves it short of the
-#: tolerance on m16ib-xz (the DP start it uses without them cannot impose jerk limits).
+#: (case, jerk factor, K, marks): sqp-sparse from its own start (the convex timing on a coarse
+#: grid, solvers/_start.py, where the DP cannot impose the limits).
 AGREEMENT = [("planar2-swing", 1.0, 40, ()), ("planar2-swing", 2.0, 40, ()),
-             ("m16ib-xz", 1.0, 50, (pytest.mark.slow,)), ("m16ib-xz", 2.0, 50, (pytest.mark.slow,))]
+             ("m16ib-xz", 1.0, 50, (pytest.mark.slow,)), ("m16ib-xz", 2.0, 50, (pytest.mark.slow,)),
+             ("m16ib-xz", 2.0, 100, (pytest.mark.slow,))]
 
 
 @pytest.mark.parametrize(("case", "factor", "K"), [pytest.param(c, f, k, marks=m) for c, f, k, m in AGREEMENT])
@@ -140,9 +140,7 @@ def test_convex_and_sqp_sparse_agree_under_jerk_limits(case, factor, K):
     """Both feasible at 1 kHz including the jerk, sqp-sparse within 0.5 % of the convex optimum
     (the helper also holds it to at most 0.1 % above: the better one is the reference)."""
     limited = limited_to_original(load_problem(case), jerk_factor=factor)
-    start = solve(limited, "convex", K=K)
-    assert start.success, start.message
-    assert_agrees_with_convex(limited, "sqp-sparse", K=K, rtol=0.005, x0=start.retiming)
+    assert_agrees_with_convex(limited, "sqp-sparse", K=K, rtol=0.005)
 
 
 @pytest.fixture(scope="module")

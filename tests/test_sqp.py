@@ -14,7 +14,7 @@ from pathlife.solvers import SolverOptionError, Status, solve
 from pathlife.solvers._sqp_hessian import block_diagonal, positive_definite
 from pathlife.solvers._sqp_qp import SCREEN_MARGIN, _solve_qp_rows, solve_qp
 from pathlife.solvers._sqp_refine import stretched_rest
-from pathlife.solvers._start import BROKEN_START_VIOLATION, dp_start, solved_from_start
+from pathlife.solvers._start import BROKEN_START_VIOLATION, s_grid_start, solved_from_start
 from pathlife.solvers.base import RawResult
 from pathlife.solvers.sqp_dense import DampedBFGS
 from pathlife.solvers.sqp_sparse import SparseSQP
@@ -66,7 +66,7 @@ def test_a_failed_solve_from_the_dp_start_falls_back_to_the_original_timing(plan
             return RawResult(Status.MAX_ITER, None, nit=7, message="stopped")
         return RawResult(Status.OPTIMAL, planar.original_retiming(), nit=3, message="converged")
 
-    raw = solved_from_start(nlp, dp_start(planar, "dp"), "dp", solve_from)
+    raw = solved_from_start(nlp, s_grid_start(planar, "dp"), "dp", solve_from)
     assert not np.array_equal(starts[0], original) and np.array_equal(starts[1], original)
     assert raw.status is Status.OPTIMAL and raw.nit == 10 and raw.start == "original"
     assert "the solve from the DP's timing ended max_iter" in raw.message
