@@ -15,8 +15,6 @@ from pathlife.problems import Problem, evaluate, load_problem
 from pathlife.problems.time_grid import TimeGrid
 from pathlife.problems.time_grid_nlp import TimeGridNLP
 from pathlife.solvers import SolverOptionError, minimum_cycle_time, solve
-from pathlife.solvers._start import s_grid_start
-from pathlife.solvers.convex_clarabel import ConvexClarabel
 
 PLANAR_TOML = Path(__file__).parents[1] / "models" / "planar2" / "planar2.toml"
 
@@ -191,14 +189,6 @@ def test_time_grid_back_ends_agree_under_jerk_limits(jerk_limited, planar, solve
     original = evaluate(planar, planar.original_retiming()).worst_life_kh
     assert original < e.worst_life_kh < 0.95 * free
 
-
-def test_a_jerk_limited_problem_starts_from_the_convex_timing(jerk_limited):
-    """The DP's s grid cannot impose jerk limits; the convex back-end's linear acceleration
-    can, so its timing on the same coarse grid is the s-grid start there."""
-    assert isinstance(s_grid_start(jerk_limited, "dp"), ConvexClarabel)
-    solution = solve(jerk_limited, "sqp-sparse", K=100)
-    assert solution.success and solution.start == "convex", solution.message
-    assert "the DP cannot impose jerk limits" in solution.message
 
 
 def test_dp_refuses_jerk_limits_with_its_reason(jerk_limited):

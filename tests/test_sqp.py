@@ -9,6 +9,7 @@ from pathlife.models import RobotModel
 from pathlife.problems import Problem, evaluate, load_problem
 from pathlife.problems.path import JointPath
 from pathlife.problems.retiming import REST_TOLERANCE
+from pathlife.problems.smoothness import limited_to_original
 from pathlife.problems.time_grid_nlp import TimeGridNLP
 from pathlife.solvers import SolverOptionError, Status, solve
 from pathlife.solvers._sqp_hessian import block_diagonal, positive_definite
@@ -16,6 +17,7 @@ from pathlife.solvers._sqp_qp import SCREEN_MARGIN, _solve_qp_rows, solve_qp
 from pathlife.solvers._sqp_refine import stretched_rest
 from pathlife.solvers._start import BROKEN_START_VIOLATION, s_grid_start, solved_from_start
 from pathlife.solvers.base import RawResult
+from pathlife.solvers.convex_clarabel import ConvexClarabel
 from pathlife.solvers.sqp_dense import DampedBFGS
 from pathlife.solvers.sqp_sparse import SparseSQP
 
@@ -288,3 +290,15 @@ def test_an_original_that_breaks_the_limits_yields_to_the_dps_timing(ur10):
     raw = solved_from_start(nlp, None, "original", solve_from)
     assert len(starts) == 1 and nlp.violation(starts[0]) < nlp.violation(original)
     assert raw.start == "dp" and "the original timing breaks the limits" in raw.message
+
+
+@pytest.mark.parametrize(("factors", "K"), [({"jerk_factor": 1.5}, 100), ({"torque_rate_factor": 1.0}, 10)],
+                         ids=["jerk", "torque-rate"])
+def test_a_rate_limited_problem_starts_from_the_convex_timing(planar, factors, K):
+    """The DP's s grid cannot impose jerk or torque-rate limits; the convex back-end's linear
+    acceleration can, so its timing on the same coarse grid is the s-grid start there."""
+    limited = limited_to_original(planar, **factors)
+    assert isinstance(s_grid_start(limited, "dp"), ConvexClarabel)
+    solution = solve(limited, "sqp-sparse", K=K)
+    assert solution.success and solution.start == "convex", solution.message
+    assert "the DP cannot impose" in solution.message

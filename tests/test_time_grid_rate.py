@@ -15,8 +15,6 @@ from pathlife.problems.smoothness import limited_to_original
 from pathlife.problems.time_grid import TimeGrid
 from pathlife.problems.time_grid_nlp import TimeGridNLP
 from pathlife.solvers import SOLVERS, solve
-from pathlife.solvers._start import s_grid_start
-from pathlife.solvers.convex_clarabel import ConvexClarabel
 from pathlife.solvers.ipopt_casadi import IpoptCasadi
 
 
@@ -164,14 +162,6 @@ def test_the_time_grid_back_ends_impose_torque_rate_limits(rate_limited):
         if cls.transcription == "time grid":
             assert cls.imposes_torque_rate_limits and cls.supports(rate_limited) == "", name
 
-
-def test_a_rate_limited_problem_starts_from_the_convex_timing(rate_limited):
-    """The DP's s grid cannot impose torque-rate limits; the convex back-end's linear acceleration
-    can, so its timing on the same coarse grid is the s-grid start there."""
-    assert isinstance(s_grid_start(rate_limited, "dp"), ConvexClarabel)
-    solution = solve(rate_limited, "sqp-sparse", K=10)
-    assert solution.success and solution.start == "convex", solution.message
-    assert "the DP cannot impose torque-rate limits" in solution.message
 
 
 def _limited(case: str, jerk: bool) -> Problem:
