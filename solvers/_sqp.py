@@ -33,7 +33,7 @@ import scipy.sparse as sp
 
 from ..problems.time_grid_nlp import TimeGridNLP
 from ._sqp_qp import QPResult, solve_qp
-from ._sqp_refine import stretched_rest, worse
+from ._sqp_refine import start_reference, stretched_rest, worse
 from .base import Deadline, IterationRecord, RawResult, Status
 
 #: How often a QP breakdown at the smallest trust region restarts the region at its initial size.
@@ -288,8 +288,7 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
     deadline (the back-end's time limit) is checked before every iteration."""
     deadline = deadline or Deadline(None)
     state = LoopState.at(nlp, y0, options.initial_radius)
-    start_f, start_violation = ((nlp.goal(state.y, state.damages), nlp.violation(state.y, state.c))
-                                if reference is None else reference)
+    start_f, start_violation = start_reference(nlp, state.y) if reference is None else reference
     state.history.append(IterationRecord(state.f, nlp.violation(state.y, state.c)))
     for it in range(1, options.maxiter + 1):
         deadline.check()

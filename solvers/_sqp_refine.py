@@ -23,6 +23,19 @@ def worse(goal: float, reference: float) -> bool:
     return goal > reference + 1e-9 * abs(reference)
 
 
+#: A start that breaks the NLP's constraints by more than this is not feasible (start_reference).
+FEASIBLE_START_VIOLATION = 1e-6
+
+
+def start_reference(nlp: TimeGridNLP, y0: np.ndarray) -> tuple[float, float]:
+    """(goal, violation) a result from y0 must not be worse than. The goal of a start that breaks
+    the constraints (by more than FEASIBLE_START_VIOLATION) is no bar, inf: meeting them can
+    cost objective (seen: the convex back-end's coarse timing sampled on a time grid breaks its
+    torque-rate rows at knots, and every solver from it ended above its goal)."""
+    violation = nlp.violation(y0)
+    return (nlp.goal(y0) if violation <= FEASIBLE_START_VIOLATION else np.inf), violation
+
+
 def stretched_rest(nlp: TimeGridNLP, y: np.ndarray, damages, tol_violation: float) -> tuple[np.ndarray, tuple] | None:
     """(y', damages at y') of the iterate's motion without its rests (Retiming.without_rests:
     stretched over the whole cycle), if the iterate rests at the start or the end of the cycle and
@@ -54,7 +67,7 @@ def verified(nlp: TimeGridNLP, y0: np.ndarray, run, rounds: int, add_points=add_
     every gap that breaks a limit is handed to add_points(nlp, x, steps, taus) and the solve continues
     from the last iterate."""
     y, total_it, added = y0, 0, 0
-    reference = (nlp.goal(y0), nlp.violation(y0))
+    reference = start_reference(nlp, y0)
     for round_ in range(rounds + 1):
         raw = run(y, reference)
         total_it += raw.nit

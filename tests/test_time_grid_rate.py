@@ -177,8 +177,8 @@ def _assert_no_rougher(solution, jerk: bool) -> None:
     assert max(r for r in ratios if r is not None) <= 1.001, ratios
 
 
-#: (case, jerk limits too, K, marks). sqp-sparse starts from the convex timing at its K, as under
-#: jerk limits alone (tests/test_convex_jerk.py): its own start here is the original timing.
+#: (case, jerk limits too, K, marks). sqp-sparse from its own start (the convex timing on a coarse
+#: grid where the DP cannot impose the limits, solvers/_start.py).
 AGREEMENT = [("planar2-swing", False, 40, (pytest.mark.slow,)), ("planar2-swing", True, 40, (pytest.mark.slow,)),
              ("m16ib-xz", False, 50, (pytest.mark.slow,)), ("m16ib-xz", True, 50, (pytest.mark.slow,))]
 
@@ -189,15 +189,13 @@ def test_convex_and_sqp_sparse_agree_under_torque_rate_limits(case, jerk, K):
     reference within 0.5 % of the better one (convex's rate restriction is conservative: on
     planar2-swing sqp-sparse ends above it)."""
     limited = _limited(case, jerk)
-    start = solve(limited, "convex", K=K)
-    _assert_no_rougher(start, jerk)
-    sqp = assert_agrees_with_convex_either_way(limited, "sqp-sparse", K=K, rtol=0.005, x0=start.retiming)
+    _assert_no_rougher(solve(limited, "convex", K=K), jerk)
+    sqp = assert_agrees_with_convex_either_way(limited, "sqp-sparse", K=K, rtol=0.005)
     _assert_no_rougher(sqp, jerk)
 
 
 @pytest.mark.slow
 def test_ipopt_agrees_under_torque_rate_limits():
     limited = _limited("planar2-swing", jerk=False)
-    start = solve(limited, "convex", K=40)
-    ipopt = assert_agrees_with_convex_either_way(limited, "ipopt", K=40, rtol=0.005, x0=start.retiming)
+    ipopt = assert_agrees_with_convex_either_way(limited, "ipopt", K=40, rtol=0.005)
     _assert_no_rougher(ipopt, False)
