@@ -326,14 +326,19 @@ class ConicSolution:
         return float(self.x[-1]) if self.settings is not None else np.inf
 
 
-#: Clarabel's tries on each model, in order (each with the back-end's `clarabel` option on top).
-#: First a stronger equilibration than its default (more passes, wider scalings): the scaled
+#: A stronger equilibration than Clarabel's default (more passes, wider scalings): the scaled
 #: model still spans decades (interval times and damage terms shrink with ds), and with the
 #: default passes Clarabel ends InsufficientProgress or AlmostSolved on the larger grids of
-#: m16ib-xz and on a UR10, each a wasted solve before the next try. Where it stops short: its
-#: defaults, then without equilibration (the model is scaled by hand), which solved the sizes
-#: where both others stalled. Each later try runs only where the earlier ones stopped short.
-TRIES = ({"equilibrate_max_iter": 50, "equilibrate_min_scaling": 1e-8, "equilibrate_max_scaling": 1e8},
+#: m16ib-xz and on a UR10, each a wasted solve before the next try.
+STRONG_EQUILIBRATION = {"equilibrate_max_iter": 50, "equilibrate_min_scaling": 1e-8, "equilibrate_max_scaling": 1e8}
+#: Clarabel's tries on each model, in order (each with the back-end's `clarabel` option on top).
+#: First the strong equilibration without iterative refinement of the KKT solves: on these
+#: models the refinement took a large share of each solve and saved no iterations (the
+#: objective moved by less than Clarabel's own tolerance). Where that stops short: with the
+#: refinement, then Clarabel's defaults, then without equilibration (the model is scaled by
+#: hand), which solved the sizes where the others stalled. Each later try runs only where the
+#: earlier ones stopped short.
+TRIES = ({**STRONG_EQUILIBRATION, "iterative_refinement_enable": False}, STRONG_EQUILIBRATION,
          {}, {"equilibrate_enable": False})
 
 
