@@ -108,6 +108,16 @@ class ConicModel:
     def n_core(self) -> int:
         return 2 * self.n_nodes + self.n_accel
 
+    @property
+    def n_zero(self) -> int:
+        """Rows of the zero cone: the steps between the nodes and the pins."""
+        return self.n_nodes - 1 + len(self.pinned_nodes) + len(self.pinned_accel_nodes)
+
+    @property
+    def limit_rows_start(self) -> int:
+        """Index of the first limit row in Clarabel's A (after the zero cone and beta, root >= 0)."""
+        return self.n_zero + 2 * self.n_nodes
+
     # --- Clarabel's standard form --------------------------------------------------------
     def clarabel_data(self):
         """(P, q, A, h, cones) of Clarabel's DefaultSolver for this model."""
@@ -137,7 +147,7 @@ class ConicModel:
         block(np.arange(pins.size), i_beta + pins, np.ones(pins.size), pins.size, self.pinned_beta)
         accel_pins = np.asarray(self.pinned_accel_nodes, dtype=int)
         block(np.arange(accel_pins.size), i_alpha + accel_pins, np.ones(accel_pins.size), accel_pins.size, 0.0)
-        n_zero = N - 1 + pins.size + accel_pins.size
+        n_zero = self.n_zero
         # nonnegative cone: -beta <= 0, -root <= 0, the linear rows (less e where elastic), the
         # time budget, the damage sums (and -e <= 0)
         block(nodes, i_beta + nodes, -np.ones(N), N, 0.0)
@@ -209,7 +219,7 @@ class ConicModel:
                 settings.time_limit = own_limit
             seconds, iterations = seconds + solution.solve_time, iterations + solution.iterations
             answer = ConicSolution(self, str(solution.status), np.asarray(solution.x), seconds, iterations,
-                                   settings)
+                                   settings, np.asarray(solution.z))
             if best is None or _RANK.index(answer.status) < _RANK.index(best.status):
                 best = answer
             if best.status is Status.OPTIMAL:
@@ -287,6 +297,16 @@ class ConicSolution:
     solve_time_s: float
     iterations: int
     settings: clarabel.DefaultSettings | None = dataclasses.field(default=None, repr=False, compare=False)
+    z: np.ndarray | None = dataclasses.field(default=None, repr=False, compare=False)   # Clarabel's duals
+
+    @property
+    def limit_duals(self) -> np.ndarray | None:
+        """The multiplier of each limit row (>= 0): relaxing row r by d lowers the optimum by
+        about z_r d. None for the cvxpy fallback, which does not map its duals to these rows."""
+        if self.z is None:
+            return None
+        start = self.model.limit_rows_start
+        return self.z[start:start + self.model.limit_rows.shape[0]]
 
     def time_alone_s(self) -> float:
         """Wall seconds of Clarabel alone on this answer's model with the settings that gave it,

@@ -111,6 +111,15 @@ LINEAR_ALPHA_FACTOR = 4.0
 FINE_GRID_NODES = 100
 
 
+#: From this many nodes on (constant acceleration), the SCP starts at the optimum of a grid
+#: COARSE_START_FACTOR times coarser (_start_b): a tangent point that close to the optimum
+#: settles the viscous restriction in one step, where the start at the original timing took
+#: a second solve of the full model. Below it, the coarse solve costs more than the step it
+#: saves (on small grids the SCP's own overhead dominates).
+COARSE_START_MIN_NODES = 500
+COARSE_START_FACTOR = 10
+
+
 def interior_points(n_nodes: int, acceleration: str = "constant") -> int:
     """The default number of interior points per interval on a grid of n_nodes nodes."""
     return 1 if n_nodes >= FINE_GRID_NODES and acceleration == "constant" else 3
@@ -196,6 +205,7 @@ class ConvexClarabel(Backend):
         self._damage = self._damage_rows()
         self._settings = self._setup_settings = clarabel_settings(self.options["clarabel"], self.options["verbose"])
         self._last_solution: ConicSolution | None = None   # the last conic solve (the floor, RawResult)
+        self._coarse = self._coarse_backend()
 
     def _static_violation(self) -> str:
         """A torque limit broken at some point whatever the timing (rows that do not move)."""
@@ -272,6 +282,8 @@ class ConvexClarabel(Backend):
         finite = np.flatnonzero(np.isfinite(bound))
         speed = _Rows(grid, ch.interval[finite], ch.theta[finite])
         rows, bounds = [speed.core(b=1.0)], [bound[finite]]
+        # per limit row: its check point and the share |fv f'| of the viscous tangent in it (_tangent_gap)
+        points, shares = [finite], [np.zeros(finite.size)]
         # a chord of sqrt below it on [0, b_max]: sqrt(b_p) >= b_p / sqrt(b_max) (linear acceleration,
         # whose b between nodes is not the chord of the node roots)
         chord = np.where(np.isfinite(bound), 1.0 / np.sqrt(bound), 0.0)
@@ -279,6 +291,8 @@ class ConvexClarabel(Backend):
             every = _Rows(grid, ch.interval, ch.theta)
             rows.append(every.core(b=-1.0))
             bounds.append(np.zeros(len(ch)))
+            points.append(np.arange(len(ch)))
+            shares.append(np.zeros(len(ch)))
         # drive-torque (and acceleration) limits, each scaled by its limit; rows that do not move are
         # left out. Upper side: sqrt(b_p) by the tangent (above it) where fv f' > 0, by the root rows
         # (below it) where fv f' < 0; the lower side the other way round.
@@ -305,7 +319,13 @@ class ConvexClarabel(Backend):
                 rows.append(-sub.core(b=c[r] + v_neg * tan_slope[r], a=m[r], root=v_pos))
             bounds += [1.0 - g - ch.coulomb_hi[r, j] / lim - v_pos * tan_offset[r],
                        1.0 + g + ch.coulomb_lo[r, j] / lim + v_neg * tan_offset[r]]
+            points += [r, r]
+            shares += [v_pos, -v_neg]
+        n_before_rates = sum(r.shape[0] for r in rows)
         rows, bounds = self._rate_rows(x_point, rows, bounds)
+        n_rates = sum(r.shape[0] for r in rows) - n_before_rates
+        self._row_points = np.concatenate(points + [np.zeros(n_rates, int)])
+        self._row_shares = np.concatenate(shares + [np.zeros(n_rates)])
         pinned = grid.pinned_nodes()   # the boundary rule: b fixed where the original moves at an end
         moving = moving_ends(self.problem)
         accel_pins = np.array([0] * moving[0] + [N - 1] * moving[1], dtype=int) if grid.linear else np.zeros(0, int)
@@ -365,15 +385,35 @@ class ConvexClarabel(Backend):
         margin = 1.0 - self.options["time_margin"]
         self._cycle = cycle_time_s * margin / self.problem.original_cycle_time_s
 
+    def _coarse_backend(self) -> ConvexClarabel | None:
+        """The same back-end on a COARSE_START_FACTOR times coarser grid, whose optimum starts
+        the SCP (_start_b); None where the SCP takes one step anyway (no viscous friction),
+        where the linear acceleration needs node accelerations too, or below
+        COARSE_START_MIN_NODES."""
+        if (self.grid.n_nodes < COARSE_START_MIN_NODES or self.grid.linear
+                or not np.any(self.grid.viscous)):
+            return None
+        options = dict(self.options, interior=None)   # the coarse grid's own default points
+        return ConvexClarabel(self.problem, self.grid.n_nodes // COARSE_START_FACTOR, **options)
+
     def _start_b(self, x0: Retiming | None) -> np.ndarray:
-        """The first SCP tangent point. From x0 if given; else the original timing when the cycle
-        time allows it, else the blend lam b_original + (1 - lam) b_time_optimal that fits the
-        cycle time (time is convex in b), so that the first restriction is not needlessly empty."""
+        """The first SCP tangent point. From x0 if given; else the coarse grid's optimum
+        (_coarse_backend) interpolated, where there is one and it succeeds; else the original
+        timing when the cycle time allows it, else the blend lam b_original + (1 - lam)
+        b_time_optimal that fits the cycle time (time is convex in b), so that the first
+        restriction is not needlessly empty."""
         grid, problem = self.grid, self.problem
         if x0 is not None:
             t = np.linspace(0.0, x0.duration_s, max(2001, 4 * grid.n_nodes))
             s, sd, _ = x0.sample(t)
             return np.interp(grid.s, s, sd ** 2)
+        if self._coarse is not None:
+            coarse = self._coarse.solve(deadline=self.deadline)
+            self._clarabel_s += coarse.extras.get("clarabel_solve_s", 0.0)
+            if coarse.status.success:
+                self._start_note = (f"; started at the optimum on {self._coarse.grid.n_nodes} nodes "
+                                    f"({coarse.nit} step(s))")
+                return np.interp(grid.s, self._coarse.grid.s, coarse.extras["b"])
         original = grid.original_b()
         fastest = minimum_cycle_time(problem) if problem.cycle_time_s < problem.original_cycle_time_s else None
         if fastest is None:
@@ -397,7 +437,7 @@ class ConvexClarabel(Backend):
         self.checks, self._settings = self._setup_checks, self._setup_settings
         self._clarabel_s = 0.0  # Clarabel's own time over this solve's conic solves
         self._elastic_steps = self._empty_run = 0  # steps solved in the elastic form, and in a row (_step)
-        self._time_excess = 0.0
+        self._time_excess, self._start_note = 0.0, ""
         b, a = self._start_b(x0), None
         history: list[IterationRecord] = []
         previous, rounds, steps = np.inf, 0, 0   # steps: since check points were last added
@@ -439,7 +479,8 @@ class ConvexClarabel(Backend):
             status, self.grid.retiming(b, a), objective=value * self.d_ref, nit=nit,
             message=f"SCP converged in {nit} iteration(s){elastic}; {added} refinement "
                     f"round(s) ({rounds} after it had "
-                    f"settled), {len(self.checks)} check points, worst dense limit ratio {worst_ratio:.5f}",
+                    f"settled), {len(self.checks)} check points, worst dense limit ratio {worst_ratio:.5f}"
+                    f"{self._start_note}",
             history=tuple(history), refine_rounds=added, floor_solve=self._last_solution,
             extras={"b": b, "a": a, "grid_damage": self.grid.damage(b, a),
                     "clarabel_solve_s": self._clarabel_s,
@@ -508,30 +549,34 @@ class ConvexClarabel(Backend):
         """Whether the SCP may stop at the step from tangent point b_tangent to its solution (b,
         a) of objective value (previous: the step before's on the same check points, inf if
         none). Without viscous friction the constant acceleration's restriction is exact: one
-        step. Else: the restriction is exact at its solution to scp_tol (_tangent_gap; trusted
-        on a fully solved step only), or the objective changed by less than scp_tol and, with
-        the linear acceleration (whose time correction is set here), the motion fits the cycle
-        time. Every iterate meets the limits and, without the linear acceleration's time
-        correction, the objective never rises."""
+        step. Else: what the restriction's conservatism costs at its solution is below scp_tol
+        of the objective (_tangent_gap; trusted on a fully solved step only), or the objective
+        changed by less than scp_tol and, with the linear acceleration (whose time correction
+        is set here), the motion fits the cycle time. Every iterate meets the limits and,
+        without the linear acceleration's time correction, the objective never rises."""
         tol = self.options["scp_tol"]
         fits = self._correct_time(b, a) if self.grid.linear else True
         if not self._iterates:
             return True
-        tight = (not self.grid.linear and status is Status.OPTIMAL and self._tangent_gap(b_tangent, b) <= tol)
+        tight = (not self.grid.linear and status is Status.OPTIMAL
+                 and self._tangent_gap(b_tangent, b) <= tol * abs(value))
         return tight or (abs(previous - value) <= tol * abs(value) and fits)
 
     def _tangent_gap(self, b_tangent: np.ndarray, b: np.ndarray) -> float:
-        """How far the restriction built at b_tangent is from the exact limits at its solution b,
-        as a share of each limit: max over check points and channels of
-        |fv f'| sqrt(b_ref) / limit * (sqrt x - sqrt x_bar)^2 / (2 sqrt x_bar), x = b_p / b_ref,
-        the tangent's excess over sqrt at x. The next SCP step (tangent at b) differs from this
-        one only by that slack, so once it is below scp_tol the step would not change the answer
-        and is not taken (it was the confirming solve of every SCP run); the SCP trusts it only
-        on a fully solved step."""
+        """What the next SCP step could gain at most, to first order, over this one's solution b
+        (the restriction built at b_tangent), in scaled damage: sum over the limit rows of
+        z_r |fv f'| sqrt(b_ref) / limit * (sqrt x - sqrt x_bar)^2 / (2 sqrt x_bar), with z_r
+        Clarabel's multiplier of row r, x = b_p / b_ref at its check point and the tangent's
+        excess over sqrt at x. The next step (tangent at b) relaxes each row at b by that
+        excess, which lowers the optimum by about z_r times it; a row that does not bind (z_r
+        = 0) gains nothing however loose its tangent, so a start far from the optimum where no
+        limit binds costs no step. Infinite where the duals are unknown (the cvxpy fallback)."""
+        duals = self._last_solution.limit_duals
+        if duals is None:
+            return np.inf
         x_bar = np.maximum(self._at_checks(b_tangent), VISCOUS_TANGENT_FLOOR)   # as conic_model's
         excess = (np.sqrt(self._at_checks(b)) - np.sqrt(x_bar)) ** 2 / (2.0 * np.sqrt(x_bar))
-        share = np.abs(self.checks.viscous) * np.sqrt(self.b_ref) / self.grid.limits
-        return float(np.max(share * excess[:, None], initial=0.0))
+        return float(np.dot(np.maximum(duals, 0.0), self._row_shares * excess[self._row_points]))
 
     def _correct_time(self, b: np.ndarray, a: np.ndarray) -> bool:
         """Set the next step's time excess (linear acceleration): its motion time less the

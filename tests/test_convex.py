@@ -45,11 +45,27 @@ def test_m16ib_xz_gain_and_limits(xz):
     assert max(evaluation.max_torque_ratio) > 0.99                  # it uses the torque it has
 
 
-def test_viscous_friction_is_handled_by_scp(planar_solution):
-    """Each SCP step's restriction contains the previous iterate, so the objective never rises."""
-    objectives = [h.objective for h in planar_solution.history]
+def test_viscous_friction_is_handled_by_scp(xz):
+    """Each SCP step's restriction contains the previous iterate, so the objective never rises
+    (m16ib-xz at K = 60: its torque limits bind where viscous friction acts, two steps)."""
+    objectives = [h.objective for h in solve(xz, "convex", K=60).history]
     assert len(objectives) >= 2
     assert all(b <= a * (1 + 1e-6) for a, b in zip(objectives, objectives[1:], strict=False))
+
+
+@pytest.mark.parametrize("K", [20, 60])
+def test_the_step_the_scp_does_not_take_would_not_gain(xz, K):
+    """The SCP stops when the priced tangent gap (ConvexClarabel._tangent_gap) is below scp_tol
+    of the objective: one more step, the restriction at the final solution on the final check
+    points, improves the objective by at most that (first order; twice it allowed)."""
+    backend = ConvexClarabel(xz, K)
+    raw = backend.solve()
+    assert raw.status is Status.OPTIMAL, raw.message
+    final = raw.objective / backend.d_ref
+    backend._b_tangent, backend._a_tangent = raw.extras["b"], None
+    further = backend.conic_model().solve(backend._settings)
+    assert further.status is Status.OPTIMAL
+    assert further.objective >= final * (1.0 - 2.0 * backend.options["scp_tol"])
 
 
 def test_more_cycle_time_never_shortens_the_life(planar):
