@@ -218,8 +218,9 @@ class ConicModel:
             finally:
                 settings.time_limit = own_limit
             seconds, iterations = seconds + solution.solve_time, iterations + solution.iterations
+            start = self.limit_rows_start
             answer = ConicSolution(self, str(solution.status), np.asarray(solution.x), seconds, iterations,
-                                   settings, np.asarray(solution.z))
+                                   settings, np.asarray(solution.z)[start:start + self.limit_rows.shape[0]])
             if best is None or _RANK.index(answer.status) < _RANK.index(best.status):
                 best = answer
             if best.status is Status.OPTIMAL:
@@ -238,7 +239,7 @@ class ConicModel:
         lightly loaded joint has damage weights spanning many decades)."""
         import cvxpy as cp
 
-        problem, beta, alpha, t = self.as_cvxpy()
+        problem, beta, alpha, t, limits = self.as_cvxpy()
         limit = {} if deadline is None or not np.isfinite(deadline.remaining_s()) else {
             "time_limit": deadline.remaining_s()}
         try:
@@ -253,12 +254,15 @@ class ConicModel:
         if beta.value is not None:
             x[:self.n_nodes], x[self.n_core] = beta.value, t.value
             x[self.n_nodes:self.n_nodes + self.n_accel] = alpha.value
-        return ConicSolution(self, status, x, float(stats.solve_time or 0.0), int(stats.num_iters or 0))
+        duals = None if limits.dual_value is None else np.asarray(limits.dual_value, dtype=float)
+        return ConicSolution(self, status, x, float(stats.solve_time or 0.0), int(stats.num_iters or 0),
+                             limit_duals=duals)
 
     # --- the same model in cvxpy (the readable statement; tests/test_convex.py) ---------------
     def as_cvxpy(self):
-        """(cvxpy Problem, beta, alpha, t Variables) of the same model, cvxpy's own canonicalisation
-        (SOC for sqrt and 1/x, its exact SOC tower for |tau|^c with rational c)."""
+        """(cvxpy Problem, beta, alpha, t Variables, the limit rows' Constraint) of the same
+        model, cvxpy's own canonicalisation (SOC for sqrt and 1/x, its exact SOC tower for
+        |tau|^c with rational c)."""
         import cvxpy as cp
 
         N, ds = self.n_nodes, self.ds
@@ -273,17 +277,18 @@ class ConicModel:
             stretch = cp.Variable(nonneg=True, name="stretch")
             limits = limits + self._stretch_column().toarray().ravel() * stretch
             objective = t + self.elastic_price * stretch
+        limit_rows = limits <= self.limit_bound
         cons = [beta[1:] - beta[:-1] == step,
                 root <= cp.sqrt(beta),
                 cp.sum(2.0 * ds * cp.inv_pos(root[:-1] + root[1:])) <= self.cycle,
-                limits <= self.limit_bound]
+                limit_rows]
         if len(self.pinned_nodes):
             cons.append(beta[self.pinned_nodes] == self.pinned_beta)
         if len(self.pinned_accel_nodes):
             cons.append(alpha[self.pinned_accel_nodes] == 0.0)
         for d in self.damage:
             cons.append(d.weight @ cp.power(cp.abs(d.torque_map @ core + d.offset), d.exponent) + d.constant <= t)
-        return cp.Problem(cp.Minimize(objective), cons), beta, alpha, t
+        return cp.Problem(cp.Minimize(objective), cons), beta, alpha, t, limit_rows
 
 
 @dataclass(frozen=True)
@@ -297,16 +302,9 @@ class ConicSolution:
     solve_time_s: float
     iterations: int
     settings: clarabel.DefaultSettings | None = dataclasses.field(default=None, repr=False, compare=False)
-    z: np.ndarray | None = dataclasses.field(default=None, repr=False, compare=False)   # Clarabel's duals
-
-    @property
-    def limit_duals(self) -> np.ndarray | None:
-        """The multiplier of each limit row (>= 0): relaxing row r by d lowers the optimum by
-        about z_r d. None for the cvxpy fallback, which does not map its duals to these rows."""
-        if self.z is None:
-            return None
-        start = self.model.limit_rows_start
-        return self.z[start:start + self.model.limit_rows.shape[0]]
+    #: The multiplier z_r >= 0 of each limit row: relaxing row r by d lowers the optimum by
+    #: about z_r d (None: unknown, a solver error).
+    limit_duals: np.ndarray | None = dataclasses.field(default=None, repr=False, compare=False)
 
     def time_alone_s(self) -> float:
         """Wall seconds of Clarabel alone on this answer's model with the settings that gave it,

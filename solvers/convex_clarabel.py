@@ -570,7 +570,7 @@ class ConvexClarabel(Backend):
         excess over sqrt at x. The next step (tangent at b) relaxes each row at b by that
         excess, which lowers the optimum by about z_r times it; a row that does not bind (z_r
         = 0) gains nothing however loose its tangent, so a start far from the optimum where no
-        limit binds costs no step. Infinite where the duals are unknown (the cvxpy fallback)."""
+        limit binds costs no step. Infinite where the duals are unknown."""
         duals = self._last_solution.limit_duals
         if duals is None:
             return np.inf

@@ -32,7 +32,7 @@ def assert_direct_model_meets_cvxpy(backend) -> None:
     value (where the optimum is flat b is not unique to more)."""
     model = backend.conic_model()
     direct = model.solve(backend._settings)
-    statement, beta, _, _ = model.as_cvxpy()
+    statement, beta, _, _, _ = model.as_cvxpy()
     assert direct.status is Status.OPTIMAL and solve_statement(statement) == "optimal"
     assert direct.objective == pytest.approx(statement.value, rel=1e-6)
     assert np.abs(direct.beta - beta.value).max() <= 1e-4 * np.abs(beta.value).max()

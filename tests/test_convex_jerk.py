@@ -191,7 +191,7 @@ def test_the_elastic_form_solves_an_empty_restriction_as_cvxpy_states_it(planar)
     assert model.solve(backend._settings).status is Status.INFEASIBLE
     elastic = dataclasses.replace(model, elastic_price=ELASTIC_PRICE)
     direct = elastic.solve(backend._settings)
-    statement, _, _, _ = elastic.as_cvxpy()
+    statement, _, _, _, _ = elastic.as_cvxpy()
     assert direct.status is Status.OPTIMAL and solve_statement(statement) == "optimal"
     assert direct.stretch > 1.0
     assert direct.objective + ELASTIC_PRICE * direct.stretch == pytest.approx(statement.value, rel=1e-6)
