@@ -187,6 +187,8 @@ class SGrid:
         the jerk's (f', 3 f'', f''', 0, 0, 0), then the torque rate's, the projected dynamics'
         ProjectedDynamics.torque_rate_terms."""
         path, jerk, rate = self.problem.path, self.jerk_joints, self.torque_rate_joints
+        if jerk.size == 0 and rate.size == 0:   # no rate channel: skip the path's and dynamics' derivatives
+            return (np.zeros((s.size, 0)),) * 6
         zero = np.zeros((s.size, jerk.size))
         jerk_terms = (path.dq_ds(s)[:, jerk], 3.0 * path.d2q_ds2(s)[:, jerk], path.d3q_ds3(s)[:, jerk],
                       zero, zero, zero)
@@ -208,16 +210,17 @@ class SGrid:
         ratio seen anywhere.
         """
         n_int = self.n_nodes - 1
-        theta, pts = self._dense_points
+        theta, pts = self.dense_points
         ratio = self.limit_ratios(pts, b, a).reshape(n_int, theta.size)
         worst = ratio.argmax(axis=1)
         bad = np.flatnonzero(ratio[np.arange(n_int), worst] > 1.0 + tolerance)
         return bad, theta[worst[bad]], float(ratio.max())
 
     @cached_property
-    def _dense_points(self) -> tuple[np.ndarray, CheckPoints]:
+    def dense_points(self) -> tuple[np.ndarray, CheckPoints]:
         """(theta, points) of the dense check: the same points every time on this grid, so their
-        limit data (the projected dynamics there) is gathered once, not in every refinement round."""
+        limit data (the projected dynamics there) is gathered once, not in every refinement round
+        (a back-end that checks densely gathers it in its set-up)."""
         n_int = self.n_nodes - 1
         per_interval = max(16, int(np.ceil(self.ds * self.problem.original_cycle_time_s * VERIFY_RATE_HZ)) + 1)
         theta = np.linspace(0.0, 1.0, per_interval)

@@ -37,6 +37,7 @@ import dataclasses
 import time
 import warnings
 from dataclasses import dataclass
+from functools import cached_property
 
 import clarabel
 import numpy as np
@@ -70,6 +71,16 @@ class DamageRows:
     exponent: float
     constant: float
 
+    @cached_property
+    def power_cone_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(rows, core columns, values, h) of the power cones' third rows, -w^(1/c) T core, and
+        of every cone's h = (0, 1, w^(1/c) offset), three rows per point; the same in every SCP
+        step, so gathered once. The first rows (-v_r) depend on the model's layout."""
+        root_w = self.weight ** (1.0 / self.exponent)
+        torque = self.torque_map.tocoo()
+        h = np.column_stack([np.zeros(root_w.size), np.ones(root_w.size), root_w * self.offset]).ravel()
+        return 3 * torque.row + 2, torque.col, -root_w[torque.row] * torque.data, h
+
 
 @dataclass(frozen=True)
 class ConicModel:
@@ -94,11 +105,10 @@ class ConicModel:
     def elastic(self) -> bool:
         return self.elastic_price > 0.0
 
-    def _stretch_column(self) -> sp.csr_matrix:
-        """-1 on the stretchable limit rows (all of them if none are marked): the column of e."""
-        mask = np.ones(self.limit_rows.shape[0], bool) if self.stretchable is None else self.stretchable
-        rows = np.flatnonzero(mask)
-        return sp.csr_matrix((-np.ones(rows.size), (rows, np.zeros(rows.size, int))), shape=(mask.size, 1))
+    @property
+    def _stretchable(self) -> np.ndarray:
+        """Which limit rows may stretch in the elastic form (all of them if none are marked)."""
+        return np.ones(self.limit_rows.shape[0], bool) if self.stretchable is None else self.stretchable
 
     @property
     def n_accel(self) -> int:
@@ -120,7 +130,8 @@ class ConicModel:
 
     # --- Clarabel's standard form --------------------------------------------------------
     def clarabel_data(self):
-        """(P, q, A, h, cones) of Clarabel's DefaultSolver for this model."""
+        """(P, q, A, h, cones) of Clarabel's DefaultSolver for this model. A is gathered as one
+        list of triplets, each block's rows after the last (_Rows), and converted once."""
         N, ds = self.n_nodes, self.ds
         n_v = sum(d.offset.size for d in self.damage)
         i_beta, i_alpha, i_root = 0, N, N + self.n_accel
@@ -128,73 +139,59 @@ class ConicModel:
         i_e = i_v + n_v   # the stretch e (elastic form only)
         n_x = i_e + int(self.elastic)
         nodes, ints = np.arange(N), np.arange(N - 1)
-        blocks, rhs = [], []
-
-        def block(rows, cols, vals, n_rows, h):
-            blocks.append(sp.csr_matrix((vals, (rows, cols)), shape=(n_rows, n_x)))
-            rhs.append(np.broadcast_to(np.asarray(h, dtype=float), (n_rows,)))
-
-        def padded(core_rows: sp.csr_matrix) -> sp.csr_matrix:
-            return sp.hstack([core_rows, sp.csr_matrix((core_rows.shape[0], n_x - self.n_core))], format="csr")
-
+        a = _Triplets()
         # zero cone: beta_{i+1} - beta_i - 2 ds alpha_i = 0 (linear: - ds (alpha_i + alpha_{i+1}))
         cols = [i_beta + ints + 1, i_beta + ints, i_alpha + ints] + ([i_alpha + ints + 1] if self.linear else [])
         step = [np.full(2 * (N - 1), -ds)] if self.linear else [np.full(N - 1, -2.0 * ds)]
-        block(np.tile(ints, len(cols)), np.concatenate(cols),
+        a.add(np.tile(ints, len(cols)), np.concatenate(cols),
               np.concatenate([np.ones(N - 1), -np.ones(N - 1)] + step), N - 1, 0.0)
         # and beta_k = pinned_beta at the pinned nodes, alpha_k = 0 at the pinned accelerations
         pins = np.asarray(self.pinned_nodes, dtype=int)
-        block(np.arange(pins.size), i_beta + pins, np.ones(pins.size), pins.size, self.pinned_beta)
+        a.add(np.arange(pins.size), i_beta + pins, np.ones(pins.size), pins.size, self.pinned_beta)
         accel_pins = np.asarray(self.pinned_accel_nodes, dtype=int)
-        block(np.arange(accel_pins.size), i_alpha + accel_pins, np.ones(accel_pins.size), accel_pins.size, 0.0)
-        n_zero = self.n_zero
+        a.add(np.arange(accel_pins.size), i_alpha + accel_pins, np.ones(accel_pins.size), accel_pins.size, 0.0)
         # nonnegative cone: -beta <= 0, -root <= 0, the linear rows (less e where elastic), the
         # time budget, the damage sums (and -e <= 0)
-        block(nodes, i_beta + nodes, -np.ones(N), N, 0.0)
-        block(nodes, i_root + nodes, -np.ones(N), N, 0.0)
-        limit_rows = padded(self.limit_rows)
+        a.add(nodes, i_beta + nodes, -np.ones(N), N, 0.0)
+        a.add(nodes, i_root + nodes, -np.ones(N), N, 0.0)
+        limits = self.limit_rows.tocoo()
+        n_limits = limits.shape[0]
+        rows, cols, vals = [limits.row], [limits.col], [limits.data]
         if self.elastic:
-            limit_rows = sp.hstack([limit_rows[:, :i_e], self._stretch_column()], format="csr")
-        blocks.append(limit_rows)
-        rhs.append(self.limit_bound)
-        block(np.zeros(N - 1, dtype=int), i_y + ints, np.ones(N - 1), 1, self.cycle)
+            stretched = np.flatnonzero(self._stretchable)
+            rows, cols, vals = rows + [stretched], cols + [np.full(stretched.size, i_e)], vals + [-np.ones(stretched.size)]
+        a.add(np.concatenate(rows), np.concatenate(cols), np.concatenate(vals), n_limits, self.limit_bound)
+        a.add(np.zeros(N - 1, dtype=int), i_y + ints, np.ones(N - 1), 1, self.cycle)
         start = i_v
-        for _j, d in enumerate(self.damage):
+        for d in self.damage:
             k = d.offset.size
-            block(np.zeros(k + 1, dtype=int), np.concatenate([start + np.arange(k), [i_t]]),
+            a.add(np.zeros(k + 1, dtype=int), np.concatenate([start + np.arange(k), [i_t]]),
                   np.concatenate([np.ones(k), [-1.0]]), 1, -d.constant)
             start += k
         if self.elastic:
-            block([0], [i_e], [-1.0], 1, 0.0)
-        n_nonneg = 2 * N + self.limit_rows.shape[0] + 1 + len(self.damage) + int(self.elastic)
+            a.add([0], [i_e], [-1.0], 1, 0.0)
+        n_nonneg = 2 * N + n_limits + 1 + len(self.damage) + int(self.elastic)
         # SOC(3) per node: s = (beta_i + 1, beta_i - 1, 2 root_i)
         r3 = 3 * nodes
-        block(np.concatenate([r3, r3 + 1, r3 + 2]), np.concatenate([i_beta + nodes, i_beta + nodes, i_root + nodes]),
+        a.add(np.concatenate([r3, r3 + 1, r3 + 2]), np.concatenate([i_beta + nodes, i_beta + nodes, i_root + nodes]),
               np.concatenate([-np.ones(N), -np.ones(N), np.full(N, -2.0)]), 3 * N, np.tile([1.0, -1.0, 0.0], N))
         # SOC(3) per interval: s = (y_i + z_i, y_i - z_i, 2 sqrt(2 ds)), z_i = root_i + root_{i+1}
         r3 = 3 * ints
-        rows = np.concatenate([r3, r3, r3, r3 + 1, r3 + 1, r3 + 1])
-        cols = np.tile(np.concatenate([i_y + ints, i_root + ints, i_root + ints + 1]), 2)
-        vals = np.concatenate([-np.ones(3 * (N - 1)), -np.ones(N - 1), np.ones(2 * (N - 1))])
-        block(rows, cols, vals, 3 * (N - 1), np.tile([0.0, 0.0, 2.0 * np.sqrt(2.0 * ds)], N - 1))
+        a.add(np.concatenate([r3, r3, r3, r3 + 1, r3 + 1, r3 + 1]),
+              np.tile(np.concatenate([i_y + ints, i_root + ints, i_root + ints + 1]), 2),
+              np.concatenate([-np.ones(3 * (N - 1)), -np.ones(N - 1), np.ones(2 * (N - 1))]),
+              3 * (N - 1), np.tile([0.0, 0.0, 2.0 * np.sqrt(2.0 * ds)], N - 1))
         # power cones per damage point: s = (v_r, 1, w_r^(1/c) tau_r)
         start, cones_pow = i_v, []
         for d in self.damage:
             k = d.offset.size
-            root_w = d.weight ** (1.0 / d.exponent)
-            torque = sp.diags(-root_w) @ padded(d.torque_map)   # third rows: -w^(1/c) T core
-            v_rows = sp.csr_matrix((-np.ones(k), (np.arange(k), start + np.arange(k))), shape=(k, n_x))
-            one_rows = sp.csr_matrix((k, n_x))
-            # interleave (v, 1, tau) per point: stack the three, then permute rows
-            stacked = sp.vstack([v_rows, one_rows, torque], format="csr")
-            order = np.arange(3 * k).reshape(3, k).T.ravel()
-            blocks.append(stacked[order])
-            rhs.append(np.column_stack([np.zeros(k), np.ones(k), root_w * d.offset]).ravel())
+            rows, cols, vals, h = d.power_cone_rows
+            a.add(np.concatenate([3 * np.arange(k), rows]), np.concatenate([start + np.arange(k), cols]),
+                  np.concatenate([-np.ones(k), vals]), 3 * k, h)
             cones_pow += [clarabel.PowerConeT(1.0 / d.exponent)] * k
             start += k
-        A = sp.vstack(blocks, format="csc")
-        h = np.concatenate(rhs)
-        cones = ([clarabel.ZeroConeT(n_zero), clarabel.NonnegativeConeT(n_nonneg)]
+        A, h = a.matrix(n_x)
+        cones = ([clarabel.ZeroConeT(self.n_zero), clarabel.NonnegativeConeT(n_nonneg)]
                  + [clarabel.SecondOrderConeT(3)] * (2 * N - 1) + cones_pow)
         q = np.zeros(n_x)
         q[i_t] = 1.0
@@ -275,7 +272,7 @@ class ConicModel:
         limits, objective = self.limit_rows @ core, t
         if self.elastic:
             stretch = cp.Variable(nonneg=True, name="stretch")
-            limits = limits + self._stretch_column().toarray().ravel() * stretch
+            limits = limits - self._stretchable.astype(float) * stretch
             objective = t + self.elastic_price * stretch
         limit_rows = limits <= self.limit_bound
         cons = [beta[1:] - beta[:-1] == step,
@@ -289,6 +286,29 @@ class ConicModel:
         for d in self.damage:
             cons.append(d.weight @ cp.power(cp.abs(d.torque_map @ core + d.offset), d.exponent) + d.constant <= t)
         return cp.Problem(cp.Minimize(objective), cons), beta, alpha, t, limit_rows
+
+
+class _Triplets:
+    """Clarabel's A and h gathered block by block: each block's (row, column, value) entries
+    with rows counted from its first, placed after the blocks before it."""
+
+    def __init__(self):
+        self._rows, self._cols, self._vals, self._h, self._n_rows = [], [], [], [], 0
+
+    def add(self, rows, cols, vals, n_rows: int, h) -> None:
+        self._rows.append(np.asarray(rows, dtype=np.int64) + self._n_rows)
+        self._cols.append(np.asarray(cols, dtype=np.int64))
+        self._vals.append(np.asarray(vals, dtype=float))
+        self._h.append(np.broadcast_to(np.asarray(h, dtype=float), (n_rows,)))
+        self._n_rows += n_rows
+
+    def matrix(self, n_cols: int) -> tuple[sp.csc_matrix, np.ndarray]:
+        """(A, h): A (rows, n_cols) in CSC, the entries of one place summed, zeros dropped (the
+        row maps carry the zero coefficients of absent terms; Clarabel would factor them)."""
+        A = sp.csc_matrix((np.concatenate(self._vals), (np.concatenate(self._rows), np.concatenate(self._cols))),
+                          shape=(self._n_rows, n_cols))
+        A.eliminate_zeros()
+        return A, np.concatenate(self._h)
 
 
 @dataclass(frozen=True)
