@@ -28,8 +28,9 @@ Points per interval (option interior, by default interior_points(K)): chosen by 
 Viscous friction adds fv f' sqrt(b) to tau_drv: on the side of a limit where that term is
 concave it is replaced by its tangent at the last iterate (an upper bound of sqrt), on the
 other side by r (a lower bound): a conservative restriction, re-solved until the objective
-stops falling or is exact at its solution (sequential convex programming; the iterations are
-reported as nit).
+stops falling or the next step could not gain (the rows' multipliers times their tangent's
+excess, _tangent_gap; sequential convex programming; the iterations are reported as nit).
+From COARSE_START_MIN_NODES the first tangent point is the optimum of a coarser grid.
 After every SCP step, every interval is checked densely (SGrid.worst_violations); an
 interval that breaks a limit between its check points gets its worst point added as a new
 check point for the next step, so the points a settled SCP would have needed are mostly in
