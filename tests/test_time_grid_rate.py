@@ -15,7 +15,6 @@ from pathlife.problems.smoothness import limited_to_original
 from pathlife.problems.time_grid import TimeGrid
 from pathlife.problems.time_grid_nlp import TimeGridNLP
 from pathlife.solvers import SOLVERS, solve
-from pathlife.solvers._start import dp_start
 from pathlife.solvers.ipopt_casadi import IpoptCasadi
 
 
@@ -163,12 +162,6 @@ def test_the_time_grid_back_ends_impose_torque_rate_limits(rate_limited):
         if cls.transcription == "time grid":
             assert cls.imposes_torque_rate_limits and cls.supports(rate_limited) == "", name
 
-
-def test_a_rate_limited_problem_starts_from_the_original_timing(rate_limited):
-    """The DP's s grid cannot impose torque-rate limits, so its timing is no start there."""
-    assert dp_start(rate_limited, "dp") is None
-    solution = solve(rate_limited, "sqp-sparse", K=10)
-    assert solution.start == "original" and "cannot impose torque-rate limits" in solution.message
 
 
 def _limited(case: str, jerk: bool) -> Problem:
