@@ -135,3 +135,18 @@ def test_the_default_points_per_interval_judge_the_life_as_finer_ones_do(planar)
     assert default.success and finer.success
     assert default.evaluate().feasible
     assert default.evaluate().worst_life_kh == pytest.approx(finer.evaluate().worst_life_kh, rel=1e-4)
+
+
+def test_the_coarse_start_reaches_the_optimum_of_the_original_start(xz, monkeypatch):
+    """From COARSE_START_MIN_NODES the SCP starts at a coarser grid's optimum: it reaches the
+    optimum the start at the original timing reaches, to the SCP's tolerance (lowered here so
+    that K = 100 takes that path, on 10 coarse nodes)."""
+    from pathlife.solvers import convex_clarabel
+    plain = solve(xz, "convex", K=100)
+    monkeypatch.setattr(convex_clarabel, "COARSE_START_MIN_NODES", 100)
+    coarse = solve(xz, "convex", K=100)
+    assert plain.success and coarse.success, (plain.message, coarse.message)
+    assert "started at the optimum on 10 nodes" in coarse.message
+    assert "started at" not in plain.message
+    assert coarse.objective == pytest.approx(plain.objective, rel=2.0 * ConvexClarabel.default_options["scp_tol"])
+    assert coarse.evaluate().feasible
