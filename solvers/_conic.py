@@ -159,7 +159,8 @@ class ConicModel:
         rows, cols, vals = [limits.row], [limits.col], [limits.data]
         if self.elastic:
             stretched = np.flatnonzero(self._stretchable)
-            rows, cols, vals = rows + [stretched], cols + [np.full(stretched.size, i_e)], vals + [-np.ones(stretched.size)]
+            rows, cols = rows + [stretched], cols + [np.full(stretched.size, i_e)]
+            vals = vals + [-np.ones(stretched.size)]
         a.add(np.concatenate(rows), np.concatenate(cols), np.concatenate(vals), n_limits, self.limit_bound)
         a.add(np.zeros(N - 1, dtype=int), i_y + ints, np.ones(N - 1), 1, self.cycle)
         start = i_v

@@ -199,7 +199,7 @@ class ConvexClarabel(Backend):
                           acceleration)
         self.b_ref = 1.0 / problem.original_cycle_time_s ** 2
         self.checks = self._setup_checks = self.grid.regular_points()
-        self.grid.dense_points   # gathered here, in the set-up: every SCP step checks on them
+        _ = self.grid.dense_points   # gathered in the set-up (cached): every SCP step checks on them
         self._b_tangent, self._a_tangent = self.grid.original_b(), None
         self._time_excess = 0.0
         self.static_violation = self._static_violation()
