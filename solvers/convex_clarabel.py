@@ -335,6 +335,7 @@ class ConvexClarabel(Backend):
         stretchable = np.ones(sum(r.shape[0] for r in rows), bool)
         if grid.linear:
             stretchable[rows[0].shape[0]:rows[0].shape[0] + len(ch)] = False
+        self._n_exact_rows = rows[0].shape[0] + (len(ch) if grid.linear else 0)   # speed rows, b >= 0
         return ConicModel(N, grid.ds, self._cycle - self._time_excess, sp.vstack(rows, format="csr"),
                           np.concatenate(bounds), self._damage, pinned, np.full(pinned.size, grid.pinned_b / b_ref),
                           grid.linear, accel_pins, stretchable)
@@ -502,12 +503,18 @@ class ConvexClarabel(Backend):
         the problem: the step is solved again in the elastic form (solvers/_conic.py), which
         moves towards the limits; while its stretch is above STRETCH_TOL the SCP cannot stop
         (self._stretched). After ELASTIC_STEPS_MAX such steps in a row the SCP gives up (ERROR,
-        with that reason). Only the exact model's INFEASIBLE is reported as such."""
+        with that reason). INFEASIBLE is reported only from an exact model or, for an empty
+        restriction, from its exact relaxation (_relaxation), which proves it."""
         self._b_tangent, self._a_tangent = b, a
         model = self.conic_model()
         solution = self._conic_solve(model)
         self._stretched = False
         if solution.status is Status.INFEASIBLE and self._iterates:
+            if self._conic_solve(self._relaxation(model)).status is Status.INFEASIBLE:
+                return Status.INFEASIBLE, b, a, (
+                    "no timing meets the speed limits and the path-speed cap"
+                    + ("" if self.grid.linear else f" within the cycle time {self.problem.cycle_time_s:.4f} s")
+                    + boundary_note(self.problem))
             self._empty_run += 1
             if self._empty_run <= ELASTIC_STEPS_MAX:
                 solution = self._conic_solve(dataclasses.replace(model, elastic_price=ELASTIC_PRICE))
@@ -530,6 +537,17 @@ class ConvexClarabel(Backend):
         if self.grid.linear:
             a_next = solution.alpha * self.b_ref
         return status, b_next, a_next, ""
+
+    def _relaxation(self, model: ConicModel) -> ConicModel:
+        """The rows of `model` that are exact whatever the iterate, and only those: the speed
+        limits and the path-speed cap, b >= 0, the pins of the boundary rule and, with the
+        constant acceleration (whose chord time is the motion's), the cycle time without the
+        time margin. Every timing that meets the limits meets these, so where they admit none,
+        no timing exists. The linear acceleration's chord time is not its motion's: no time row."""
+        n = self._n_exact_rows
+        cycle = np.inf if self.grid.linear else self.problem.cycle_time_s / self.problem.original_cycle_time_s
+        return dataclasses.replace(model, limit_rows=model.limit_rows[:n], limit_bound=model.limit_bound[:n],
+                                   stretchable=None, cycle=cycle)
 
     def _conic_solve(self, model: ConicModel) -> ConicSolution:
         """Clarabel on `model` with the back-end's tries, within the deadline. A try that solved
