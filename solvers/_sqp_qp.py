@@ -15,7 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..problems.time_grid_nlp import TimeGridNLP
-from ._qp_solvers import QP_SOLVERS
+from ._qp_solvers import QP_FEASIBILITY_TOL, QP_SOLVERS
 
 
 @dataclass
@@ -32,15 +32,22 @@ class QPResult:
 SCREEN_MARGIN = 0.2
 #: Solves with a grown working set before the QP is solved with every reachable row.
 MAX_SCREEN_ROUNDS = 4
+#: A dynamics row E_i y = e_i missed by at most this has no slacks in the QP: the QP solvers meet
+#: its equalities only to their own accuracy (QP_FEASIBILITY_TOL), so such a residual is what
+#: the last QP step left, not a breach a step could fail to repair. With one tolerance for the
+#: whole of E (any residual above 1e-12 gave every row two slacks) most QPs after the first
+#: carried 2 (3K + 2) slack columns and rows for residuals of 1e-11.
+ELASTIC_EQUALITY_TOL = QP_FEASIBILITY_TOL
 
 
 def solve_qp(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: float,
              qp_solver: str = "clarabel") -> QPResult:
     """min g.d + 1/2 d^T H d + penalty * sum(slacks)
-    s.t. E d + p - n = e - E y,  c + J d <= w  (for rows violated now),  J d <= -c (the others),
-         max(lb - y, -radius) <= d <= min(ub - y, radius),  p, n, w >= 0   (Clarabel).
+    s.t. E d + p - n = e - E y  (p, n on the rows E y = e misses by more than
+         ELASTIC_EQUALITY_TOL, none on the others),  c + J d <= w  (for rows violated now),
+         J d <= -c (the others),  max(lb - y, -radius) <= d <= min(ub - y, radius),  p, n, w >= 0.
     The slacks (elastic mode) make the QP solvable from a start that breaks the constraints,
-    e.g. a timing taken from another back-end; they are only there while something is violated.
+    e.g. a timing taken from another back-end; they are only on the rows violated now.
     A row that no step within the trust region can make active is left out (multiplier 0). Of
     the others, only those within SCREEN_MARGIN of their limit are passed to Clarabel at first;
     a step that meets every left-out row's linearisation as well solves the whole QP (its
@@ -69,22 +76,22 @@ def _solve_qp_rows(nlp: TimeGridNLP, y, H, g, c, J, radius: float, penalty: floa
     violated = np.flatnonzero(c[keep] > 0.0)
     eq_residual = nlp.e - nlp.E @ y
     n_eq = nlp.E.shape[0]
-    elastic_eq = bool(np.abs(eq_residual).max() > 1e-12)
-    n_slack = (2 * n_eq if elastic_eq else 0) + violated.size
-    # A in one COO assembly; columns (d, eq slacks p and n if elastic, w), rows (E, kept J rows,
-    # -d, d, -slacks); stacking blocks with scipy.sparse took a fifth of an iteration
+    elastic_eq = np.flatnonzero(np.abs(eq_residual) > ELASTIC_EQUALITY_TOL)
+    n_slack = 2 * elastic_eq.size + violated.size
+    # A in one COO assembly; columns (d, slacks p and n of the elastic equalities, w), rows (E,
+    # kept J rows, -d, d, -slacks); stacking blocks with scipy.sparse took a fifth of an iteration
     E, rows_in = nlp.E.tocoo(), J[keep].tocoo()
-    eq_cols = np.arange(n_eq) + n
-    w_cols = np.arange(violated.size) + n + (2 * n_eq if elastic_eq else 0)
+    eq_cols = np.arange(elastic_eq.size) + n
+    w_cols = np.arange(violated.size) + n + 2 * elastic_eq.size
     slacks, d_cols = np.arange(n_slack), np.arange(n)
     n_rows = n_eq + keep.size + 2 * n + n_slack
     first_bound, first_slack = n_eq + keep.size, n_eq + keep.size + 2 * n
     parts = [(E.row, E.col, E.data), (rows_in.row + n_eq, rows_in.col, rows_in.data),
              (violated + n_eq, w_cols, -np.ones(violated.size)),
              (first_bound + d_cols, d_cols, -np.ones(n)), (first_bound + n + d_cols, d_cols, np.ones(n)),
-             (first_slack + slacks, n + slacks, -np.ones(n_slack))]
-    if elastic_eq:
-        parts += [(np.arange(n_eq), eq_cols, np.ones(n_eq)), (np.arange(n_eq), eq_cols + n_eq, -np.ones(n_eq))]
+             (first_slack + slacks, n + slacks, -np.ones(n_slack)),
+             (elastic_eq, eq_cols, np.ones(elastic_eq.size)),
+             (elastic_eq, eq_cols + elastic_eq.size, -np.ones(elastic_eq.size))]
     rows, cols, data = (np.concatenate(column) for column in zip(*parts, strict=False))
     A = sp.csc_matrix((data, (rows, cols)), shape=(n_rows, n + n_slack))
     b = np.concatenate([eq_residual, -c[keep], -np.maximum(nlp.lb - y, -radius), np.minimum(nlp.ub - y, radius),

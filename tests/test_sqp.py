@@ -11,8 +11,9 @@ from pathlife.problems.path import JointPath
 from pathlife.problems.retiming import REST_TOLERANCE
 from pathlife.problems.time_grid_nlp import TimeGridNLP
 from pathlife.solvers import SolverOptionError, Status, solve
+from pathlife.solvers._qp_solvers import QP_SOLVERS
 from pathlife.solvers._sqp_hessian import block_diagonal, positive_definite
-from pathlife.solvers._sqp_qp import SCREEN_MARGIN, _solve_qp_rows, solve_qp
+from pathlife.solvers._sqp_qp import ELASTIC_EQUALITY_TOL, SCREEN_MARGIN, _solve_qp_rows, solve_qp
 from pathlife.solvers._sqp_refine import stretched_rest
 from pathlife.solvers._start import BROKEN_START_VIOLATION, dp_start, solved_from_start
 from pathlife.solvers.base import RawResult
@@ -208,6 +209,34 @@ def test_the_screened_qp_is_the_whole_qp(planar, rng):
         assert model[0] == pytest.approx(model[1], rel=1e-7, abs=1e-10)
         left_out = c <= -SCREEN_MARGIN
         assert np.all(screened.multipliers[left_out] == 0.0) and whole.multipliers[left_out].max() <= 1e-6
+
+
+def test_only_the_equalities_the_iterate_misses_get_slacks(planar, monkeypatch):
+    """The elastic QP puts slacks p, n on a dynamics row only where E y = e is missed by more than
+    ELASTIC_EQUALITY_TOL: a residual the QP solver's own accuracy leaves adds no columns, and a
+    row broken by more gets its two slacks, which the step then uses to meet it exactly."""
+    nlp = TimeGridNLP(planar, 20, 3, "paper")
+    y = nlp.start()
+    damages = nlp.damages(y)
+    f, g, worst = nlp.objective(y, damages)
+    c, J = nlp.inequalities(y, damages)
+    H = block_diagonal(nlp, positive_definite(nlp.lagrangian_blocks(y, np.zeros(c.size), worst), 1e-6), 1e-6)
+    seen = []
+    monkeypatch.setitem(QP_SOLVERS, "recording", lambda P, q, A, b, n_eq: seen.append(A.shape) or
+                        QP_SOLVERS["clarabel"](P, q, A, b, n_eq))
+    keep = np.arange(c.size)
+    n_w = np.count_nonzero(c > 0.0)
+    below = y.copy()
+    below[5] += 0.1 * ELASTIC_EQUALITY_TOL          # one dynamics row missed by rounding only
+    broken = y.copy()
+    broken[5] += 1e-3                                # rows missed by more than the tolerance
+    missed = np.flatnonzero(np.abs(nlp.E @ broken - nlp.e) > ELASTIC_EQUALITY_TOL)
+    for point in (y, below, broken):
+        qp = _solve_qp_rows(nlp, point, H, g, c, J, 1.0, 10.0, keep, "recording")
+        assert qp.step is not None
+        assert np.abs(nlp.E @ (point + qp.step) - nlp.e).max() <= 1e-7
+    assert 0 < missed.size < nlp.E.shape[0]
+    assert [cols for _, cols in seen] == [nlp.n + n_w, nlp.n + n_w, nlp.n + n_w + 2 * missed.size]
 
 
 def _resting_start(nlp, rest_steps):
