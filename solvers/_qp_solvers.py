@@ -60,26 +60,36 @@ def feasible(A: sp.csc_matrix, b: np.ndarray, n_eq: int, x: np.ndarray) -> bool:
 #: of the embedded cases DualInfeasible. The strong one solves those, but alone it fails on
 #: others (InsufficientProgress, with acceleration limits), which the defaults solve. The
 #: other order loses the gains: the QPs the defaults do solve lead the iteration elsewhere.
-QP_EQUILIBRATIONS = ({"equilibrate_max_iter": 50, "equilibrate_min_scaling": 1e-8,
-                      "equilibrate_max_scaling": 1e8}, {})
+STRONG_EQUILIBRATION = {"equilibrate_max_iter": 50, "equilibrate_min_scaling": 1e-8, "equilibrate_max_scaling": 1e8}
+
+#: Clarabel's tries, in order: (settings, whether an answer short of Solved is taken). The
+#: first skips Clarabel's iterative refinement of every KKT solve, most of its time on these
+#: QPs, growing with K, and is taken only when Clarabel reports Solved, i.e. its residuals and
+#: gap are within the same tolerances as with refinement; otherwise the QP is solved again
+#: with refinement in each equilibration (STRONG_EQUILIBRATION's reasons), whose AlmostSolved and
+#: feasible InsufficientProgress answers are taken too. Taking the unrefined AlmostSolved
+#: answers as well was faster on some grids and far slower on others (more SQP iterations).
+CLARABEL_TRIES = (({**STRONG_EQUILIBRATION, "iterative_refinement_enable": False}, False),
+                  (STRONG_EQUILIBRATION, True), ({}, True))
 
 
 def clarabel_qp(P: sp.csc_matrix, q: np.ndarray, A: sp.csc_matrix, b: np.ndarray, n_eq: int) -> QPOutcome:
-    """Clarabel (interior point, sparse LDL^T of the KKT system), each of QP_EQUILIBRATIONS in turn."""
+    """Clarabel (interior point, sparse LDL^T of the KKT system), each of CLARABEL_TRIES in turn."""
     import clarabel
 
     cones = [clarabel.ZeroConeT(n_eq), clarabel.NonnegativeConeT(A.shape[0] - n_eq)]
-    for equilibration in QP_EQUILIBRATIONS:
+    for options, inexact_taken in CLARABEL_TRIES:
         settings = clarabel.DefaultSettings()
         settings.verbose = False
-        for name, value in equilibration.items():
+        for name, value in options.items():
             setattr(settings, name, value)
         solution = clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
         status = str(solution.status)
         x = np.asarray(solution.x)
         if status == "InsufficientProgress" and feasible(A, b, n_eq, x):
             status = "InsufficientProgress (feasible iterate used)"
-        if status in ("Solved", "AlmostSolved") or status.startswith("InsufficientProgress ("):
+        if status == "Solved" or (inexact_taken and (status == "AlmostSolved"
+                                                     or status.startswith("InsufficientProgress ("))):
             return QPOutcome(x, np.asarray(solution.z), status, True)
     return QPOutcome(None, None, status, False)
 

@@ -82,3 +82,24 @@ def test_a_qp_solver_that_is_not_installed_is_refused_with_what_to_install(monke
 def test_an_unknown_qp_solver_is_refused_with_the_choices():
     with pytest.raises(SolverOptionError, match="qp_solver.*one of"):
         solve(load_problem("planar2-swing"), "sqp-sparse", K=10, qp_solver="gurobi-ish")
+
+
+def test_clarabel_takes_its_unrefined_answer_only_when_solved(sqp_qp, monkeypatch):
+    """Clarabel's first try skips iterative refinement and is taken only when Solved; a first
+    try that ends short of Solved (here: its iteration limit) is solved again with refinement,
+    to the same QP objective as the refined solve alone."""
+    nlp, y, H, g, c, J = sqp_qp
+    rows = np.arange(c.size)
+
+    def model(qp):
+        return g @ qp.step + 0.5 * qp.step @ (H @ qp.step)
+    unrefined, refined = _qp_solvers.CLARABEL_TRIES[0][0], _qp_solvers.CLARABEL_TRIES[1]
+    assert unrefined["iterative_refinement_enable"] is False
+    first = _solve_qp_rows(nlp, y, H, g, c, J, 1.0, 10.0, rows)
+    monkeypatch.setattr(_qp_solvers, "CLARABEL_TRIES", (refined,))
+    reference = _solve_qp_rows(nlp, y, H, g, c, J, 1.0, 10.0, rows)
+    monkeypatch.setattr(_qp_solvers, "CLARABEL_TRIES", (({**unrefined, "max_iter": 2}, False), refined))
+    fallback = _solve_qp_rows(nlp, y, H, g, c, J, 1.0, 10.0, rows)
+    assert first.status == "Solved" and reference.status == fallback.status == "Solved"
+    assert model(first) == pytest.approx(model(reference), rel=TOL, abs=1e-9)
+    assert model(fallback) == model(reference)
