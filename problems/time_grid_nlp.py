@@ -178,19 +178,20 @@ class TimeGridNLP:
             d_value = grid.chain_sparse(grad, points)
             c += [(value - 1.0).ravel(), (-value - 1.0).ravel()]
             J += [d_value, -d_value]
-        n_limit_rows = sum(part.size for part in c)
-        if self.form == "epigraph":
+        if self.form == "epigraph":   # D_i - t: the damage gradients and -1 in t's column
             value, grad = damages if damages is not None else self.damages(y)
             c.append(value - y[-1])
-            J.append(sp.csr_matrix(grad))
+            J.append(sp.csr_matrix(np.hstack([grad, -np.ones((grad.shape[0], 1))])))
         c.append(self.G @ y[:self.n_x] - self.h)
         J.append(self.G)
-        J = sp.vstack(J, format="csr")
-        if self.n > self.n_x:  # the epigraph's t: -1 in the damage rows
-            t_col = np.zeros(J.shape[0])
-            t_col[n_limit_rows:n_limit_rows + len(self.problem.life_joints)] = -1.0
-            J = sp.hstack([J, sp.csr_matrix(t_col[:, None])], format="csr")
-        return np.concatenate(c), J
+        return np.concatenate(c), sp.vstack([self._widened(part) for part in J], format="csr")
+
+    def _widened(self, rows: sp.csr_matrix) -> sp.csr_matrix:
+        """Rows in x's columns as rows in y's (t's column empty), sharing their arrays: stacking
+        the Jacobian with t's column (sp.hstack) copied every entry once more per call."""
+        if rows.shape[1] == self.n:
+            return rows
+        return sp.csr_matrix((rows.data, rows.indices, rows.indptr), shape=(rows.shape[0], self.n))
 
     def lagrangian_blocks(self, y, mu: np.ndarray, worst: int) -> np.ndarray:
         """The K one-step 4 x 4 Hessian blocks of the Lagrangian (eq. 13) for multipliers mu of
