@@ -382,44 +382,52 @@ class TimeGrid:
         """(S, V, A) at every point, (n_points, 3)."""
         return self._states(x, self.step, self.maps)
 
-    def point_hessians(self, x: np.ndarray, quadrature: bool = False):
-        """Second derivatives w.r.t. each point's scaled (S, V, A): drive torque and speed per
-        joint, (n_points, n, 3, 3), and the damage density per life joint, (n_points, L, 3, 3).
-        With tau = M sdd + C sd^2 + G + F sd (M = m_drv, C = c_drv, F = fv f'):
-        tau_ss = M'' sdd + C'' sd^2 + G'' + F'' sd, tau_s,sd = 2 C' sd + F', tau_s,sdd = M',
-        tau_sd,sd = 2 C; density w u(tau_out), w = |f'| sd / lambda, u = |tau|^c:
-        H = u Hw + u' (dw dtau^T + dtau dw^T) + w u'' dtau dtau^T + w u' Htau."""
+    def _hessian_inputs(self, x: np.ndarray, quadrature: bool):
+        """What limit_hessians and density_hessians share at the grid's points (or the
+        quadrature points): S, physical sd and sdd (n_points, 1), the dynamics' coefficients
+        with their first and second slopes in s, and the outer product D of the scales
+        d(s, sd, sdd) / d(S, V, A)."""
         step, maps = (self.q_step, self.q_maps) if quadrature else (self.step, self.maps)
         S, V, Acc = self._states(x, step, maps).T
-        problem, robot, T0 = self.problem, self.problem.robot, self.T0
-        sd, sdd = (V / T0)[:, None], (Acc / T0 ** 2)[:, None]
-        c = problem.dynamics.at(S)
-        dm, dc, dg = problem.dynamics.slopes_at(S, 1)
-        d2m, d2c, d2g = problem.dynamics.slopes_at(S, 2)
-        path = problem.path
+        T0, dynamics = self.T0, self.problem.dynamics
+        scale = np.array([1.0, 1.0 / T0, 1.0 / T0 ** 2])
+        return (S, (V / T0)[:, None], (Acc / T0 ** 2)[:, None], dynamics.at(S), dynamics.slopes_at(S, 1),
+                dynamics.slopes_at(S, 2), scale[:, None] * scale[None, :])
+
+    def limit_hessians(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Second derivatives w.r.t. each point's scaled (S, V, A) of the drive torque and the
+        speed per joint at the grid's points, (n_points, n, 3, 3) each.
+        With tau = M sdd + C sd^2 + G + F sd (M = m_drv, C = c_drv, F = fv f'):
+        tau_ss = M'' sdd + C'' sd^2 + G'' + F'' sd, tau_s,sd = 2 C' sd + F', tau_s,sdd = M',
+        tau_sd,sd = 2 C; the speed sign(f') f' sd: ss sign(f') f^(3) sd, s-sd sign(f') f''.
+        (Apart from density_hessians: each Hessian is wanted at its own points only.)"""
+        S, sd, sdd, c, (dm, dc, _), (d2m, d2c, d2g), D = self._hessian_inputs(x, quadrature=False)
+        path, robot = self.problem.path, self.problem.robot
         f2, f3, f4 = path.d2q_ds2(S), path.d3q_ds3(S), path.d4q_ds4(S)
         Ir, fv = robot.reflected_inertia_kgm2, robot.viscous_friction_nm_s_per_rad
-        scale = np.array([1.0, 1.0 / T0, 1.0 / T0 ** 2])
-        D = scale[:, None] * scale[None, :]
-
-        def hess(tss, tsv, tsa, tvv, scaled=True):
-            z = np.zeros_like(tss)
-            h = np.stack([np.stack([tss, tsv, tsa], -1), np.stack([tsv, tvv, z], -1),
-                          np.stack([tsa, z, z], -1)], -2)
-            return h * D if scaled else h
-        h_tau = hess((d2m + Ir * f3) * sdd + (d2c + Ir * f4) * sd ** 2 + d2g + fv * f3 * sd,
-                     2.0 * (dc + Ir * f3) * sd + fv * f2, dm + Ir * f2, 2.0 * c.c_drv)
+        h_tau = _state_hessian((d2m + Ir * f3) * sdd + (d2c + Ir * f4) * sd ** 2 + d2g + fv * f3 * sd,
+                               2.0 * (dc + Ir * f3) * sd + fv * f2, dm + Ir * f2, 2.0 * c.c_drv) * D
         sign = np.sign(c.dq_ds)
         zero = np.zeros_like(sign)
-        h_speed = hess(sign * f3 * sd, sign * f2, zero, zero)
+        return h_tau, _state_hessian(sign * f3 * sd, sign * f2, zero, zero) * D
+
+    def density_hessians(self, x: np.ndarray) -> np.ndarray:
+        """Second derivatives w.r.t. each point's scaled (S, V, A) of the damage density per
+        life joint at the quadrature points, (n_points, L, 3, 3): density w u(tau_out),
+        w = |f'| sd / lambda, u = |tau|^c:
+        H = u Hw + u' (dw dtau^T + dtau dw^T) + w u'' dtau dtau^T + w u' Htau."""
+        S, sd, sdd, c, (dm, dc, dg), (d2m, d2c, d2g), D = self._hessian_inputs(x, quadrature=True)
+        problem = self.problem
+        f2, f3 = problem.path.d2q_ds2(S), problem.path.d3q_ds3(S)
+        sign = np.sign(c.dq_ds)
         joints = list(problem.life_joints)
         expo, lam = problem.life_exponents, problem.life_lambdas
         sdj = np.broadcast_to(sd, (S.size, len(joints)))
         tau = (c.m_out * sdd + c.c_out * sd ** 2 + c.g)[:, joints]
         g_tau = np.stack([(dm * sdd + dc * sd ** 2 + dg)[:, joints], (2.0 * c.c_out * sd)[:, joints],
                           c.m_out[:, joints]], -1)
-        h_out = hess((d2m * sdd + d2c * sd ** 2 + d2g)[:, joints], (2.0 * dc * sd)[:, joints], dm[:, joints],
-                     2.0 * c.c_out[:, joints], scaled=False)
+        h_out = _state_hessian((d2m * sdd + d2c * sd ** 2 + d2g)[:, joints], (2.0 * dc * sd)[:, joints],
+                               dm[:, joints], 2.0 * c.c_out[:, joints])
         a = np.abs(c.dq_ds[:, joints]) / lam
         a1 = sign[:, joints] * f2[:, joints] / lam
         a2 = sign[:, joints] * f3[:, joints] / lam
@@ -432,9 +440,8 @@ class TimeGrid:
         u1 = expo * t_abs ** (expo - 1.0) * np.sign(tau)
         u2 = expo * (expo - 1.0) * t_abs ** (expo - 2.0)
         outer = lambda p, q: p[..., :, None] * q[..., None, :]  # noqa: E731
-        h_density = (u[..., None, None] * h_w + u1[..., None, None] * (outer(g_w, g_tau) + outer(g_tau, g_w))
-                     + (w * u2)[..., None, None] * outer(g_tau, g_tau) + (w * u1)[..., None, None] * h_out) * D
-        return h_tau, h_speed, h_density
+        return (u[..., None, None] * h_w + u1[..., None, None] * (outer(g_w, g_tau) + outer(g_tau, g_w))
+                + (w * u2)[..., None, None] * outer(g_tau, g_tau) + (w * u1)[..., None, None] * h_out) * D
 
     def step_blocks(self, point_hessian: np.ndarray, quadrature: bool = False, points=None) -> np.ndarray:
         """Per-step 4x4 blocks sum_p L_p^T H_p L_p of per-point Hessians (n_points, r, r) w.r.t.
@@ -504,6 +511,13 @@ class TimeGrid:
         coeffs = np.stack([jerk / 6, rows[:, 2] / 2 / T0 ** 2, rows[:, 1] / T0, rows[:, 0]])
         breaks = np.arange(self.K + 1) * self.dt * T0
         return Retiming(PPoly(coeffs, breaks))
+
+
+def _state_hessian(tss, tsv, tsa, tvv) -> np.ndarray:
+    """Symmetric 3 x 3 Hessians in (s, sd, sdd) from their ss, s-sd, s-sdd and sd-sd entries (the
+    others are 0: every quantity here is linear in sdd and at most quadratic in sd), (..., 3, 3)."""
+    z = np.zeros_like(tss)
+    return np.stack([np.stack([tss, tsv, tsa], -1), np.stack([tsv, tvv, z], -1), np.stack([tsa, z, z], -1)], -2)
 
 
 def _monomial_derivatives(sd: np.ndarray, sdd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -198,7 +198,7 @@ class TimeGridNLP:
         the inequalities (and, in the epigraph form, of the damage rows)."""
         grid = self.grid
         x = y[:self.n_x]
-        h_tau, h_speed, _ = grid.point_hessians(x)
+        h_tau, h_speed = grid.limit_hessians(x)
         n_pts, n = h_tau.shape[:2]
         m_up, m_lo, m_sp = (mu[k * n_pts * n:(k + 1) * n_pts * n].reshape(n_pts, n) for k in range(3))
         per_point = (np.einsum("pj,pjab->pab", (m_up - m_lo) / self.tau_max, h_tau)
@@ -212,7 +212,7 @@ class TimeGridNLP:
             blocks += grid.step_blocks(np.einsum("pj,pjab->pab", (m_kin_up - m_kin_lo) / limit, hessians(points)),
                                        points=points)
             offset += 2 * rows
-        _, _, h_density = grid.point_hessians(x, quadrature=True)
+        h_density = grid.density_hessians(x)
         if self.problem.objective == "sum":
             joint_weight = 1.0 / self.damages(y)[0] ** 2 / self.sum_ref
         elif self.form == "paper":

@@ -2,8 +2,8 @@
 
 At every iteration the worst joint i (eq. 12) is fixed, the Lagrangian splits into K one-step
 Lagrangians, and the Hessian is K blocks of 4 x 4 (one per step's (s, sd, sdd, v)), computed
-analytically (TimeGrid.point_hessians) and each made positive definite by raising its
-eigenvalues to a floor. The QP is solved from scipy.sparse matrices by Clarabel, or by the QP
+analytically (TimeGrid.limit_hessians and density_hessians) and each made positive definite by
+raising its eigenvalues to a floor. The QP is solved from scipy.sparse matrices by Clarabel, or by the QP
 solver the option `qp_solver` names (solvers/_qp_solvers.py: PIQP, ProxQP, OSQP, QPALM, HiGHS
 through qpsolvers, where installed).
 `form="epigraph"` replaces the fixed worst joint by t >= D_i for all joints (no switching of i

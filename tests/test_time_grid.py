@@ -99,7 +99,8 @@ def test_hessian_blocks_match_finite_differences(planar, rng, which):
     grid = TimeGrid(planar, 6, 3)
     x = _inside_point(grid, rng)
     quadrature = which == "damage"
-    h_tau, h_speed, h_density = grid.point_hessians(x, quadrature=quadrature)
+    h_tau, h_speed = grid.limit_hessians(x)
+    h_density = grid.density_hessians(x)
     S = _states(grid, x, quadrature)[:, 0]
     inside = (S > 1e-3) & (S < 1 - 1e-3)
     j = 1  # the second joint (moving, with a reducer)
