@@ -1,10 +1,12 @@
-"""Finite-difference checks of the time-grid NLP, written once for every kind of limit row."""
+"""Finite-difference checks of the time-grid NLP, written once for every kind of limit row, and
+the SQP's first QP data at the NLP's start."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from pathlife.problems.time_grid_nlp import TimeGridNLP
+from pathlife.solvers._sqp_hessian import block_diagonal, positive_definite
 
 
 def assert_lagrangian_blocks_match(nlp: TimeGridNLP, y: np.ndarray, mu: np.ndarray, h: float = 1e-6) -> None:
@@ -19,3 +21,14 @@ def assert_lagrangian_blocks_match(nlp: TimeGridNLP, y: np.ndarray, mu: np.ndarr
                         for e in np.eye(nlp.n)]).T
     assert np.abs(analytic).max() > 0
     assert np.allclose(numeric, analytic, rtol=1e-4, atol=1e-5 * np.abs(analytic).max())
+
+
+def first_qp_data(nlp: TimeGridNLP, floor: float = 1e-6):
+    """(y, H, g, c, J) of the SQP's first QP at the NLP's start: the blocks at zero multipliers
+    made positive definite with `floor`."""
+    y = nlp.start()
+    damages = nlp.damages(y)
+    _, g, worst = nlp.objective(y, damages)
+    c, J = nlp.inequalities(y, damages)
+    H = block_diagonal(nlp, positive_definite(nlp.lagrangian_blocks(y, np.zeros(c.size), worst), floor), floor)
+    return y, H, g, c, J

@@ -5,12 +5,12 @@ not installed is refused with what to install."""
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from nlp_checks import first_qp_data
 
 from pathlife.problems import load_problem
 from pathlife.problems.time_grid_nlp import TimeGridNLP
 from pathlife.solvers import SolverOptionError, _qp_solvers, solve
 from pathlife.solvers._qp_solvers import QP_SOLVERS, registry
-from pathlife.solvers._sqp_hessian import block_diagonal, positive_definite
 from pathlife.solvers._sqp_qp import _solve_qp_rows
 
 #: The accuracy every solver is asked for (1e-8) with room for the scaling of the rows.
@@ -43,12 +43,7 @@ def sqp_qp():
     """The first QP of the SQP on planar2-swing (K = 20), every row kept."""
     planar = load_problem("planar2-swing")
     nlp = TimeGridNLP(planar, 20, 3, "epigraph")
-    y = nlp.start()
-    damages = nlp.damages(y)
-    _, g, worst = nlp.objective(y, damages)
-    c, J = nlp.inequalities(y, damages)
-    H = block_diagonal(nlp, positive_definite(nlp.lagrangian_blocks(y, np.zeros(c.size), worst), 1e-6), 1e-6)
-    return nlp, y, H, g, c, J
+    return (nlp, *first_qp_data(nlp))
 
 
 #: ProxQP stops short of 1e-8 on the SQP's QP (its status says so, and the SQP then retries in a

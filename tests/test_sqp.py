@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from nlp_checks import first_qp_data
 from scipy.interpolate import make_interp_spline
 from solver_agreement import assert_agrees_with_convex
 
@@ -216,11 +217,7 @@ def test_only_the_equalities_the_iterate_misses_get_slacks(planar, monkeypatch):
     ELASTIC_EQUALITY_TOL: a residual the QP solver's own accuracy leaves adds no columns, and a
     row broken by more gets its two slacks, which the step then uses to meet it exactly."""
     nlp = TimeGridNLP(planar, 20, 3, "paper")
-    y = nlp.start()
-    damages = nlp.damages(y)
-    f, g, worst = nlp.objective(y, damages)
-    c, J = nlp.inequalities(y, damages)
-    H = block_diagonal(nlp, positive_definite(nlp.lagrangian_blocks(y, np.zeros(c.size), worst), 1e-6), 1e-6)
+    y, H, g, c, J = first_qp_data(nlp)
     seen = []
     monkeypatch.setitem(QP_SOLVERS, "recording", lambda P, q, A, b, n_eq: seen.append(A.shape) or
                         QP_SOLVERS["clarabel"](P, q, A, b, n_eq))
