@@ -34,9 +34,9 @@ SCREEN_MARGIN = 0.2
 MAX_SCREEN_ROUNDS = 4
 #: A dynamics row E_i y = e_i missed by at most this has no slacks in the QP: the QP solvers meet
 #: its equalities only to their own accuracy (QP_FEASIBILITY_TOL), so such a residual is what
-#: the last QP step left, not a breach a step could fail to repair. With one tolerance for the
-#: whole of E (any residual above 1e-12 gave every row two slacks) most QPs after the first
-#: carried 2 (3K + 2) slack columns and rows for residuals of 1e-11.
+#: the last QP step left, not a breach a step could fail to repair. Slacks on every row as soon
+#: as any residual exceeded rounding gave the QPs after such steps 2 (3K + 2) extra columns
+#: and rows for nothing (docs/sqp.md).
 ELASTIC_EQUALITY_TOL = QP_FEASIBILITY_TOL
 
 
