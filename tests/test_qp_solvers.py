@@ -5,12 +5,12 @@ not installed is refused with what to install."""
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from nlp_checks import first_qp_data
 
 from pathlife.problems import load_problem
 from pathlife.problems.time_grid_nlp import TimeGridNLP
 from pathlife.solvers import SolverOptionError, _qp_solvers, solve
 from pathlife.solvers._qp_solvers import QP_SOLVERS, registry
-from pathlife.solvers._sqp_hessian import block_diagonal, positive_definite
 from pathlife.solvers._sqp_qp import _solve_qp_rows
 
 #: The accuracy every solver is asked for (1e-8) with room for the scaling of the rows.
@@ -43,12 +43,7 @@ def sqp_qp():
     """The first QP of the SQP on planar2-swing (K = 20), every row kept."""
     planar = load_problem("planar2-swing")
     nlp = TimeGridNLP(planar, 20, 3, "epigraph")
-    y = nlp.start()
-    damages = nlp.damages(y)
-    _, g, worst = nlp.objective(y, damages)
-    c, J = nlp.inequalities(y, damages)
-    H = block_diagonal(nlp, positive_definite(nlp.lagrangian_blocks(y, np.zeros(c.size), worst), 1e-6), 1e-6)
-    return nlp, y, H, g, c, J
+    return (nlp, *first_qp_data(nlp))
 
 
 #: ProxQP stops short of 1e-8 on the SQP's QP (its status says so, and the SQP then retries in a
@@ -82,3 +77,24 @@ def test_a_qp_solver_that_is_not_installed_is_refused_with_what_to_install(monke
 def test_an_unknown_qp_solver_is_refused_with_the_choices():
     with pytest.raises(SolverOptionError, match="qp_solver.*one of"):
         solve(load_problem("planar2-swing"), "sqp-sparse", K=10, qp_solver="gurobi-ish")
+
+
+def test_clarabel_takes_its_unrefined_answer_only_when_solved(sqp_qp, monkeypatch):
+    """Clarabel's first try skips iterative refinement and is taken only when Solved; a first
+    try that ends short of Solved (here: its iteration limit) is solved again with refinement,
+    to the same QP objective as the refined solve alone."""
+    nlp, y, H, g, c, J = sqp_qp
+    rows = np.arange(c.size)
+
+    def model(qp):
+        return g @ qp.step + 0.5 * qp.step @ (H @ qp.step)
+    unrefined, refined = _qp_solvers.CLARABEL_TRIES[0][0], _qp_solvers.CLARABEL_TRIES[1]
+    assert unrefined["iterative_refinement_enable"] is False
+    first = _solve_qp_rows(nlp, y, H, g, c, J, 1.0, 10.0, rows)
+    monkeypatch.setattr(_qp_solvers, "CLARABEL_TRIES", (refined,))
+    reference = _solve_qp_rows(nlp, y, H, g, c, J, 1.0, 10.0, rows)
+    monkeypatch.setattr(_qp_solvers, "CLARABEL_TRIES", (({**unrefined, "max_iter": 2}, False), refined))
+    fallback = _solve_qp_rows(nlp, y, H, g, c, J, 1.0, 10.0, rows)
+    assert first.status == "Solved" and reference.status == fallback.status == "Solved"
+    assert model(first) == pytest.approx(model(reference), rel=TOL, abs=1e-9)
+    assert model(fallback) == model(reference)
