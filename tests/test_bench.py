@@ -2,6 +2,7 @@ import ast
 from pathlib import Path
 
 import pandas as pd
+import pytest
 
 import pathlife.bench.cases as cases
 from pathlife.bench.reports import write_reports
@@ -121,6 +122,7 @@ def test_a_real_arm_whose_files_are_missing_is_skipped_with_the_reason(tmp_path,
     assert "Not measured here: its files are not here" in (tmp_path / "out" / "table3.md").read_text()
 
 
+@pytest.mark.slow   # a whole quick sweep with its smoothness rows: the fast tier's longest test
 def test_bench_cli_writes_the_reports(tmp_path, capsys):
     code = main(["bench", "--quick", "--problems", "planar2-swing", "--sizes", "10", "20", "--out", str(tmp_path)])
     assert code == 0

@@ -159,7 +159,12 @@ ACCEL_SETTINGS = {
 }
 
 
-@pytest.mark.parametrize("solver", list(ACCEL_SETTINGS))
+#: SLSQP's dense Jacobians make its run the longest by far: the slow tier.
+SLOW_ACCEL = {"slsqp"}
+
+
+@pytest.mark.parametrize("solver", [pytest.param(name, marks=[pytest.mark.slow] if name in SLOW_ACCEL else [])
+                                    for name in ACCEL_SETTINGS])
 def test_every_back_end_meets_acceleration_limits_at_the_convex_optimum(accel_limited, solver):
     K, rtol, options = ACCEL_SETTINGS[solver]
     assert_agrees_with_convex(accel_limited, solver, K=K, rtol=rtol, **options)
