@@ -495,6 +495,11 @@ class ConvexClarabel(Backend):
         viscous friction has an exact restriction."""
         return bool(np.any(self.grid.viscous)) or self.grid.linear
 
+    @property
+    def _stretched(self) -> bool:
+        """Whether the last step's solution stretched the limit rows (its elastic form, _step)."""
+        return self._last_solution is not None and self._last_solution.stretch > STRETCH_TOL
+
     def _step(self, b: np.ndarray, a: np.ndarray | None
               ) -> tuple[Status, np.ndarray, np.ndarray | None, str]:
         """One SCP step: the restriction at the iterate (b, a; a None: the chord of b) on the
@@ -508,7 +513,6 @@ class ConvexClarabel(Backend):
         self._b_tangent, self._a_tangent = b, a
         model = self.conic_model()
         solution = self._conic_solve(model)
-        self._stretched = False
         if solution.status is Status.INFEASIBLE and self._iterates:
             if self._conic_solve(self._relaxation(model)).status is Status.INFEASIBLE:
                 return Status.INFEASIBLE, b, a, (
@@ -518,7 +522,6 @@ class ConvexClarabel(Backend):
             self._empty_run += 1
             if self._empty_run <= ELASTIC_STEPS_MAX:
                 solution = self._conic_solve(dataclasses.replace(model, elastic_price=ELASTIC_PRICE))
-                self._stretched = solution.stretch > STRETCH_TOL
                 self._elastic_steps += 1
             if solution.status is Status.INFEASIBLE:
                 return Status.ERROR, b, a, (
