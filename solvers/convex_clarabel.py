@@ -52,6 +52,9 @@ is linear and implies the limit (a conservative restriction, in the same SCP loo
 friction). The tangent point is floored at RATE_TANGENT_FLOOR b_ref: any tangent point keeps
 the bound below T' / sqrt(b), the floor only keeps the slope finite at a rest (b_k = 0). The
 restriction caps b at 3 b_k at a rate row, so each step can at most triple b there.
+Each step solves the rate rows as a working set (_screened_solve): the rows where the
+iterate's rate comes near its limit, and any row a solve without it broke (then solved again);
+the answer meets every row, so it is the whole restriction's optimum.
 The model's time stays the chord sum 2 ds / (sd_i + sd_{i+1}); the linear acceleration's own
 time (SGrid.motion_time, b quadratic) differs from it by an excess that each SCP step takes
 off the next step's budget, and the SCP stops only once the motion fits the cycle time.
@@ -99,6 +102,20 @@ ELASTIC_PRICE = 1e2
 ELASTIC_STEPS_MAX = 5
 #: A stretch up to this is Clarabel's accuracy, not a broken row.
 STRETCH_TOL = 1e-7
+#: The rate rows are solved as a working set (_screened_solve): a channel's side at a check
+#: point is in it where the step's iterate has a rate there of at least this share of its limit
+#: on that side, or once a solve without it breaks its row (then the step is solved again).
+#: Most rate rows never come near their limit (seen on m16ib-xz at its optimum with the
+#: original's peak jerk and torque rate: about one channel-point in ten above a tenth of it).
+RATE_SCREEN_SHARE = 0.1
+#: A refinement round adds the worst point of each interval that breaks a limit between its
+#: check points, and of each that comes within this share of one: with the linear acceleration
+#: the SCP's moves pushed a new interval over at almost every step, each addition costing a
+#: step (seen on m16ib-xz with the original's peak jerk; the margin saved steps there).
+REFINE_MARGIN = 1e-2
+#: A left-out row broken by more than this (scaled; the rows' bounds are of order 1) at a
+#: screened solve's answer joins the working set: above Clarabel's own feasibility tolerance.
+SCREEN_TOL = 1e-7
 #: Presolve box of the linear acceleration: a quadratic b within [0, b_max] on an interval has
 #: |b'| <= 4 b_max / ds there (Markov's inequality), so |a| <= this times b_max / (2 ds).
 LINEAR_ALPHA_FACTOR = 4.0
@@ -107,8 +124,10 @@ LINEAR_ALPHA_FACTOR = 4.0
 #: From this many nodes on, one interior point (Simpson on the start, middle and end of each
 #: interval) gives the same judged life as finer rules to within the solver's own noise (about
 #: 1e-4 relative, on m16ib-xz and planar2-swing), at a fraction of the cones; coarser grids
-#: keep three interior points, where one point misjudged the life by percents. That was
-#: measured with the constant acceleration; the linear one (rate limits) keeps three.
+#: keep three interior points, where one point misjudged the life by percents. The same holds
+#: with the linear acceleration under jerk and torque-rate limits (m16ib-xz at the original's
+#: peaks, K = 100 and 200: the life of three points to 1e-5, planar2-swing to 1e-5), where the
+#: rate rows at every check point made three points the larger cost.
 FINE_GRID_NODES = 100
 
 
@@ -121,9 +140,9 @@ COARSE_START_MIN_NODES = 500
 COARSE_START_FACTOR = 10
 
 
-def interior_points(n_nodes: int, acceleration: str = "constant") -> int:
+def interior_points(n_nodes: int) -> int:
     """The default number of interior points per interval on a grid of n_nodes nodes."""
-    return 1 if n_nodes >= FINE_GRID_NODES and acceleration == "constant" else 3
+    return 1 if n_nodes >= FINE_GRID_NODES else 3
 
 
 class _Rows:
@@ -195,7 +214,7 @@ class ConvexClarabel(Backend):
             raise SolverOptionError("solver 'convex': the robot has jerk or torque-rate limits, which the constant "
                                     "acceleration cannot impose (its sdd jumps at every node): use "
                                     "acceleration='linear' or 'auto'")
-        self.grid = SGrid(problem, K, self.options["interior"] or interior_points(K, acceleration),
+        self.grid = SGrid(problem, K, self.options["interior"] or interior_points(K),
                           acceleration)
         self.b_ref = 1.0 / problem.original_cycle_time_s ** 2
         self.checks = self._setup_checks = self.grid.regular_points()
@@ -342,14 +361,16 @@ class ConvexClarabel(Backend):
 
     def _rate_rows(self, x_point: np.ndarray, rows: list, bounds: list) -> tuple[list, list]:
         """rows, bounds with the rate restriction appended (module docstring): for each rate
-        channel, side sign = +-1 and check point, with x = max(b_k / b_ref, RATE_TANGENT_FLOOR)
-        the tangent point,
+        channel k, side sign = +-1 (slot 2 k + 0 or 1: _rate_slot) and check point (_rate_point),
+        with x = max(b_k / b_ref, RATE_TANGENT_FLOOR) the tangent point,
             sign R / U + beta_p / (2 x^1.5) <= 1.5 / sqrt(x),  U = (T - w_sign) / sqrt(b_ref),
         and, for a channel with a V, sign V <= w_sign. w_sign is capped below T by
         RATE_SPLIT_MARGIN (T' > 0); only an iterate whose V alone, of the other sign than the
         rate, exceeds that is left out of its restriction."""
         grid, ch, b_ref = self.grid, self.checks, self.b_ref
+        points, slots = [], []
         if grid.rate_limits.size == 0:
+            self._rate_point, self._rate_slot = np.zeros(0, int), np.zeros(0, int)
             return rows, bounds
         x = np.maximum(x_point, RATE_TANGENT_FLOOR)
         every = _Rows(grid, ch.interval, ch.theta)
@@ -358,7 +379,7 @@ class ConvexClarabel(Backend):
         for k, limit in enumerate(grid.rate_limits):
             has_v = bool(np.any(ch.rate_qa[:, k]) or np.any(ch.rate_qb[:, k]))
             qa, qb = ch.rate_qa[:, k] * b_ref / limit, ch.rate_qb[:, k] * b_ref / limit
-            for sign in (1.0, -1.0):
+            for side, sign in enumerate((1.0, -1.0)):
                 if has_v:
                     slack = np.maximum(limit - sign * (sd_r[:, k] + v[:, k]), 0.0)
                     w = np.minimum(sign * v[:, k] + 0.5 * slack, (1.0 - RATE_SPLIT_MARGIN) * limit)
@@ -371,6 +392,9 @@ class ConvexClarabel(Backend):
                 if has_v:
                     rows.append(sign * every.core(b=qb, a=qa))
                     bounds.append(w / limit)
+                points += [np.arange(len(ch))] * (1 + has_v)
+                slots += [np.full(len(ch), 2 * k + side)] * (1 + has_v)
+        self._rate_point, self._rate_slot = np.concatenate(points), np.concatenate(slots)
         return rows, bounds
 
     def _iterate_rates(self) -> tuple[np.ndarray, np.ndarray]:
@@ -441,6 +465,7 @@ class ConvexClarabel(Backend):
         self._clarabel_s = 0.0  # Clarabel's own time over this solve's conic solves
         self._elastic_steps = self._empty_run = 0  # steps solved in the elastic form, and in a row (_step)
         self._time_excess, self._start_note = 0.0, ""
+        self._screen_resolves = 0   # solves again with a larger working set (_screened_solve)
         b, a = self._start_b(x0), None
         history: list[IterationRecord] = []
         previous, rounds, steps = np.inf, 0, 0   # steps: since check points were last added
@@ -467,6 +492,7 @@ class ConvexClarabel(Backend):
                                      last_retiming=self.grid.retiming(b, a), refine_rounds=rounds)
                 rounds += 1
             if bad.size:   # a model on fewer points is no yardstick for the settling test
+                bad, theta, _ = self.grid.worst_violations(b, a=a, tolerance=-REFINE_MARGIN)
                 self.checks = CheckPoints.concatenate([self.checks, self.grid.check_points(bad, theta)])
                 previous, steps, added = np.inf, 0, added + 1
             else:
@@ -483,10 +509,11 @@ class ConvexClarabel(Backend):
             message=f"SCP converged in {nit} iteration(s){elastic}; {added} refinement "
                     f"round(s) ({rounds} after it had "
                     f"settled), {len(self.checks)} check points, worst dense limit ratio {worst_ratio:.5f}"
-                    f"{self._start_note}",
+                    f"{self._start_note}" + (f"; {self._screen_resolves} step(s) solved again for rate rows "
+                                             "outside the working set" if self._screen_resolves else ""),
             history=tuple(history), refine_rounds=added, floor_solve=self._last_solution,
             extras={"b": b, "a": a, "grid_damage": self.grid.damage(b, a),
-                    "clarabel_solve_s": self._clarabel_s,
+                    "clarabel_solve_s": self._clarabel_s, "screen_resolves": self._screen_resolves,
                     "check_points": len(self.checks), "dense_limit_ratio": worst_ratio})
 
     @property
@@ -512,7 +539,8 @@ class ConvexClarabel(Backend):
         restriction, from its exact relaxation (_relaxation), which proves it."""
         self._b_tangent, self._a_tangent = b, a
         model = self.conic_model()
-        solution = self._conic_solve(model)
+        self._start_working_set()
+        solution = self._screened_solve(model)
         if solution.status is Status.INFEASIBLE and self._iterates:
             if self._conic_solve(self._relaxation(model)).status is Status.INFEASIBLE:
                 return Status.INFEASIBLE, b, a, (
@@ -521,7 +549,7 @@ class ConvexClarabel(Backend):
                     + boundary_note(self.problem))
             self._empty_run += 1
             if self._empty_run <= ELASTIC_STEPS_MAX:
-                solution = self._conic_solve(dataclasses.replace(model, elastic_price=ELASTIC_PRICE))
+                solution = self._screened_solve(dataclasses.replace(model, elastic_price=ELASTIC_PRICE))
                 self._elastic_steps += 1
             if solution.status is Status.INFEASIBLE:
                 return Status.ERROR, b, a, (
@@ -540,6 +568,49 @@ class ConvexClarabel(Backend):
         if self.grid.linear:
             a_next = solution.alpha * self.b_ref
         return status, b_next, a_next, ""
+
+    def _start_working_set(self) -> None:
+        """The rate rows' working set (_screened_solve) of this step's first solve: each
+        channel's side at each check point where the SCP iterate's rate sd R + V reaches
+        RATE_SCREEN_SHARE of the limit on that side. Rows a step had to add are not carried to
+        the next: a row that one long step broke is usually far from its limit after it (kept,
+        they grew the model by half again on m16ib-xz)."""
+        n_slots = 2 * self.grid.rate_limits.size
+        if n_slots == 0:
+            return
+        sd_r, v = self._iterate_rates()
+        share = (sd_r + v) / self.grid.rate_limits
+        self._rate_working = np.zeros((len(self.checks), n_slots), bool)
+        self._rate_working[:, 0::2] = share >= RATE_SCREEN_SHARE
+        self._rate_working[:, 1::2] = -share >= RATE_SCREEN_SHARE
+
+    def _screened_solve(self, model: ConicModel) -> ConicSolution:
+        """`model` solved with only the rate rows of the working set, until its answer meets the
+        rest as well: a row left out and broken (by more than SCREEN_TOL) joins the set and the
+        model is solved again. The answer is the whole model's: it is optimal on a relaxation
+        of it and feasible for it; a relaxation that admits no timing proves the whole model
+        empty. Rows of the other limits are always kept (_kept_rows: which of model's rows the
+        solved model has)."""
+        n_other = model.limit_rows.shape[0] - self._rate_point.size
+        self._kept_rows = None
+        if self._rate_point.size == 0:
+            return self._conic_solve(model)
+        rate_rows, rate_bound = model.limit_rows[n_other:], model.limit_bound[n_other:]
+        while True:
+            kept = self._rate_working[self._rate_point, self._rate_slot]
+            keep = np.concatenate([np.ones(n_other, bool), kept])
+            self._kept_rows = keep
+            solution = self._conic_solve(dataclasses.replace(
+                model, limit_rows=model.limit_rows[keep], limit_bound=model.limit_bound[keep],
+                stretchable=None if model.stretchable is None else model.stretchable[keep]))
+            if not solution.status.success:
+                return solution
+            excess = rate_rows @ solution.x[:model.n_core] - rate_bound - solution.stretch
+            broken = ~kept & (excess > SCREEN_TOL)
+            if not broken.any():
+                return solution
+            self._rate_working[self._rate_point[broken], self._rate_slot[broken]] = True
+            self._screen_resolves += 1
 
     def _relaxation(self, model: ConicModel) -> ConicModel:
         """The rows of `model` that are exact whatever the iterate, and only those: the speed
@@ -599,7 +670,8 @@ class ConvexClarabel(Backend):
             return np.inf
         x_bar = np.maximum(self._at_checks(b_tangent), VISCOUS_TANGENT_FLOOR)   # as conic_model's
         excess = (np.sqrt(self._at_checks(b)) - np.sqrt(x_bar)) ** 2 / (2.0 * np.sqrt(x_bar))
-        return float(np.dot(np.maximum(duals, 0.0), self._row_shares * excess[self._row_points]))
+        kept = slice(None) if self._kept_rows is None else self._kept_rows
+        return float(np.dot(np.maximum(duals, 0.0), (self._row_shares * excess[self._row_points])[kept]))
 
     def _correct_time(self, b: np.ndarray, a: np.ndarray) -> bool:
         """Set the next step's time excess (linear acceleration): its motion time less the

@@ -15,8 +15,8 @@ from pathlife.problems.s_grid import SGrid
 from pathlife.problems.sampling import sample
 from pathlife.problems.smoothness import limited_to_original, roughness_factors
 from pathlife.problems.source import named_problem
-from pathlife.solvers import SolverOptionError, Status, solve
-from pathlife.solvers.convex_clarabel import ELASTIC_PRICE, ConvexClarabel
+from pathlife.solvers import SolverOptionError, Status, convex_clarabel, solve
+from pathlife.solvers.convex_clarabel import ELASTIC_PRICE, SCREEN_TOL, ConvexClarabel
 
 
 @pytest.fixture(scope="module")
@@ -168,6 +168,28 @@ def test_the_rate_restriction_keeps_a_start_whose_rates_cancel(ur10_moving_ends)
     x[:model.n_nodes] = b0 / backend.b_ref
     x[model.n_nodes + model.n_accel:] = np.sqrt(x[:model.n_nodes])
     assert np.max(model.limit_rows @ x - model.limit_bound) <= 1e-9
+
+
+@pytest.mark.parametrize("share", [convex_clarabel.RATE_SCREEN_SHARE, 2.0])
+def test_the_screened_step_solves_the_whole_restriction(planar, share, monkeypatch):
+    """A step solved on the rate rows' working set reaches the optimum of the whole
+    restriction and meets all of its rows; with a share no rate reaches (an empty first
+    working set) only the rows its answers broke are added, and the answer is the same."""
+    monkeypatch.setattr(convex_clarabel, "RATE_SCREEN_SHARE", share)
+    problem = limited_to_original(planar, jerk_factor=1.0, torque_rate_factor=1.0)
+    backend = ConvexClarabel(problem, 30)
+    backend._b_tangent, backend._a_tangent = backend.grid.original_b(), None
+    backend._screen_resolves, backend._clarabel_s = 0, 0.0   # the counters _solve starts
+    model = backend.conic_model()
+    whole = model.solve(backend._settings)
+    backend._start_working_set()
+    screened = backend._screened_solve(model)
+    assert whole.status is Status.OPTIMAL and screened.status is Status.OPTIMAL
+    assert backend._kept_rows.sum() < model.limit_rows.shape[0]
+    assert screened.objective == pytest.approx(whole.objective, rel=1e-6)
+    assert (model.limit_rows @ screened.x[:model.n_core] - model.limit_bound).max() <= SCREEN_TOL
+    if share > 1.0:
+        assert backend._screen_resolves >= 1
 
 
 def test_an_empty_restriction_is_an_error_not_a_proof(planar):
