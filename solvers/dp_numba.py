@@ -60,13 +60,14 @@ class Tables:
     of levels m' = lo[j, m] .. lo[j, m] + count[j, m] - 1 at j + 1 (from its first to its last
     admissible one) is stored, at entries offset[j M + m] .. offset[j M + m + 1] of time
     [s] (inf where a transition inside the band is inadmissible) and damage (per life joint,
-    relative to d_ref). Rows (j, m) follow each other, so a sweep reads one contiguous run."""
+    relative to d_ref; one contiguous row per joint, so that _weighted streams each). Rows
+    (j, m) follow each other, so a sweep reads one contiguous run."""
 
     lo: np.ndarray       # (n_int, M) int64
     count: np.ndarray    # (n_int, M) int64, 0: no admissible transition
     offset: np.ndarray   # (n_int M + 1,) int64
     time: np.ndarray     # (entries,) float32: the sweeps are memory-bound, sums stay float64
-    damage: np.ndarray   # (entries, L) float32
+    damage: np.ndarray   # (L, entries) float32
 
     @property
     def band_width(self) -> int:
@@ -140,14 +141,14 @@ def _tabulate(levels, ds, lo, offset, todo, kept_offset, kept_time, kept_damage,
     L = weight.shape[2]
     P = weight.shape[1]
     time = np.empty(offset[-1], dtype=np.float32)
-    damage = np.empty((offset[-1], L), dtype=np.float32)
+    damage = np.empty((L, offset[-1]), dtype=np.float32)
     for j in numba.prange(n_int):
         if not todo[j]:
             src, dst = kept_offset[j * M], offset[j * M]
             for e in range(offset[(j + 1) * M] - dst):
                 time[dst + e] = kept_time[src + e]
                 for k in range(L):
-                    damage[dst + e, k] = kept_damage[src + e, k]
+                    damage[k, dst + e] = kept_damage[k, src + e]
         else:
             for m in range(M):
                 b0 = levels[j, m] ** 2
@@ -155,7 +156,7 @@ def _tabulate(levels, ds, lo, offset, todo, kept_offset, kept_time, kept_damage,
                 for w in range(offset[j * M + m + 1] - first):
                     e, mp = first + w, lo[j, m] + w
                     time[e] = np.inf
-                    damage[e, :] = 0.0
+                    damage[:, e] = 0.0
                     if _moves(levels, j, m, mp, ds, starts, theta, coef_a, coef_b, g, visc, c_hi, c_lo, b_max,
                               limit):
                         b1 = levels[j + 1, mp] ** 2
@@ -167,7 +168,7 @@ def _tabulate(levels, ds, lo, offset, todo, kept_offset, kept_time, kept_damage,
                                 bp = (1.0 - theta_reg[p]) * b0 + theta_reg[p] * b1
                                 tau = out_m[j, p, k] * a + out_c[j, p, k] * bp + out_g[j, p, k]
                                 total += weight[j, p, k] * np.abs(tau) ** exponent[k]
-                            damage[e, k] = total
+                            damage[k, e] = total
     return time, damage
 
 
@@ -175,14 +176,16 @@ def _tabulate(levels, ds, lo, offset, todo, kept_offset, kept_time, kept_damage,
 def _weighted(damage, w_joint, out):
     """out[e] = w.D of every band entry, float32 as the damage it sums; computed once per
     joint weights, so the sweeps of the time-price search read one number per transition
-    instead of one per life joint. Serial: one pass costs about a sweep, too little for a
+    instead of one per life joint. Summed joint by joint over each joint's contiguous row, in
+    float32: loops that vectorise, where a float64 sum per entry over the joints did not and
+    cost several sweeps' time. Serial: one pass costs less than a sweep, too little for a
     thread region to pay when the cores are shared."""
-    L = w_joint.size
-    for e in range(damage.shape[0]):
-        total = 0.0
-        for k in range(L):
-            total += w_joint[k] * damage[e, k]
-        out[e] = total
+    weight = w_joint.astype(np.float32)
+    for e in range(damage.shape[1]):
+        out[e] = weight[0] * damage[0, e]
+    for k in range(1, weight.size):
+        for e in range(damage.shape[1]):
+            out[e] += weight[k] * damage[k, e]
 
 
 @numba.njit(cache=True)
@@ -195,7 +198,7 @@ def _sweep(time, weighted, damage, lo, offset, mu):
     node, whose start-up and barrier cost more than the node's work, and far more when
     another process holds a core (every node waits for the slowest thread)."""
     n_int, M = lo.shape
-    L = damage.shape[1]
+    L = damage.shape[0]
     value = np.zeros((n_int + 1, M))
     choice = np.full((n_int, M), -1, dtype=np.int64)
     for j in range(n_int - 1, -1, -1):
@@ -224,7 +227,7 @@ def _sweep(time, weighted, damage, lo, offset, mu):
         e = offset[j * M + m] + choice[j, m]
         total_time += np.float64(time[e])
         for k in range(L):
-            total_damage[k] += np.float64(damage[e, k])
+            total_damage[k] += np.float64(damage[k, e])
         m = lo[j, m] + choice[j, m]
         path[j + 1] = m
     return path, total_time, total_damage
@@ -329,7 +332,7 @@ class GriddedDP(Backend):
         lo = np.minimum(lo, M - 1)
         if kept is None:
             kept = Tables(lo, count, np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.float32),
-                          np.zeros((0, self._damage_data[1].shape[2]), dtype=np.float32))
+                          np.zeros((self._damage_data[1].shape[2], 0), dtype=np.float32))
         else:
             lo, count = np.where(todo[:, None], lo, kept.lo), np.where(todo[:, None], count, kept.count)
         offset = np.zeros(n_int * M + 1, dtype=np.int64)

@@ -84,7 +84,7 @@ def test_the_sweep_is_the_dynamic_programme_over_the_whole_table(planar):
     dp = GriddedDP(planar, 20, levels=15)
     t = dp._tables
     n_int, M = t.lo.shape
-    L = t.damage.shape[1]
+    L = t.damage.shape[0]
     grid = dp.grid
     starts, f = _points_by_interval(dp.checks, n_int)
     full_time = np.full((n_int, M, M), np.inf)
@@ -92,7 +92,7 @@ def test_the_sweep_is_the_dynamic_programme_over_the_whole_table(planar):
     for j in range(n_int):
         for m in range(M):
             inside = t.lo[j, m] + np.arange(t.count[j, m])
-            full_time[j, m, inside], full_damage[j, m, inside] = t.time[t.band(j, m)], t.damage[t.band(j, m)]
+            full_time[j, m, inside], full_damage[j, m, inside] = t.time[t.band(j, m)], t.damage[:, t.band(j, m)].T
             for mp in np.setdiff1d(np.arange(M), inside):
                 b0, b1 = dp.levels[j, m] ** 2, dp.levels[j + 1, mp] ** 2
                 moves = dp.levels[j, m] + dp.levels[j + 1, mp] > 0.0

@@ -70,7 +70,7 @@ def test_dp_tabulated_damage_is_the_grids_damage(dp):
             continue
         b = dp.levels[np.arange(len(m)), m] ** 2
         entries = [t.band(j, m[j]).start + m[j + 1] - t.lo[j, m[j]] for j in range(len(m) - 1)]
-        tabulated = sum(t.damage[e].astype(float) for e in entries) * dp.d_ref
+        tabulated = sum(t.damage[:, e].astype(float) for e in entries) * dp.d_ref
         assert tabulated == pytest.approx(dp.grid.damage(b), rel=1e-5)  # float32 tables
         assert sum(float(t.time[e]) for e in entries) == pytest.approx(dp.grid.interval_times(b).sum(), rel=1e-5)
         checked += 1

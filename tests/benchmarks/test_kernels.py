@@ -121,7 +121,7 @@ def test_dp_tabulation(benchmark, dp_xz):
 def test_dp_sweep_kernel(benchmark, dp_xz):
     """One backward sweep over the ragged tables (a solve runs a few hundred)."""
     tables = dp_xz._tables
-    weights = np.full(tables.damage.shape[1], 1.0 / tables.damage.shape[1])
+    weights = np.full(tables.damage.shape[0], 1.0 / tables.damage.shape[0])
     weighted = np.empty(tables.time.shape, dtype=np.float32)
     _weighted(tables.damage, weights, weighted)
     path, total_time, total_damage = benchmark(_sweep, tables.time, weighted, tables.damage, tables.lo,
