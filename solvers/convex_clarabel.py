@@ -108,11 +108,6 @@ STRETCH_TOL = 1e-7
 #: Most rate rows never come near their limit (seen on m16ib-xz at its optimum with the
 #: original's peak jerk and torque rate: about one channel-point in ten above a tenth of it).
 RATE_SCREEN_SHARE = 0.1
-#: A refinement round adds the worst point of each interval that breaks a limit between its
-#: check points, and of each that comes within this share of one: with the linear acceleration
-#: the SCP's moves pushed a new interval over at almost every step, each addition costing a
-#: step (seen on m16ib-xz with the original's peak jerk; the margin saved steps there).
-REFINE_MARGIN = 1e-2
 #: A left-out row broken by more than this (scaled; the rows' bounds are of order 1) at a
 #: screened solve's answer joins the working set: above Clarabel's own feasibility tolerance.
 SCREEN_TOL = 1e-7
@@ -492,7 +487,6 @@ class ConvexClarabel(Backend):
                                      last_retiming=self.grid.retiming(b, a), refine_rounds=rounds)
                 rounds += 1
             if bad.size:   # a model on fewer points is no yardstick for the settling test
-                bad, theta, _ = self.grid.worst_violations(b, a=a, tolerance=-REFINE_MARGIN)
                 self.checks = CheckPoints.concatenate([self.checks, self.grid.check_points(bad, theta)])
                 previous, steps, added = np.inf, 0, added + 1
             else:
