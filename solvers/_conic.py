@@ -202,8 +202,9 @@ class ConicModel:
 
     def solve(self, tries: tuple[clarabel.DefaultSettings, ...], deadline: Deadline | None = None) -> ConicSolution:
         """Clarabel on this model with the first settings of `tries`; while it ends short of
-        Solved, again with the next ones (the best-ranked answer is returned, the total time
-        and iterations counted). Each try gets at most the time the deadline leaves (Clarabel's
+        Solved, again with the next ones, and where none solved it (AlmostSolved included),
+        through cvxpy (the best-ranked answer is returned, the total time and iterations
+        counted). Each try gets at most the time the deadline leaves (Clarabel's
         time_limit; its status is then MaxTime)."""
         P, q, A, h, cones = self.clarabel_data()
         best, seconds, iterations = None, 0.0, 0
@@ -223,7 +224,7 @@ class ConicModel:
                 best = answer
             if best.status is Status.OPTIMAL:
                 break
-        if not best.status.success and (deadline is None or not deadline.expired()):
+        if best.status is not Status.OPTIMAL and (deadline is None or not deadline.expired()):
             answer = self._solve_through_cvxpy(deadline)
             seconds, iterations = seconds + answer.solve_time_s, iterations + answer.iterations
             if _RANK.index(answer.status) < _RANK.index(best.status):
