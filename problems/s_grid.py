@@ -337,24 +337,53 @@ class SGrid:
         theta = np.linspace(0.0, 1.0, M + 1)
         interval = np.repeat(np.arange(n_int), M + 1)
         b_k, a_k, _ = self.state_at(b, a, interval, np.tile(theta, n_int))
-        w, weight = np.polynomial.legendre.leggauss(TIME_GAUSS_POINTS)
-        w, weight = 0.5 * (w + 1.0), 0.5 * weight                    # on [0, 1]
-        half = 0.5 / M                                               # half a piece, in theta
-        piece_interval = np.repeat(np.arange(n_int), M)[:, None]
-        piece_start = np.tile(theta[:-1], n_int)[:, None]
+        piece_interval, halves, scale = self._time_quadrature
         seconds = np.zeros(n_int * M)
-        for outer, sign in ((piece_start, 1.0), (piece_start + 1.0 / M, -1.0)):
-            th = outer + sign * half * w[None, :] ** 2
-            b_q, _, _ = self.state_at(b, a, np.broadcast_to(piece_interval, th.shape), th)
+        for th, coefficient in halves:
+            b_q, _, _ = self.state_at(b, a, piece_interval, th)
             if np.any(b_q <= 0.0):
                 i = int(piece_interval[np.any(b_q <= 0.0, axis=1), 0][0])
                 raise ProblemError(f"the path speed reaches zero inside interval {i}: the motion would stop")
-            seconds += self.ds * half * (weight * 2.0 * w / np.sqrt(b_q)).sum(axis=1)
+            seconds += scale * (coefficient / np.sqrt(b_q)).sum(axis=1)
         keep = np.tile(np.r_[False, np.ones(M, bool)], n_int)   # each node once: an interval's
         keep[0] = True                                         # start is the previous one's end
         s = self.s[interval] + np.tile(theta, n_int) * self.ds
         t = np.concatenate([[0.0], np.cumsum(seconds)])
         return t, s[keep], np.sqrt(np.maximum(b_k[keep], 0.0)), a_k[keep]
+
+    @cached_property
+    def _time_quadrature(self) -> tuple[np.ndarray, tuple[tuple[np.ndarray, np.ndarray], ...], float]:
+        """(piece interval, ((theta, coefficient) of each half piece), scale) of linear_samples'
+        quadrature: a piece's time is scale * sum(coefficient / sqrt(b(theta))) over its two
+        halves, each integrated from its outer end with theta = theta_end -+ h w^2 (h half a
+        piece, Gauss-Legendre in w on [0, 1]), the same for every b and a."""
+        n_int, M = self.n_nodes - 1, RETIMING_PIECES
+        w, weight = np.polynomial.legendre.leggauss(TIME_GAUSS_POINTS)
+        w, weight = 0.5 * (w + 1.0), 0.5 * weight                    # on [0, 1]
+        half = 0.5 / M                                               # half a piece, in theta
+        piece_start = np.tile(np.linspace(0.0, 1.0, M + 1)[:-1], n_int)[:, None]
+        halves = tuple((outer + sign * half * w[None, :] ** 2, weight * 2.0 * w)
+                       for outer, sign in ((piece_start, 1.0), (piece_start + 1.0 / M, -1.0)))
+        piece_interval = np.broadcast_to(np.repeat(np.arange(n_int), M)[:, None], halves[0][0].shape)
+        return piece_interval, halves, self.ds * half
+
+    def motion_time_gradient(self, b: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(dT/db, dT/da) [s per unit of b, of a], each (N,), of the linear acceleration's
+        motion_time at node values b, a, by the same quadrature: on interval i, b(theta) = b_i +
+        ds ((2 theta - theta^2) a_i + theta^2 a_{i+1}), and d/dx b^(-1/2) = -b^(-3/2) db/dx / 2.
+        At a rest node (b_i = 0) dT/db_i has no finite value: there it is as large as the
+        quadrature's first point makes it, a number for a caller to guard."""
+        piece_interval, halves, scale = self._time_quadrature
+        N, ds = self.n_nodes, self.ds
+        d_b, d_a = np.zeros(N), np.zeros(N)
+        index = piece_interval.ravel()
+        for th, coefficient in halves:
+            b_q, _, _ = self.state_at(b, a, piece_interval, th)
+            slope = -0.5 * scale * coefficient / b_q ** 1.5
+            d_b += np.bincount(index, slope.ravel(), N)
+            d_a += np.bincount(index, (slope * ds * (2.0 * th - th ** 2)).ravel(), N)
+            d_a += np.bincount(index + 1, (slope * ds * th ** 2).ravel(), N)
+        return d_b, d_a
 
     def motion_time(self, b: np.ndarray, a: np.ndarray | None = None) -> float:
         """The motion's duration [s]: the sum of interval_times (constant acceleration; a None),

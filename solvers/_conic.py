@@ -100,6 +100,9 @@ class ConicModel:
     pinned_accel_nodes: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=int))
     stretchable: np.ndarray | None = None   # bool per limit row: may stretch in the elastic form
     elastic_price: float = 0.0              # > 0: the elastic form (module docstring)
+    #: Coefficients over the core variables added to the cycle-time row, sum y + time_slope
+    #: core <= cycle (the linear acceleration's first-order time correction); None: none.
+    time_slope: np.ndarray | None = None
 
     @property
     def elastic(self) -> bool:
@@ -162,7 +165,10 @@ class ConicModel:
             rows, cols = rows + [stretched], cols + [np.full(stretched.size, i_e)]
             vals = vals + [-np.ones(stretched.size)]
         a.add(np.concatenate(rows), np.concatenate(cols), np.concatenate(vals), n_limits, self.limit_bound)
-        a.add(np.zeros(N - 1, dtype=int), i_y + ints, np.ones(N - 1), 1, self.cycle)
+        slope = np.zeros(0) if self.time_slope is None else self.time_slope
+        sloped = np.flatnonzero(slope)
+        a.add(np.zeros(N - 1 + sloped.size, dtype=int), np.concatenate([i_y + ints, sloped]),
+              np.concatenate([np.ones(N - 1), slope[sloped]]), 1, self.cycle)
         start = i_v
         for d in self.damage:
             k = d.offset.size
@@ -279,7 +285,8 @@ class ConicModel:
         limit_rows = limits <= self.limit_bound
         cons = [beta[1:] - beta[:-1] == step,
                 root <= cp.sqrt(beta),
-                cp.sum(2.0 * ds * cp.inv_pos(root[:-1] + root[1:])) <= self.cycle,
+                cp.sum(2.0 * ds * cp.inv_pos(root[:-1] + root[1:]))
+                + (0.0 if self.time_slope is None else self.time_slope @ core) <= self.cycle,
                 limit_rows]
         if len(self.pinned_nodes):
             cons.append(beta[self.pinned_nodes] == self.pinned_beta)

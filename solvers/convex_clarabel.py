@@ -57,7 +57,8 @@ iterate's rate comes near its limit, and any row a solve without it broke (then 
 the answer meets every row, so it is the whole restriction's optimum.
 The model's time stays the chord sum 2 ds / (sd_i + sd_{i+1}); the linear acceleration's own
 time (SGrid.motion_time, b quadratic) differs from it by an excess that each SCP step takes
-off the next step's budget, and the SCP stops only once the motion fits the cycle time.
+off the next step's budget, to first order about the last iterate (its value and gradient in
+(b, a): _correct_time), and the SCP stops only once the motion fits the cycle time.
 Without viscous friction the constant acceleration needs one step; the linear one iterates
 until the objective settles.
 Default acceleration "auto": linear where the robot has jerk or torque-rate limits, else
@@ -108,6 +109,9 @@ STRETCH_TOL = 1e-7
 #: Most rate rows never come near their limit (seen on m16ib-xz at its optimum with the
 #: original's peak jerk and torque rate: about one channel-point in ten above a tenth of it).
 RATE_SCREEN_SHARE = 0.1
+#: Below this share of b_ref a node counts as a rest for the time correction's gradient
+#: (_correct_time): there the motion time and the chord sum have no finite slope in b.
+TIME_SLOPE_FLOOR = 1e-2
 #: A left-out row broken by more than this (scaled; the rows' bounds are of order 1) at a
 #: screened solve's answer joins the working set: above Clarabel's own feasibility tolerance.
 SCREEN_TOL = 1e-7
@@ -215,7 +219,7 @@ class ConvexClarabel(Backend):
         self.checks = self._setup_checks = self.grid.regular_points()
         _ = self.grid.dense_points   # gathered in the set-up (cached): every SCP step checks on them
         self._b_tangent, self._a_tangent = self.grid.original_b(), None
-        self._time_excess = 0.0
+        self._time_excess, self._time_slope, self._time_point = 0.0, None, None
         self.static_violation = self._static_violation()
         self._set_cycle(problem.cycle_time_s)
         self._damage = self._damage_rows()
@@ -350,9 +354,11 @@ class ConvexClarabel(Backend):
         if grid.linear:
             stretchable[rows[0].shape[0]:rows[0].shape[0] + len(ch)] = False
         self._n_exact_rows = rows[0].shape[0] + (len(ch) if grid.linear else 0)   # speed rows, b >= 0
-        return ConicModel(N, grid.ds, self._cycle - self._time_excess, sp.vstack(rows, format="csr"),
+        slope = self._time_slope   # the time excess to first order about its point (_correct_time)
+        shift = 0.0 if slope is None else float(slope @ self._time_point)
+        return ConicModel(N, grid.ds, self._cycle - self._time_excess + shift, sp.vstack(rows, format="csr"),
                           np.concatenate(bounds), self._damage, pinned, np.full(pinned.size, grid.pinned_b / b_ref),
-                          grid.linear, accel_pins, stretchable)
+                          grid.linear, accel_pins, stretchable, time_slope=slope)
 
     def _rate_rows(self, x_point: np.ndarray, rows: list, bounds: list) -> tuple[list, list]:
         """rows, bounds with the rate restriction appended (module docstring): for each rate
@@ -459,7 +465,7 @@ class ConvexClarabel(Backend):
         self.checks, self._settings = self._setup_checks, self._setup_settings
         self._clarabel_s = 0.0  # Clarabel's own time over this solve's conic solves
         self._elastic_steps = self._empty_run = 0  # steps solved in the elastic form, and in a row (_step)
-        self._time_excess, self._start_note = 0.0, ""
+        self._time_excess, self._time_slope, self._start_note = 0.0, None, ""
         self._screen_resolves = 0   # solves again with a larger working set (_screened_solve)
         b, a = self._start_b(x0), None
         history: list[IterationRecord] = []
@@ -615,7 +621,7 @@ class ConvexClarabel(Backend):
         n = self._n_exact_rows
         cycle = np.inf if self.grid.linear else self.problem.cycle_time_s / self.problem.original_cycle_time_s
         return dataclasses.replace(model, limit_rows=model.limit_rows[:n], limit_bound=model.limit_bound[:n],
-                                   stretchable=None, cycle=cycle)
+                                   stretchable=None, cycle=cycle, time_slope=None)
 
     def _conic_solve(self, model: ConicModel) -> ConicSolution:
         """Clarabel on `model` with the back-end's tries, within the deadline. A try that solved
@@ -668,8 +674,22 @@ class ConvexClarabel(Backend):
         return float(np.dot(np.maximum(duals, 0.0), (self._row_shares * excess[self._row_points])[kept]))
 
     def _correct_time(self, b: np.ndarray, a: np.ndarray) -> bool:
-        """Set the next step's time excess (linear acceleration): its motion time less the
-        chord sum the model budgets, scaled by T_original. True if the motion fits the cycle."""
-        motion_s = self.grid.motion_time(b, a)
-        self._time_excess = (motion_s - float(self.grid.interval_times(b).sum())) / self.problem.original_cycle_time_s
+        """Set the next step's time correction (linear acceleration): the excess e of the motion
+        time over the chord sum the model budgets, scaled by T_original, and its gradient g
+        over the core variables at x = (b, a), so that the next model's time row is
+        chord + e + g (x' - x) <= cycle. Taken at the last iterate alone, the excess lagged a
+        step behind the solution, and the SCP spent its last steps only on fitting the cycle
+        (seen on m16ib-xz under rate limits). True if the motion fits the cycle."""
+        grid, b_ref, t_ref = self.grid, self.b_ref, self.problem.original_cycle_time_s
+        motion_s = grid.motion_time(b, a)
+        self._time_excess = (motion_s - float(grid.interval_times(b).sum())) / t_ref
+        root = np.sqrt(np.maximum(b, 0.0))
+        moving = b > TIME_SLOPE_FLOOR * b_ref
+        d_motion_b, d_motion_a = grid.motion_time_gradient(b, a)
+        with np.errstate(divide="ignore", invalid="ignore"):   # rests: left out by `moving`
+            per_pair = -grid.ds / (root[:-1] + root[1:]) ** 2
+            d_chord_b = np.concatenate([per_pair / root[:-1], [0.0]]) + np.concatenate([[0.0], per_pair / root[1:]])
+        d_b = np.where(moving, d_motion_b - d_chord_b, 0.0)
+        self._time_slope = np.concatenate([d_b, d_motion_a, np.zeros(grid.n_nodes)]) * b_ref / t_ref
+        self._time_point = np.concatenate([b, a, root]) / np.array([b_ref, b_ref, np.sqrt(b_ref)]).repeat(grid.n_nodes)
         return motion_s <= self.problem.cycle_time_s

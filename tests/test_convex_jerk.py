@@ -97,6 +97,34 @@ def test_the_linear_conic_model_reaches_cvxpys_optimum(planar_jerk):
     assert_direct_model_meets_cvxpy(ConvexClarabel(planar_jerk, 20))
 
 
+def test_the_time_row_with_its_first_order_correction_reaches_cvxpys_optimum(planar_jerk):
+    """The time row carrying the linear acceleration's time excess to first order (set at a
+    solved step by _correct_time) is the same in the direct assembly and in cvxpy."""
+    backend = ConvexClarabel(planar_jerk, 20)
+    solution = backend.solve()
+    assert solution.status.success
+    backend._correct_time(solution.extras["b"], solution.extras["a"])
+    assert np.any(backend._time_slope)
+    assert_direct_model_meets_cvxpy(backend)
+
+
+def test_the_motion_time_gradient_is_its_finite_difference(planar):
+    """SGrid.motion_time_gradient against central differences of SGrid.motion_time, on a
+    linear-acceleration profile away from rest (where the slope in b is finite)."""
+    grid = SGrid(planar, 12, acceleration="linear")
+    b, a = _profile(grid, 0.5 / planar.cycle_time_s ** 2)
+    b = b + 0.3 / planar.cycle_time_s ** 2
+    d_b, d_a = grid.motion_time_gradient(b, a)
+    for value, slope in ((b, d_b), (a, d_a)):
+        h = 1e-6 * np.abs(value).max()
+        for i in range(grid.n_nodes):
+            up, down = value.copy(), value.copy()
+            up[i], down[i] = up[i] + h, down[i] - h
+            pair = (grid.motion_time(up, a), grid.motion_time(down, a)) if value is b else \
+                (grid.motion_time(b, up), grid.motion_time(b, down))
+            assert slope[i] == pytest.approx((pair[0] - pair[1]) / (2 * h), rel=1e-5, abs=1e-9 * np.abs(slope).max())
+
+
 def test_jerk_no_rougher_than_the_original_on_m16ib_xz():
     """The done-when of issue 21 through the Python API: jerk limits at the original's peak,
     every 1 kHz jerk ratio within 1.001 and no drive-torque step above the original's largest
