@@ -219,7 +219,7 @@ class ConvexClarabel(Backend):
         self.checks = self._setup_checks = self.grid.regular_points()
         _ = self.grid.dense_points   # gathered in the set-up (cached): every SCP step checks on them
         self._b_tangent, self._a_tangent = self.grid.original_b(), None
-        self._time_excess, self._time_slope, self._time_point = 0.0, None, None
+        self._time_offset, self._time_slope = 0.0, None   # the time correction (_correct_time)
         self.static_violation = self._static_violation()
         self._set_cycle(problem.cycle_time_s)
         self._damage = self._damage_rows()
@@ -354,11 +354,9 @@ class ConvexClarabel(Backend):
         if grid.linear:
             stretchable[rows[0].shape[0]:rows[0].shape[0] + len(ch)] = False
         self._n_exact_rows = rows[0].shape[0] + (len(ch) if grid.linear else 0)   # speed rows, b >= 0
-        slope = self._time_slope   # the time excess to first order about its point (_correct_time)
-        shift = 0.0 if slope is None else float(slope @ self._time_point)
-        return ConicModel(N, grid.ds, self._cycle - self._time_excess + shift, sp.vstack(rows, format="csr"),
+        return ConicModel(N, grid.ds, self._cycle - self._time_offset, sp.vstack(rows, format="csr"),
                           np.concatenate(bounds), self._damage, pinned, np.full(pinned.size, grid.pinned_b / b_ref),
-                          grid.linear, accel_pins, stretchable, time_slope=slope)
+                          grid.linear, accel_pins, stretchable, time_slope=self._time_slope)
 
     def _rate_rows(self, x_point: np.ndarray, rows: list, bounds: list) -> tuple[list, list]:
         """rows, bounds with the rate restriction appended (module docstring): for each rate
@@ -376,6 +374,7 @@ class ConvexClarabel(Backend):
         x = np.maximum(x_point, RATE_TANGENT_FLOOR)
         every = _Rows(grid, ch.interval, ch.theta)
         sd_r, v = self._iterate_rates()
+        self._start_working_set((sd_r + v) / grid.rate_limits)
         cap = 0.5 / x ** 1.5
         for k, limit in enumerate(grid.rate_limits):
             has_v = bool(np.any(ch.rate_qa[:, k]) or np.any(ch.rate_qb[:, k]))
@@ -465,7 +464,7 @@ class ConvexClarabel(Backend):
         self.checks, self._settings = self._setup_checks, self._setup_settings
         self._clarabel_s = 0.0  # Clarabel's own time over this solve's conic solves
         self._elastic_steps = self._empty_run = 0  # steps solved in the elastic form, and in a row (_step)
-        self._time_excess, self._time_slope, self._start_note = 0.0, None, ""
+        self._time_offset, self._time_slope, self._start_note = 0.0, None, ""
         self._screen_resolves = 0   # solves again with a larger working set (_screened_solve)
         b, a = self._start_b(x0), None
         history: list[IterationRecord] = []
@@ -539,7 +538,6 @@ class ConvexClarabel(Backend):
         restriction, from its exact relaxation (_relaxation), which proves it."""
         self._b_tangent, self._a_tangent = b, a
         model = self.conic_model()
-        self._start_working_set()
         solution = self._screened_solve(model)
         if solution.status is Status.INFEASIBLE and self._iterates:
             if self._conic_solve(self._relaxation(model)).status is Status.INFEASIBLE:
@@ -569,18 +567,14 @@ class ConvexClarabel(Backend):
             a_next = solution.alpha * self.b_ref
         return status, b_next, a_next, ""
 
-    def _start_working_set(self) -> None:
-        """The rate rows' working set (_screened_solve) of this step's first solve: each
-        channel's side at each check point where the SCP iterate's rate sd R + V reaches
-        RATE_SCREEN_SHARE of the limit on that side. Rows a step had to add are not carried to
-        the next: a row that one long step broke is usually far from its limit after it (kept,
-        they grew the model by half again on m16ib-xz)."""
-        n_slots = 2 * self.grid.rate_limits.size
-        if n_slots == 0:
-            return
-        sd_r, v = self._iterate_rates()
-        share = (sd_r + v) / self.grid.rate_limits
-        self._rate_working = np.zeros((len(self.checks), n_slots), bool)
+    def _start_working_set(self, share: np.ndarray) -> None:
+        """The rate rows' working set (_screened_solve) of a model's first solve, set where the
+        model's rate rows are built (_rate_rows) from the iterate's rates there, share = (sd R +
+        V) / T (check points, channels): each channel's side at each check point where the share
+        reaches RATE_SCREEN_SHARE on that side (slot 2 k + 0 upper, + 1 lower). Rows a step had
+        to add are not carried to the next: a row that one long step broke is usually far from
+        its limit after it (kept, they grew the model by half again on m16ib-xz)."""
+        self._rate_working = np.zeros((share.shape[0], 2 * share.shape[1]), bool)
         self._rate_working[:, 0::2] = share >= RATE_SCREEN_SHARE
         self._rate_working[:, 1::2] = -share >= RATE_SCREEN_SHARE
 
@@ -677,12 +671,13 @@ class ConvexClarabel(Backend):
         """Set the next step's time correction (linear acceleration): the excess e of the motion
         time over the chord sum the model budgets, scaled by T_original, and its gradient g
         over the core variables at x = (b, a), so that the next model's time row is
-        chord + e + g (x' - x) <= cycle. Taken at the last iterate alone, the excess lagged a
-        step behind the solution, and the SCP spent its last steps only on fitting the cycle
-        (seen on m16ib-xz under rate limits). True if the motion fits the cycle."""
+        chord + g x' <= cycle - (e - g x), the offset e - g x and the slope g kept for it. Taken
+        at the last iterate alone, the excess lagged a step behind the solution, and the SCP
+        spent its last steps only on fitting the cycle (seen on m16ib-xz under rate limits).
+        True if the motion fits the cycle."""
         grid, b_ref, t_ref = self.grid, self.b_ref, self.problem.original_cycle_time_s
         motion_s = grid.motion_time(b, a)
-        self._time_excess = (motion_s - float(grid.interval_times(b).sum())) / t_ref
+        excess = (motion_s - float(grid.interval_times(b).sum())) / t_ref
         root = np.sqrt(np.maximum(b, 0.0))
         moving = b > TIME_SLOPE_FLOOR * b_ref
         d_motion_b, d_motion_a = grid.motion_time_gradient(b, a)
@@ -690,6 +685,7 @@ class ConvexClarabel(Backend):
             per_pair = -grid.ds / (root[:-1] + root[1:]) ** 2
             d_chord_b = np.concatenate([per_pair / root[:-1], [0.0]]) + np.concatenate([[0.0], per_pair / root[1:]])
         d_b = np.where(moving, d_motion_b - d_chord_b, 0.0)
+        # over the core [beta, alpha, root] = [b, a, sqrt b] / (b_ref, b_ref, sqrt b_ref); no root term
         self._time_slope = np.concatenate([d_b, d_motion_a, np.zeros(grid.n_nodes)]) * b_ref / t_ref
-        self._time_point = np.concatenate([b, a, root]) / np.array([b_ref, b_ref, np.sqrt(b_ref)]).repeat(grid.n_nodes)
+        self._time_offset = excess - float(d_b @ b + d_motion_a @ a) / t_ref
         return motion_s <= self.problem.cycle_time_s

@@ -210,7 +210,6 @@ def test_the_screened_step_solves_the_whole_restriction(planar, share, monkeypat
     backend._screen_resolves, backend._clarabel_s = 0, 0.0   # the counters _solve starts
     model = backend.conic_model()
     whole = model.solve(backend._settings)
-    backend._start_working_set()
     screened = backend._screened_solve(model)
     assert whole.status is Status.OPTIMAL and screened.status is Status.OPTIMAL
     assert backend._kept_rows.sum() < model.limit_rows.shape[0]
