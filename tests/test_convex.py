@@ -106,6 +106,21 @@ def test_the_direct_conic_model_reaches_cvxpys_optimum(case):
     assert_direct_model_meets_cvxpy(ConvexClarabel(load_problem(case), 20))
 
 
+def test_an_almost_solved_answer_is_solved_again_through_cvxpy(planar):
+    """A Clarabel try that ends AlmostSolved (here: stopped early, with loose reduced
+    tolerances) is not kept as OPTIMAL_INACCURATE while the cvxpy form solves the model."""
+    import clarabel
+
+    model = ConvexClarabel(planar, 30).conic_model()
+    early = clarabel.DefaultSettings()
+    early.verbose, early.max_iter = False, 20
+    for name in ("gap_abs", "gap_rel", "feas", "ktratio", "infeas_abs", "infeas_rel"):
+        setattr(early, f"reduced_tol_{name}", 1e-1)
+    assert clarabel.DefaultSolver(*model.clarabel_data(), early).solve().status == clarabel.SolverStatus.AlmostSolved
+    answer = model.solve((early,))
+    assert answer.status is Status.OPTIMAL and answer.settings is None   # the cvxpy form's
+
+
 def test_an_unknown_clarabel_setting_is_a_clear_error(planar):
     with pytest.raises(SolverOptionError, match="no setting 'tol_gap'"):
         solve(planar, "convex", K=10, clarabel={"tol_gap": 1e-9})
