@@ -206,12 +206,16 @@ class ConicModel:
             q[i_e] = self.elastic_price
         return sp.csc_matrix((n_x, n_x)), q, A, h, cones
 
-    def solve(self, tries: tuple[clarabel.DefaultSettings, ...], deadline: Deadline | None = None) -> ConicSolution:
+    def solve(self, tries: tuple[clarabel.DefaultSettings, ...], deadline: Deadline | None = None,
+              inaccurate_ok: bool = False) -> ConicSolution:
         """Clarabel on this model with the first settings of `tries`; while it ends short of
         Solved, again with the next ones, and where none solved it (AlmostSolved included),
         through cvxpy (the best-ranked answer is returned, the total time and iterations
-        counted). Each try gets at most the time the deadline leaves (Clarabel's
-        time_limit; its status is then MaxTime)."""
+        counted). With `inaccurate_ok`, an AlmostSolved answer (OPTIMAL_INACCURATE) also ends
+        the tries: for a caller that only needs a point to go on from, every further try is a
+        whole solve for accuracy it does not use. Each try gets at most the time the deadline
+        leaves (Clarabel's time_limit; its status is then MaxTime)."""
+        enough = (Status.OPTIMAL, Status.OPTIMAL_INACCURATE) if inaccurate_ok else (Status.OPTIMAL,)
         P, q, A, h, cones = self.clarabel_data()
         best, seconds, iterations = None, 0.0, 0
         for settings in tries:
@@ -228,9 +232,9 @@ class ConicModel:
                                    settings, np.asarray(solution.z)[start:start + self.limit_rows.shape[0]])
             if best is None or _RANK.index(answer.status) < _RANK.index(best.status):
                 best = answer
-            if best.status is Status.OPTIMAL:
+            if best.status in enough:
                 break
-        if best.status is not Status.OPTIMAL and (deadline is None or not deadline.expired()):
+        if best.status not in enough and (deadline is None or not deadline.expired()):
             answer = self._solve_through_cvxpy(deadline)
             seconds, iterations = seconds + answer.solve_time_s, iterations + answer.iterations
             if _RANK.index(answer.status) < _RANK.index(best.status):

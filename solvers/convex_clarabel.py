@@ -474,7 +474,9 @@ class ConvexClarabel(Backend):
         max_steps = self.options["scp_max_iter"] * (self.options["refine_rounds"] + 1)
         for nit in itertools.count(1):
             steps += 1
-            status, b_next, a_next, message = self._step(b, a)
+            # a step with no yardstick on these check points cannot end the SCP unless its
+            # answer is fully solved (_converged): it may stop at an AlmostSolved one
+            status, b_next, a_next, message = self._step(b, a, settles=np.isfinite(previous))
             if not status.success:
                 return RawResult(status, None, nit=nit, message=message, history=tuple(history))
             value = self._last_solution.objective
@@ -526,10 +528,16 @@ class ConvexClarabel(Backend):
         """Whether the last step's solution stretched the limit rows (its elastic form, _step)."""
         return self._last_solution is not None and self._last_solution.stretch > STRETCH_TOL
 
-    def _step(self, b: np.ndarray, a: np.ndarray | None
+    def _step(self, b: np.ndarray, a: np.ndarray | None, settles: bool = True
               ) -> tuple[Status, np.ndarray, np.ndarray | None, str]:
         """One SCP step: the restriction at the iterate (b, a; a None: the chord of b) on the
         current check points, solved; (status, b, a of its solution, message on a failure).
+        Where the step cannot end the SCP by settling (`settles` False: no earlier objective on
+        these check points) and the restriction is not exact, Clarabel's first AlmostSolved
+        answer is taken as it is (OPTIMAL_INACCURATE): it is only the next tangent point, the
+        SCP never stops on it (_converged), and each further try would be a whole solve for
+        accuracy the next step does not use (planar2-swing at K = 1000: four tries and the
+        cvxpy form, all AlmostSolved, where the next step was Solved at once).
         A restriction (_iterates) that admits no timing is a statement about the iterate, not
         the problem: the step is solved again in the elastic form (solvers/_conic.py), which
         moves towards the limits; while its stretch is above STRETCH_TOL the SCP cannot stop
@@ -538,7 +546,8 @@ class ConvexClarabel(Backend):
         restriction, from its exact relaxation (_relaxation), which proves it."""
         self._b_tangent, self._a_tangent = b, a
         model = self.conic_model()
-        solution = self._screened_solve(model)
+        inaccurate_ok = self._iterates and not settles
+        solution = self._screened_solve(model, inaccurate_ok)
         if solution.status is Status.INFEASIBLE and self._iterates:
             if self._conic_solve(self._relaxation(model)).status is Status.INFEASIBLE:
                 return Status.INFEASIBLE, b, a, (
@@ -547,7 +556,8 @@ class ConvexClarabel(Backend):
                     + boundary_note(self.problem))
             self._empty_run += 1
             if self._empty_run <= ELASTIC_STEPS_MAX:
-                solution = self._screened_solve(dataclasses.replace(model, elastic_price=ELASTIC_PRICE))
+                solution = self._screened_solve(dataclasses.replace(model, elastic_price=ELASTIC_PRICE),
+                                                inaccurate_ok)
                 self._elastic_steps += 1
             if solution.status is Status.INFEASIBLE:
                 return Status.ERROR, b, a, (
@@ -578,17 +588,17 @@ class ConvexClarabel(Backend):
         self._rate_working[:, 0::2] = share >= RATE_SCREEN_SHARE
         self._rate_working[:, 1::2] = -share >= RATE_SCREEN_SHARE
 
-    def _screened_solve(self, model: ConicModel) -> ConicSolution:
+    def _screened_solve(self, model: ConicModel, inaccurate_ok: bool = False) -> ConicSolution:
         """`model` solved with only the rate rows of the working set, until its answer meets the
         rest as well: a row left out and broken (by more than SCREEN_TOL) joins the set and the
         model is solved again. The answer is the whole model's: it is optimal on a relaxation
         of it and feasible for it; a relaxation that admits no timing proves the whole model
         empty. Rows of the other limits are always kept (_kept_rows: which of model's rows the
-        solved model has)."""
+        solved model has). `inaccurate_ok`: as ConicModel.solve's."""
         n_other = model.limit_rows.shape[0] - self._rate_point.size
         self._kept_rows = None
         if self._rate_point.size == 0:
-            return self._conic_solve(model)
+            return self._conic_solve(model, inaccurate_ok)
         rate_rows, rate_bound = model.limit_rows[n_other:], model.limit_bound[n_other:]
         while True:
             kept = self._rate_working[self._rate_point, self._rate_slot]
@@ -596,7 +606,7 @@ class ConvexClarabel(Backend):
             self._kept_rows = keep
             solution = self._conic_solve(dataclasses.replace(
                 model, limit_rows=model.limit_rows[keep], limit_bound=model.limit_bound[keep],
-                stretchable=None if model.stretchable is None else model.stretchable[keep]))
+                stretchable=None if model.stretchable is None else model.stretchable[keep]), inaccurate_ok)
             if not solution.status.success:
                 return solution
             excess = rate_rows @ solution.x[:model.n_core] - rate_bound - solution.stretch
@@ -617,13 +627,13 @@ class ConvexClarabel(Backend):
         return dataclasses.replace(model, limit_rows=model.limit_rows[:n], limit_bound=model.limit_bound[:n],
                                    stretchable=None, cycle=cycle, time_slope=None)
 
-    def _conic_solve(self, model: ConicModel) -> ConicSolution:
+    def _conic_solve(self, model: ConicModel, inaccurate_ok: bool = False) -> ConicSolution:
         """Clarabel on `model` with the back-end's tries, within the deadline. A try that solved
         a model where the first stopped short goes first from then on: the next step's model is
         a neighbour of this one (seen with rate limits: the first try ended InsufficientProgress
         at most steps, a wasted solve each time)."""
         self.deadline.check()
-        solution = model.solve(self._settings, self.deadline)
+        solution = model.solve(self._settings, self.deadline, inaccurate_ok)
         self._clarabel_s += solution.solve_time_s
         self._last_solution = solution
         if solution.status is Status.OPTIMAL and solution.settings is not None:

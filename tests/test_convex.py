@@ -106,19 +106,60 @@ def test_the_direct_conic_model_reaches_cvxpys_optimum(case):
     assert_direct_model_meets_cvxpy(ConvexClarabel(load_problem(case), 20))
 
 
+#: Clarabel settings under which it stops early and calls it AlmostSolved (loose reduced
+#: tolerances, few iterations).
+EARLY_STOP = {"max_iter": 20, **{f"reduced_tol_{name}": 1e-1
+                                 for name in ("gap_abs", "gap_rel", "feas", "ktratio", "infeas_abs", "infeas_rel")}}
+
+
+def _early_settings():
+    import clarabel
+
+    early = clarabel.DefaultSettings()
+    early.verbose = False
+    for name, value in EARLY_STOP.items():
+        setattr(early, name, value)
+    return early
+
+
 def test_an_almost_solved_answer_is_solved_again_through_cvxpy(planar):
     """A Clarabel try that ends AlmostSolved (here: stopped early, with loose reduced
     tolerances) is not kept as OPTIMAL_INACCURATE while the cvxpy form solves the model."""
     import clarabel
 
     model = ConvexClarabel(planar, 30).conic_model()
-    early = clarabel.DefaultSettings()
-    early.verbose, early.max_iter = False, 20
-    for name in ("gap_abs", "gap_rel", "feas", "ktratio", "infeas_abs", "infeas_rel"):
-        setattr(early, f"reduced_tol_{name}", 1e-1)
+    early = _early_settings()
     assert clarabel.DefaultSolver(*model.clarabel_data(), early).solve().status == clarabel.SolverStatus.AlmostSolved
     answer = model.solve((early,))
     assert answer.status is Status.OPTIMAL and answer.settings is None   # the cvxpy form's
+
+
+def test_an_almost_solved_answer_ends_the_tries_where_the_caller_allows_it(planar):
+    """With inaccurate_ok, the first AlmostSolved answer is kept as it is: no further try, no
+    cvxpy form."""
+    model = ConvexClarabel(planar, 30).conic_model()
+    early = _early_settings()
+    answer = model.solve((early,), inaccurate_ok=True)
+    assert answer.status is Status.OPTIMAL_INACCURATE and answer.settings is early   # no cvxpy form
+
+
+def test_the_scp_goes_on_from_almost_solved_steps_but_never_ends_on_one(planar, monkeypatch):
+    """Under settings that leave every Clarabel try AlmostSolved, a step that cannot end the SCP
+    (the first on its check points) goes on from that answer, and every step that could end it
+    is solved on through the cvxpy form: the answer is OPTIMAL with the default run's life,
+    and the cvxpy form is called for fewer steps than the SCP took."""
+    from pathlife.solvers import _conic
+
+    calls = []
+    through_cvxpy = _conic.ConicModel._solve_through_cvxpy
+    monkeypatch.setattr(_conic.ConicModel, "_solve_through_cvxpy",
+                        lambda model, deadline: calls.append(1) or through_cvxpy(model, deadline))
+    reference = solve(planar, "convex", K=30)
+    calls.clear()
+    lazy = solve(planar, "convex", K=30, clarabel=EARLY_STOP)
+    assert reference.status is Status.OPTIMAL and lazy.status is Status.OPTIMAL
+    assert 0 < len(calls) < lazy.nit
+    assert lazy.evaluate().worst_life_kh == pytest.approx(reference.evaluate().worst_life_kh, rel=1e-5)
 
 
 def test_an_unknown_clarabel_setting_is_a_clear_error(planar):
