@@ -175,9 +175,11 @@ class ConicModel:
             a.add(np.zeros(k + 1, dtype=int), np.concatenate([start + np.arange(k), [i_t]]),
                   np.concatenate([np.ones(k), [-1.0]]), 1, -d.constant)
             start += k
+        if not self.damage:   # a feasibility model (the SCP's relaxation): t >= 0 bounds it
+            a.add([0], [i_t], [-1.0], 1, 0.0)
         if self.elastic:
             a.add([0], [i_e], [-1.0], 1, 0.0)
-        n_nonneg = 2 * N + n_limits + 1 + len(self.damage) + int(self.elastic)
+        n_nonneg = 2 * N + n_limits + 1 + max(len(self.damage), 1) + int(self.elastic)
         # SOC(3) per node: s = (beta_i + 1, beta_i - 1, 2 root_i)
         r3 = 3 * nodes
         a.add(np.concatenate([r3, r3 + 1, r3 + 2]), np.concatenate([i_beta + nodes, i_beta + nodes, i_root + nodes]),
@@ -207,15 +209,15 @@ class ConicModel:
         return sp.csc_matrix((n_x, n_x)), q, A, h, cones
 
     def solve(self, tries: tuple[clarabel.DefaultSettings, ...], deadline: Deadline | None = None,
-              inaccurate_ok: bool = False) -> ConicSolution:
-        """Clarabel on this model with the first settings of `tries`; while it ends short of
-        Solved, again with the next ones, and where none solved it (AlmostSolved included),
-        through cvxpy (the best-ranked answer is returned, the total time and iterations
-        counted). With `inaccurate_ok`, an AlmostSolved answer (OPTIMAL_INACCURATE) also ends
-        the tries: for a caller that only needs a point to go on from, every further try is a
-        whole solve for accuracy it does not use. Each try gets at most the time the deadline
-        leaves (Clarabel's time_limit; its status is then MaxTime)."""
-        enough = (Status.OPTIMAL, Status.OPTIMAL_INACCURATE) if inaccurate_ok else (Status.OPTIMAL,)
+              accept: tuple[Status, ...] = (Status.OPTIMAL,)) -> ConicSolution:
+        """Clarabel on this model with the first settings of `tries`; while its answer's status
+        is not in `accept`, again with the next ones, and where none gave such an answer
+        (AlmostSolved included), through cvxpy (the best-ranked answer is returned, the total
+        time and iterations counted). A caller that only needs a point to go on from, or that
+        answers an empty model by solving another, accepts more (OPTIMAL_INACCURATE,
+        INFEASIBLE): every further try is a whole solve for accuracy it does not use. Each try
+        gets at most the time the deadline leaves (Clarabel's time_limit; its status is then
+        MaxTime)."""
         P, q, A, h, cones = self.clarabel_data()
         best, seconds, iterations = None, 0.0, 0
         for settings in tries:
@@ -232,9 +234,9 @@ class ConicModel:
                                    settings, np.asarray(solution.z)[start:start + self.limit_rows.shape[0]])
             if best is None or _RANK.index(answer.status) < _RANK.index(best.status):
                 best = answer
-            if best.status in enough:
+            if best.status in accept:
                 break
-        if best.status not in enough and (deadline is None or not deadline.expired()):
+        if best.status not in accept and (deadline is None or not deadline.expired()):
             answer = self._solve_through_cvxpy(deadline)
             seconds, iterations = seconds + answer.solve_time_s, iterations + answer.iterations
             if _RANK.index(answer.status) < _RANK.index(best.status):
@@ -298,6 +300,8 @@ class ConicModel:
             cons.append(alpha[self.pinned_accel_nodes] == 0.0)
         for d in self.damage:
             cons.append(d.weight @ cp.power(cp.abs(d.torque_map @ core + d.offset), d.exponent) + d.constant <= t)
+        if not self.damage:
+            cons.append(t >= 0.0)
         return cp.Problem(cp.Minimize(objective), cons), beta, alpha, t, limit_rows
 
 

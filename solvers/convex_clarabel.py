@@ -537,7 +537,12 @@ class ConvexClarabel(Backend):
         answer is taken as it is (OPTIMAL_INACCURATE): it is only the next tangent point, the
         SCP never stops on it (_converged), and each further try would be a whole solve for
         accuracy the next step does not use (planar2-swing at K = 1000: four tries and the
-        cvxpy form, all AlmostSolved, where the next step was Solved at once).
+        cvxpy form, all AlmostSolved, where the next step was Solved at once). Likewise its
+        first PrimalInfeasible answer: an empty restriction only sends the step to the elastic
+        form, which is the same step where the restriction was not empty after all (m16ib-xz
+        under rate limits: three more tries and the cvxpy form, all calling it empty; a Panda
+        move: a later try solved it). An elastic answer that stretches nothing is such a step
+        and does not count as elastic.
         A restriction (_iterates) that admits no timing is a statement about the iterate, not
         the problem: the step is solved again in the elastic form (solvers/_conic.py), which
         moves towards the limits; while its stretch is above STRETCH_TOL the SCP cannot stop
@@ -546,8 +551,9 @@ class ConvexClarabel(Backend):
         restriction, from its exact relaxation (_relaxation), which proves it."""
         self._b_tangent, self._a_tangent = b, a
         model = self.conic_model()
-        inaccurate_ok = self._iterates and not settles
-        solution = self._screened_solve(model, inaccurate_ok)
+        accept = ((Status.OPTIMAL, Status.INFEASIBLE) + (() if settles else (Status.OPTIMAL_INACCURATE,))
+                  if self._iterates else (Status.OPTIMAL,))
+        solution = self._screened_solve(model, accept)
         if solution.status is Status.INFEASIBLE and self._iterates:
             if self._conic_solve(self._relaxation(model)).status is Status.INFEASIBLE:
                 return Status.INFEASIBLE, b, a, (
@@ -556,9 +562,11 @@ class ConvexClarabel(Backend):
                     + boundary_note(self.problem))
             self._empty_run += 1
             if self._empty_run <= ELASTIC_STEPS_MAX:
-                solution = self._screened_solve(dataclasses.replace(model, elastic_price=ELASTIC_PRICE),
-                                                inaccurate_ok)
-                self._elastic_steps += 1
+                solution = self._screened_solve(dataclasses.replace(model, elastic_price=ELASTIC_PRICE), accept)
+                if solution.status.success and not self._stretched:   # Clarabel called it empty wrongly
+                    self._empty_run -= 1
+                else:
+                    self._elastic_steps += 1
             if solution.status is Status.INFEASIBLE:
                 return Status.ERROR, b, a, (
                     f"the SCP's convex restriction admitted no timing at {self._empty_run} iterate(s) in a row "
@@ -588,17 +596,17 @@ class ConvexClarabel(Backend):
         self._rate_working[:, 0::2] = share >= RATE_SCREEN_SHARE
         self._rate_working[:, 1::2] = -share >= RATE_SCREEN_SHARE
 
-    def _screened_solve(self, model: ConicModel, inaccurate_ok: bool = False) -> ConicSolution:
+    def _screened_solve(self, model: ConicModel, accept: tuple[Status, ...] = (Status.OPTIMAL,)) -> ConicSolution:
         """`model` solved with only the rate rows of the working set, until its answer meets the
         rest as well: a row left out and broken (by more than SCREEN_TOL) joins the set and the
         model is solved again. The answer is the whole model's: it is optimal on a relaxation
         of it and feasible for it; a relaxation that admits no timing proves the whole model
         empty. Rows of the other limits are always kept (_kept_rows: which of model's rows the
-        solved model has). `inaccurate_ok`: as ConicModel.solve's."""
+        solved model has). `accept`: as ConicModel.solve's."""
         n_other = model.limit_rows.shape[0] - self._rate_point.size
         self._kept_rows = None
         if self._rate_point.size == 0:
-            return self._conic_solve(model, inaccurate_ok)
+            return self._conic_solve(model, accept)
         rate_rows, rate_bound = model.limit_rows[n_other:], model.limit_bound[n_other:]
         while True:
             kept = self._rate_working[self._rate_point, self._rate_slot]
@@ -606,7 +614,7 @@ class ConvexClarabel(Backend):
             self._kept_rows = keep
             solution = self._conic_solve(dataclasses.replace(
                 model, limit_rows=model.limit_rows[keep], limit_bound=model.limit_bound[keep],
-                stretchable=None if model.stretchable is None else model.stretchable[keep]), inaccurate_ok)
+                stretchable=None if model.stretchable is None else model.stretchable[keep]), accept)
             if not solution.status.success:
                 return solution
             excess = rate_rows @ solution.x[:model.n_core] - rate_bound - solution.stretch
@@ -621,19 +629,22 @@ class ConvexClarabel(Backend):
         limits and the path-speed cap, b >= 0, the pins of the boundary rule and, with the
         constant acceleration (whose chord time is the motion's), the cycle time without the
         time margin. Every timing that meets the limits meets these, so where they admit none,
-        no timing exists. The linear acceleration's chord time is not its motion's: no time row."""
+        no timing exists. The linear acceleration's chord time is not its motion's: no time row.
+        Only whether a timing exists is asked, so the damage terms are left out: their power
+        cones made it the hardest model of a solve (m16ib-xz under rate limits: four tries
+        InsufficientProgress, then the cvxpy form)."""
         n = self._n_exact_rows
         cycle = np.inf if self.grid.linear else self.problem.cycle_time_s / self.problem.original_cycle_time_s
         return dataclasses.replace(model, limit_rows=model.limit_rows[:n], limit_bound=model.limit_bound[:n],
-                                   stretchable=None, cycle=cycle, time_slope=None)
+                                   stretchable=None, cycle=cycle, time_slope=None, damage=())
 
-    def _conic_solve(self, model: ConicModel, inaccurate_ok: bool = False) -> ConicSolution:
+    def _conic_solve(self, model: ConicModel, accept: tuple[Status, ...] = (Status.OPTIMAL,)) -> ConicSolution:
         """Clarabel on `model` with the back-end's tries, within the deadline. A try that solved
         a model where the first stopped short goes first from then on: the next step's model is
         a neighbour of this one (seen with rate limits: the first try ended InsufficientProgress
         at most steps, a wasted solve each time)."""
         self.deadline.check()
-        solution = model.solve(self._settings, self.deadline, inaccurate_ok)
+        solution = model.solve(self._settings, self.deadline, accept)
         self._clarabel_s += solution.solve_time_s
         self._last_solution = solution
         if solution.status is Status.OPTIMAL and solution.settings is not None:

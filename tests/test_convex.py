@@ -135,11 +135,11 @@ def test_an_almost_solved_answer_is_solved_again_through_cvxpy(planar):
 
 
 def test_an_almost_solved_answer_ends_the_tries_where_the_caller_allows_it(planar):
-    """With inaccurate_ok, the first AlmostSolved answer is kept as it is: no further try, no
-    cvxpy form."""
+    """Where OPTIMAL_INACCURATE is accepted, the first AlmostSolved answer is kept as it is: no
+    further try, no cvxpy form."""
     model = ConvexClarabel(planar, 30).conic_model()
     early = _early_settings()
-    answer = model.solve((early,), inaccurate_ok=True)
+    answer = model.solve((early,), accept=(Status.OPTIMAL, Status.OPTIMAL_INACCURATE))
     assert answer.status is Status.OPTIMAL_INACCURATE and answer.settings is early   # no cvxpy form
 
 

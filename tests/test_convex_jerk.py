@@ -244,6 +244,24 @@ def test_the_elastic_form_solves_an_empty_restriction_as_cvxpy_states_it(planar)
     assert direct.objective + ELASTIC_PRICE * direct.stretch == pytest.approx(statement.value, rel=1e-6)
 
 
+def test_the_relaxation_of_an_empty_restriction_is_a_feasibility_model(planar):
+    """The relaxation that decides whether an empty restriction proves INFEASIBLE keeps only
+    the exact rows and no damage terms: where a timing exists it is OPTIMAL (t = 0, in the
+    direct assembly and in cvxpy's statement alike); where the cycle time is out of reach of
+    the speed limits (constant acceleration) it is INFEASIBLE."""
+    backend = ConvexClarabel(limited_to_original(planar, jerk_factor=0.05), 20)
+    backend._b_tangent, backend._a_tangent = backend.grid.original_b(), None
+    relaxation = backend._relaxation(backend.conic_model())
+    assert relaxation.damage == ()
+    direct = relaxation.solve(backend._settings)
+    statement, _, _, _, _ = relaxation.as_cvxpy()
+    assert direct.status is Status.OPTIMAL and solve_statement(statement) == "optimal"
+    assert direct.objective == pytest.approx(0.0, abs=1e-8) and statement.value == pytest.approx(0.0, abs=1e-8)
+    rushed = ConvexClarabel(planar.replace(cycle_time_s=0.3 * planar.cycle_time_s), 20)
+    rushed._b_tangent, rushed._a_tangent = rushed.grid.original_b(), None
+    assert rushed._relaxation(rushed.conic_model()).solve(rushed._settings).status is Status.INFEASIBLE
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("jerk_limit", ["original", "2x"])
 def test_no_rougher_than_the_original_on_a_ur10_with_moving_ends(ur10_moving_ends, jerk_limit):
