@@ -155,38 +155,26 @@ class _Rows:
         self.linear, self.ds, self.n_accel = grid.linear, grid.ds, grid.n_accel
         self._r = np.arange(intervals.size)
 
-    def b_map(self, scale: np.ndarray | float = 1.0) -> sp.csr_matrix:
-        scale = np.broadcast_to(scale, self.i.shape)
-        r = self._r
-        return sp.csr_matrix((np.concatenate([scale * (1.0 - self.theta), scale * self.theta]),
-                              (np.concatenate([r, r]), np.concatenate([self.i, self.i + 1]))),
-                             shape=(self.i.size, self.n_nodes))
-
-    def a_map(self, scale: np.ndarray) -> sp.csr_matrix:
-        return sp.csr_matrix((scale, (self._r, self.i)), shape=(self.i.size, self.n_nodes - 1))
-
-    def _accel_pair(self, at_i: np.ndarray, at_next: np.ndarray) -> sp.csr_matrix:
-        """Rows r = at_i[r] alpha_i + at_next[r] alpha_{i+1} (linear acceleration)."""
-        r = self._r
-        return sp.csr_matrix((np.concatenate([at_i, at_next]), (np.concatenate([r, r]),
-                                                                np.concatenate([self.i, self.i + 1]))),
-                             shape=(self.i.size, self.n_accel))
-
     def core(self, b=None, a=None, root=None, da=None) -> sp.csr_matrix:
         """Rows b b_p + a a_p + da a'_p + root sqrt-root_p over ConicModel's core variables
         [beta, alpha, root] (per-row scales; None: absent). `root` (the node roots interpolated
-        like b) and the constant acceleration go together; `da` needs the linear one."""
-        n, N = self.i.size, self.n_nodes
-        if not self.linear:
-            return sp.hstack([self.b_map(b), self.a_map(a) if a is not None else sp.csr_matrix((n, N - 1)),
-                              self.b_map(root) if root is not None else sp.csr_matrix((n, N))], format="csr")
+        like b) and the constant acceleration go together; `da` needs the linear one. Gathered
+        as one set of triplets: a model has dozens of these blocks per SCP step, and stacking
+        a sparse matrix per term was most of a step's time outside Clarabel under rate limits."""
+        n, N, i, th, r = self.i.size, self.n_nodes, self.i, self.theta, self._r
         zero = np.zeros(n)
-        b, a, da = (np.broadcast_to(zero if x is None else x, (n,)) for x in (b, a, da))
-        th, ds = self.theta, self.ds
-        beta = sp.csr_matrix((b, (self._r, self.i)), shape=(n, N))
-        alpha = self._accel_pair(b * ds * (2.0 * th - th ** 2) + a * (1.0 - th) - da / ds,
-                                 b * ds * th ** 2 + a * th + da / ds)
-        return sp.hstack([beta, alpha, sp.csr_matrix((n, N))], format="csr")
+        b, a, root, da = (np.broadcast_to(zero if x is None else x, (n,)) for x in (b, a, root, da))
+        if self.linear:
+            ds = self.ds
+            cols = [i, N + i, N + i + 1]
+            vals = [b, b * ds * (2.0 * th - th ** 2) + a * (1.0 - th) - da / ds, b * ds * th ** 2 + a * th + da / ds]
+        else:
+            i_root = N + self.n_accel
+            cols = [i, i + 1, N + i, i_root + i, i_root + i + 1]
+            vals = [b * (1.0 - th), b * th, a, root * (1.0 - th), root * th]
+        vals, rows, cols = np.concatenate(vals), np.tile(r, len(cols)), np.concatenate(cols)
+        kept = vals != 0.0   # absent terms
+        return sp.csr_matrix((vals[kept], (rows[kept], cols[kept])), shape=(n, 2 * N + self.n_accel))
 
 
 class ConvexClarabel(Backend):
