@@ -39,6 +39,22 @@ from .problem import Problem, torque_rate_monomials
 from .retiming import Retiming
 from .s_grid import VERIFY_RATE_HZ, VERIFY_TOLERANCE, simpson_weights
 
+#: The damage density |f'(S)| sd |tau_out|^c samples |f'| at points that move with the timing, and
+#: |f'| has a kink where the joint reverses (f' = 0): the NLP had a kink wherever a quadrature
+#: point crossed a reversal, and its optima sat on one (a UR10 via-point move: a point on the worst
+#: joint's reversal, where sqp-sparse stalled with its QPs still predicting a decrease and IPOPT
+#: ran to its iteration limit). The time grid takes |f'| as sqrt(f'^2 + eps^2), eps this share of
+#: the joint's largest |f'| on the path: smooth, and above |f'| by at most eps (only near a
+#: reversal, where the density is small). The evaluator and the s grid, whose points are fixed
+#: in s, keep |f'|.
+REVERSAL_SMOOTHING = 1e-3
+
+
+def smoothed_abs(u: np.ndarray, eps: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(r, r', r'') of r(u) = sqrt(u^2 + eps^2), the smooth |u| (REVERSAL_SMOOTHING)."""
+    r = np.sqrt(u ** 2 + eps ** 2)
+    return r, u / r, eps ** 2 / r ** 3
+
 
 @dataclass(frozen=True)
 class PointValues:
@@ -82,6 +98,9 @@ class TimeGrid:
         else:
             w = simpson_weights(q_frac.size)
         self.q_weight = np.tile(w * self.dt, self.K)              # integral over scaled time
+        joints = list(problem.life_joints)
+        largest = np.abs(problem.path.dq_ds(np.linspace(0.0, 1.0, 1001))[:, joints]).max(axis=0)
+        self.reversal_eps = REVERSAL_SMOOTHING * largest          # per life joint [rad per unit s]
 
     def _linear_maps(self, tau: np.ndarray) -> np.ndarray:
         """(S, V, A) at offset tau of a step from its (S_k, V_k, A_k, U_k), U = jerk * dt."""
@@ -249,12 +268,12 @@ class TimeGrid:
                          c.m_out / T0 ** 2], axis=-1)[:, joints]
         expo, lam = problem.life_exponents, problem.life_lambdas
         t_abs = np.abs(tau_out[:, joints])
-        a1 = np.abs(c.dq_ds[:, joints])
+        a1, slope, _ = smoothed_abs(c.dq_ds[:, joints], self.reversal_eps)
         powc = t_abs ** expo
         density = a1 * sd[:, None] * powc / lam
         dpow = expo * t_abs ** (expo - 1.0) * np.sign(tau_out[:, joints])
         ddensity = (a1 * sd[:, None] / lam)[..., None] * dpow[..., None] * dout
-        ddensity[..., 0] += (np.sign(c.dq_ds[:, joints]) * d2[:, joints] * sd[:, None] * powc / lam)
+        ddensity[..., 0] += slope * d2[:, joints] * sd[:, None] * powc / lam
         ddensity[..., 1] += a1 * powc / lam / T0
         return PointValues(base + coulomb_up, base + coulomb_lo, dtau, speed, dspeed, density, ddensity)
 
@@ -419,7 +438,6 @@ class TimeGrid:
         S, sd, sdd, c, (dm, dc, dg), (d2m, d2c, d2g), D = self._hessian_inputs(x, quadrature=True)
         problem = self.problem
         f2, f3 = problem.path.d2q_ds2(S), problem.path.d3q_ds3(S)
-        sign = np.sign(c.dq_ds)
         joints = list(problem.life_joints)
         expo, lam = problem.life_exponents, problem.life_lambdas
         sdj = np.broadcast_to(sd, (S.size, len(joints)))
@@ -428,9 +446,10 @@ class TimeGrid:
                           c.m_out[:, joints]], -1)
         h_out = _state_hessian((d2m * sdd + d2c * sd ** 2 + d2g)[:, joints], (2.0 * dc * sd)[:, joints],
                                dm[:, joints], 2.0 * c.c_out[:, joints])
-        a = np.abs(c.dq_ds[:, joints]) / lam
-        a1 = sign[:, joints] * f2[:, joints] / lam
-        a2 = sign[:, joints] * f3[:, joints] / lam
+        r, r1, r2 = smoothed_abs(c.dq_ds[:, joints], self.reversal_eps)
+        a = r / lam
+        a1 = r1 * f2[:, joints] / lam
+        a2 = (r1 * f3[:, joints] + r2 * f2[:, joints] ** 2) / lam
         w = a * sdj
         g_w = np.stack([a1 * sdj, a, np.zeros_like(a)], -1)
         h_w = np.zeros(w.shape + (3, 3))

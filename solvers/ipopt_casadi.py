@@ -260,10 +260,12 @@ class IpoptCasadi(StartedBackend):
             rate = rate[rate_joints] / ca.DM(robot.torque_rate_max_nm_s[rate_joints])
         limits = ca.vertcat((base + coulomb_up) / tau_max - 1.0, -(base + coulomb_lo) / tau_max - 1.0,
                             f1 * sd / speed_max - 1.0, -f1 * sd / speed_max - 1.0, accel - 1.0, -accel - 1.0)
-        density = ca.vertcat(*[
-            ca.fabs(f1[j]) * sd * ca.fabs(m[j] * sdd + c[j] * sd ** 2 + g[j]) ** float(exponent) / float(lam)
-            for j, exponent, lam in zip(problem.life_joints, problem.life_exponents, problem.life_lambdas,
-                                        strict=True)])
+        # |f'| smoothed at reversals as in the shared NLP (problems/time_grid.py, REVERSAL_SMOOTHING)
+        life = zip(problem.life_joints, problem.life_exponents, problem.life_lambdas, self.nlp.grid.reversal_eps,
+                   strict=True)
+        density = ca.vertcat(*[ca.sqrt(f1[j] ** 2 + float(eps) ** 2) * sd
+                               * ca.fabs(m[j] * sdd + c[j] * sd ** 2 + g[j]) ** float(exponent) / float(lam)
+                               for j, exponent, lam, eps in life])
         return (ca.Function("limits", [S, V, A, coulomb_up, coulomb_lo], [limits]),
                 ca.Function("rates", [S, V, A, U], [ca.vertcat(jerk - 1.0, -jerk - 1.0, rate - 1.0, -rate - 1.0)]),
                 ca.Function("density", [S, V, A], [density]))

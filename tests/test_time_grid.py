@@ -9,12 +9,18 @@ from pathlife.problems.time_grid import TimeGrid
 
 
 def _inside_point(grid, rng):
-    """A perturbed start whose points all stay inside s in (0, 1) (the splines are clipped outside)."""
+    """A perturbed start whose points all stay inside s in (0, 1), at least 1e-3 from either end
+    (the splines are clipped outside, where their slopes are not the clipped values'): the
+    start's states mapped to s in [0.02, 0.92] (S = 0.02 + 0.9 S0, V, A and U scaled alike),
+    then perturbed."""
     x = grid.initial_guess()
-    x[1::4] *= 1.0 + rng.normal(0, 0.05, x[1::4].size)
-    x[2::4] += rng.normal(0, 0.05, x[2::4].size)
-    x[3::4] += rng.normal(0, 0.05, x[3::4].size)
-    x[0] = 0.02
+    x[0::4] = 0.02 + 0.9 * x[0::4]
+    x[1::4] *= 0.9 * (1.0 + rng.normal(0, 0.05, x[1::4].size))
+    x[2::4] = 0.9 * x[2::4] + rng.normal(0, 0.05, x[2::4].size)
+    x[3::4] = 0.9 * x[3::4] + rng.normal(0, 0.05, x[3::4].size)
+    for quadrature in (False, True):
+        S = _states(grid, x, quadrature)[:, 0]
+        assert S.min() > 1e-3 and S.max() < 1.0 - 1e-3
     return x
 
 
@@ -27,7 +33,6 @@ def _states(grid, x, quadrature=False):
 def test_gradients_match_finite_differences(planar, rng, interior):
     grid = TimeGrid(planar, 6, interior)
     x = _inside_point(grid, rng)
-    inside = (_states(grid, x)[:, 0] > 1e-3) & (_states(grid, x)[:, 0] < 1 - 1e-3)
     pv = grid.point_values(x)
     jac_tau, jac_speed = grid.chain(pv.dtau), grid.chain(pv.dspeed)
     _, jac_damage = grid.damage(x)
@@ -37,11 +42,10 @@ def test_gradients_match_finite_differences(planar, rng, interior):
         e[i] = h
         up, down = grid.point_values(x + e), grid.point_values(x - e)
         same_sign = np.all(up.tau_up - up.tau_lo == down.tau_up - down.tau_lo, axis=1)  # no Coulomb flip
-        keep = inside & same_sign
         fd_tau = (up.tau_up - down.tau_up) / (2 * h)
-        assert np.allclose(fd_tau[keep], jac_tau[keep, :, i], rtol=1e-5, atol=1e-4 * np.abs(jac_tau).max())
+        assert np.allclose(fd_tau[same_sign], jac_tau[same_sign, :, i], rtol=1e-5, atol=1e-4 * np.abs(jac_tau).max())
         fd_speed = (up.speed - down.speed) / (2 * h)
-        assert np.allclose(fd_speed[keep], jac_speed[keep, :, i], rtol=1e-5, atol=1e-7)
+        assert np.allclose(fd_speed[same_sign], jac_speed[same_sign, :, i], rtol=1e-5, atol=1e-7)
         fd_damage = (grid.damage(x + e)[0] - grid.damage(x - e)[0]) / (2 * h)
         assert np.allclose(fd_damage, jac_damage[:, i], rtol=1e-4, atol=1e-6 * np.abs(jac_damage).max())
 
@@ -82,13 +86,13 @@ def test_bad_sizes(planar, kwargs, message):
         TimeGrid(planar, **kwargs)
 
 
-def _sum_hessian_by_differences(grid, x, gradient_of, mask, h=1e-6):
-    """Central differences of the x-gradient of sum over masked points of a per-point quantity."""
+def _sum_hessian_by_differences(grid, x, gradient_of, h=1e-6):
+    """Central differences of the x-gradient of the sum over the points of a per-point quantity."""
     columns = []
     for i in range(grid.n_x):
         e = np.zeros(grid.n_x)
         e[i] = h
-        columns.append(((gradient_of(x + e) - gradient_of(x - e)) / (2 * h))[mask].sum(axis=0))
+        columns.append(((gradient_of(x + e) - gradient_of(x - e)) / (2 * h)).sum(axis=0))
     return np.array(columns).T
 
 
@@ -101,12 +105,10 @@ def test_hessian_blocks_match_finite_differences(planar, rng, which):
     quadrature = which == "damage"
     h_tau, h_speed = grid.limit_hessians(x)
     h_density = grid.density_hessians(x)
-    S = _states(grid, x, quadrature)[:, 0]
-    inside = (S > 1e-3) & (S < 1 - 1e-3)
     j = 1  # the second joint (moving, with a reducer)
     point_hessian = {"torque": h_tau, "speed": h_speed, "damage": h_density}[which][:, j]
     field = {"torque": "dtau", "speed": "dspeed", "damage": "ddensity"}[which]
-    blocks = grid.step_blocks(np.where(inside[:, None, None], point_hessian, 0.0), quadrature=quadrature)
+    blocks = grid.step_blocks(point_hessian, quadrature=quadrature)
     analytic = np.zeros((grid.n_x, grid.n_x))
     for k in range(grid.K):
         analytic[4 * k:4 * k + 4, 4 * k:4 * k + 4] = blocks[k]
@@ -116,7 +118,7 @@ def test_hessian_blocks_match_finite_differences(planar, rng, which):
         values = grid._values(xx, *step_maps)
         return grid.chain(getattr(values, field), quadrature=quadrature)[:, j]
 
-    numeric = _sum_hessian_by_differences(grid, x, gradient_of, inside)
+    numeric = _sum_hessian_by_differences(grid, x, gradient_of)
     scale = np.abs(analytic).max()
     assert scale > 0
     assert np.allclose(numeric, analytic, rtol=1e-4, atol=1e-5 * scale)
@@ -134,3 +136,29 @@ def test_path_rows_forbid_sd_below_zero_inside_a_step(planar):
     assert (G @ x - h).max() > 0
     x[2] = 0.0                                             # sd >= 0 on the whole step now
     assert (G[-grid.K:] @ x - h[-grid.K:]).max() <= 0
+
+
+def test_the_damage_stays_smooth_where_a_point_sits_on_a_joint_reversal(xz):
+    """The density samples |f'(S)| at points that move with the timing: on m16ib-xz J2 reverses
+    inside the path, and with a knot (a quadrature point) right on that reversal the damage's
+    gradient in that knot's S still equals central differences (REVERSAL_SMOOTHING; with |f'|
+    itself the two one-sided slopes differ there and neither is the difference quotient)."""
+    from scipy.optimize import brentq
+
+    grid = TimeGrid(xz, 20, 3)
+    joint = 1
+    f1 = lambda s: xz.path.dq_ds(np.array([s]))[0, xz.life_joints[joint]]  # noqa: E731
+    s_dense = np.linspace(0.05, 0.95, 2001)
+    sign = np.sign([f1(s) for s in s_dense])
+    crossing = np.flatnonzero(sign[1:] != sign[:-1])
+    assert crossing.size, "the case must have a reversal inside the path"
+    reversal = brentq(f1, s_dense[crossing[0]], s_dense[crossing[0] + 1], xtol=1e-14)
+    x = grid.initial_guess()
+    k = int(np.argmin(np.abs(x[0::4] - reversal)))
+    x[4 * k] = reversal
+    h = 1e-7
+    e = np.zeros(grid.n_x)
+    e[4 * k] = h
+    numeric = (grid.damage(x + e)[0][joint] - grid.damage(x - e)[0][joint]) / (2 * h)
+    analytic = grid.damage(x)[1][joint, 4 * k]
+    assert numeric == pytest.approx(analytic, rel=1e-4, abs=1e-6 * np.abs(grid.damage(x)[1][joint]).max())
