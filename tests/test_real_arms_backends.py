@@ -25,11 +25,10 @@ K = 20
 #: A bound on each solve, so a back-end that stalls ends with TIME_LIMIT instead of the run.
 TIME_LIMIT_S = 120
 #: The back-ends that must succeed on every case here: the convex reference, the DP on the same
-#: grid, and the paper's SQP (issue: it must converge where the others do). The others may stop
-#: at their limits, saying so: the dense back-ends, and IPOPT where it starts from the original
-#: timing (on the UR10 via move the DP's timing is worse on this grid, and IPOPT runs out of
-#: iterations from the original).
-MUST_SUCCEED = {"convex", "dp", "sqp-sparse"}
+#: grid, the paper's SQP (issue: it must converge where the others do) and the IPOPT peer (it
+#: ran out of iterations on the UR10 via move while the time grid's damage had a kink at joint
+#: reversals, docs/sqp.md). The dense back-ends may stop at their limits, saying so.
+MUST_SUCCEED = {"convex", "dp", "sqp-sparse", "ipopt"}
 
 
 CASES = [pytest.param(arm, kind, solver, id=f"{arm}-{kind}-{solver}")

@@ -328,3 +328,52 @@ def test_a_rate_limited_problem_starts_from_the_convex_timing(planar, factors, K
     solution = solve(limited, "sqp-sparse", K=K)
     assert solution.success and solution.start == "convex", solution.message
     assert "the DP cannot impose" in solution.message
+
+
+class _FixedBlocks:
+    """A stand-in for TimeGridNLP with the given one-step blocks at every point."""
+
+    def __init__(self, blocks: np.ndarray):
+        self.blocks = blocks
+        self.grid = type("Grid", (), {"K": blocks.shape[0]})()
+        self.n = 4 * blocks.shape[0] + 3
+
+    def lagrangian_blocks(self, y, mu, worst):
+        return self.blocks
+
+
+@pytest.mark.parametrize("curvature, expected", [(2.0, 1.0), (0.5, 0.5), (-1.0, None)])
+def test_the_sparse_hessian_keeps_the_exact_curvature_along_the_last_move(curvature, expected):
+    """sqp-sparse's Hessian is the convexified blocks P scaled by the exact over the convexified
+    curvature along the last move, within [CURVATURE_SCALE_MIN, 1]: the paper's P where the
+    blocks are convex along it (its eigenvalue 2 here), half of P where the exact curvature is
+    half of P's (an eigenvalue 0.5 against a floor of 1 on the move's direction), the least
+    share where it is negative; P itself at the first point."""
+    from pathlife.solvers.sqp_sparse import CURVATURE_SCALE_MIN, _CurvatureScaled
+
+    K, floor = 3, 1.0
+    blocks = np.tile(np.diag([curvature, 5.0, 5.0, 5.0]), (K, 1, 1))   # the move is along each block's first axis
+    nlp = _FixedBlocks(blocks)
+    convex = block_diagonal(nlp, positive_definite(blocks, floor), floor).toarray()
+    hessian = _CurvatureScaled(nlp, floor)
+    y = np.zeros(nlp.n)
+    assert np.allclose(hessian(y, None, 0).toarray(), convex)
+    moved = y.copy()
+    moved[0:4 * K:4] = 0.1
+    scale = CURVATURE_SCALE_MIN if expected is None else expected
+    assert np.allclose(hessian(moved, None, 0).toarray(), scale * convex)
+    assert np.allclose(hessian(moved, None, 0).toarray(), scale * convex)   # asked again at the same point
+
+
+def test_sqp_sparse_converges_on_a_ur10_move_whose_lagrangian_is_indefinite(ur10_toml, real_arm_motions):
+    """The UR10 rest-to-rest move at K = 100, where the convexified blocks alone converged
+    linearly to the iteration limit (docs/sqp.md): OPTIMAL, feasible at 1 kHz, within 0.1 % of
+    convex's life on the same K."""
+    from pathlife.problems.source import problem_from_source
+
+    problem = problem_from_source(robot=str(ur10_toml), motion=str(real_arm_motions["ur10"]["rest_to_rest"]))
+    sqp, reference = solve(problem, "sqp-sparse", K=100), solve(problem, "convex", K=100)
+    assert sqp.status is Status.OPTIMAL, sqp.message
+    evaluation = sqp.evaluate()
+    assert evaluation.feasible
+    assert evaluation.worst_life_kh == pytest.approx(reference.evaluate().worst_life_kh, rel=1e-3)
