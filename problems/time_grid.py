@@ -51,9 +51,14 @@ REVERSAL_SMOOTHING = 1e-3
 
 
 def smoothed_abs(u: np.ndarray, eps: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(r, r', r'') of r(u) = sqrt(u^2 + eps^2), the smooth |u| (REVERSAL_SMOOTHING)."""
+    """(r, r', r'') of r(u) = sqrt(u^2 + eps^2), the smooth |u| (REVERSAL_SMOOTHING). Where eps
+    and u are both 0 (a joint that never moves: eps is 0) r is |u| = 0 with r' = r'' = 0, as
+    |u|'s one-sided limits average there, instead of 0 / 0."""
     r = np.sqrt(u ** 2 + eps ** 2)
-    return r, u / r, eps ** 2 / r ** 3
+    positive = r > 0.0
+    r1 = np.divide(u, r, out=np.zeros_like(r), where=positive)
+    r2 = np.divide(np.broadcast_to(eps ** 2, r.shape), r ** 3, out=np.zeros_like(r), where=positive)
+    return r, r1, r2
 
 
 @dataclass(frozen=True)

@@ -260,10 +260,11 @@ class IpoptCasadi(StartedBackend):
             rate = rate[rate_joints] / ca.DM(robot.torque_rate_max_nm_s[rate_joints])
         limits = ca.vertcat((base + coulomb_up) / tau_max - 1.0, -(base + coulomb_lo) / tau_max - 1.0,
                             f1 * sd / speed_max - 1.0, -f1 * sd / speed_max - 1.0, accel - 1.0, -accel - 1.0)
-        # |f'| smoothed at reversals as in the shared NLP (problems/time_grid.py, REVERSAL_SMOOTHING)
+        # |f'| smoothed at reversals as in the shared NLP (problems/time_grid.py, REVERSAL_SMOOTHING);
+        # a joint that never moves (eps 0) keeps fabs, whose derivative at 0 is 0 (sqrt's is 0 / 0)
         life = zip(problem.life_joints, problem.life_exponents, problem.life_lambdas, self.nlp.grid.reversal_eps,
                    strict=True)
-        density = ca.vertcat(*[ca.sqrt(f1[j] ** 2 + float(eps) ** 2) * sd
+        density = ca.vertcat(*[(ca.sqrt(f1[j] ** 2 + float(eps) ** 2) if eps > 0 else ca.fabs(f1[j])) * sd
                                * ca.fabs(m[j] * sdd + c[j] * sd ** 2 + g[j]) ** float(exponent) / float(lam)
                                for j, exponent, lam, eps in life])
         return (ca.Function("limits", [S, V, A, coulomb_up, coulomb_lo], [limits]),

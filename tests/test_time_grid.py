@@ -5,7 +5,7 @@ import pytest
 
 from pathlife.models import ProblemError
 from pathlife.problems import evaluate
-from pathlife.problems.time_grid import TimeGrid
+from pathlife.problems.time_grid import TimeGrid, smoothed_abs
 
 
 def _inside_point(grid, rng):
@@ -162,3 +162,17 @@ def test_the_damage_stays_smooth_where_a_point_sits_on_a_joint_reversal(xz):
     numeric = (grid.damage(x + e)[0][joint] - grid.damage(x - e)[0][joint]) / (2 * h)
     analytic = grid.damage(x)[1][joint, 4 * k]
     assert numeric == pytest.approx(analytic, rel=1e-4, abs=1e-6 * np.abs(grid.damage(x)[1][joint]).max())
+
+
+def test_the_smooth_abs_is_abs_for_a_joint_that_never_moves():
+    """eps is 0 for a joint whose f' is 0 all along the path: r is then |u| with r' = sign(u)
+    and r'' = 0, and at u = 0 every value is 0, not 0 / 0 (a NaN there broke the Hessian's
+    eigendecomposition on a UR10 move with a joint at rest); with eps > 0, r' and r'' are the
+    derivatives of sqrt(u^2 + eps^2)."""
+    u = np.array([0.0, 1.0, -2.0])
+    r, r1, r2 = smoothed_abs(u, np.array(0.0))
+    assert np.array_equal(r, np.abs(u)) and np.array_equal(r1, np.sign(u)) and np.array_equal(r2, np.zeros(3))
+    eps, h = 0.3, 1e-6
+    r, r1, r2 = smoothed_abs(u, eps)
+    assert r1 == pytest.approx((smoothed_abs(u + h, eps)[0] - smoothed_abs(u - h, eps)[0]) / (2 * h), rel=1e-6)
+    assert r2 == pytest.approx((smoothed_abs(u + h, eps)[1] - smoothed_abs(u - h, eps)[1]) / (2 * h), rel=1e-5)
