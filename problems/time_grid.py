@@ -438,7 +438,7 @@ class TimeGrid:
     def density_hessians(self, x: np.ndarray) -> np.ndarray:
         """Second derivatives w.r.t. each point's scaled (S, V, A) of the damage density per
         life joint at the quadrature points, (n_points, L, 3, 3): density w u(tau_out),
-        w = |f'| sd / lambda, u = |tau|^c:
+        w = r(f') sd / lambda (r: the smooth |.|, smoothed_abs), u = |tau|^c:
         H = u Hw + u' (dw dtau^T + dtau dw^T) + w u'' dtau dtau^T + w u' Htau."""
         S, sd, sdd, c, (dm, dc, dg), (d2m, d2c, d2g), D = self._hessian_inputs(x, quadrature=True)
         problem = self.problem

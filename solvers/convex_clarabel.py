@@ -159,8 +159,8 @@ class _Rows:
         """Rows b b_p + a a_p + da a'_p + root sqrt-root_p over ConicModel's core variables
         [beta, alpha, root] (per-row scales; None: absent). `root` (the node roots interpolated
         like b) and the constant acceleration go together; `da` needs the linear one. Gathered
-        as one set of triplets: a model has dozens of these blocks per SCP step, and stacking
-        a sparse matrix per term was most of a step's time outside Clarabel under rate limits."""
+        as one set of triplets: a model has a block per joint and rate channel and side, and a
+        sparse matrix stacked per term cost more than the rows themselves (docs/solvers.md)."""
         n, N, i, th, r = self.i.size, self.n_nodes, self.i, self.theta, self._r
         zero = np.zeros(n)
         b, a, root, da = (np.broadcast_to(zero if x is None else x, (n,)) for x in (b, a, root, da))
@@ -457,14 +457,18 @@ class ConvexClarabel(Backend):
         b, a = self._start_b(x0), None
         history: list[IterationRecord] = []
         previous, rounds, steps = np.inf, 0, 0   # steps: since check points were last added
+        lazy = False   # whether the last step's answer was AlmostSolved, taken without the later tries
         added = 0   # rounds of added points, counting those while the SCP moved
         # points added on the way to convergence do not count against refine_rounds; this bounds the steps
         max_steps = self.options["scp_max_iter"] * (self.options["refine_rounds"] + 1)
         for nit in itertools.count(1):
             steps += 1
             # a step with no yardstick on these check points cannot end the SCP unless its
-            # answer is fully solved (_converged): it may stop at an AlmostSolved one
-            status, b_next, a_next, message = self._step(b, a, settles=np.isfinite(previous))
+            # answer is fully solved (_converged): it may stop at an AlmostSolved one, unless the
+            # step before did (that objective is no yardstick either, and the SCP must not go on
+            # from such answers only)
+            settles = np.isfinite(previous) or lazy
+            status, b_next, a_next, message = self._step(b, a, settles=settles)
             if not status.success:
                 return RawResult(status, None, nit=nit, message=message, history=tuple(history))
             value = self._last_solution.objective
@@ -484,8 +488,12 @@ class ConvexClarabel(Backend):
             if bad.size:   # a model on fewer points is no yardstick for the settling test
                 self.checks = CheckPoints.concatenate([self.checks, self.grid.check_points(bad, theta)])
                 previous, steps, added = np.inf, 0, added + 1
-            else:
-                previous = np.inf if self._stretched else value
+            # an AlmostSolved answer taken without the later tries is off by up to Clarabel's
+            # reduced tolerances: no yardstick (one that every try left AlmostSolved is the best
+            # there is, and settling on it ends OPTIMAL_INACCURATE)
+            lazy = status is Status.OPTIMAL_INACCURATE and not settles
+            if not bad.size:
+                previous = np.inf if self._stretched or lazy else value
             if steps == self.options["scp_max_iter"] or nit == max_steps:
                 return RawResult(Status.MAX_ITER, None, nit=nit, history=tuple(history),
                                  message=f"SCP did not settle in {nit} iterations" + (
@@ -524,13 +532,11 @@ class ConvexClarabel(Backend):
         these check points) and the restriction is not exact, Clarabel's first AlmostSolved
         answer is taken as it is (OPTIMAL_INACCURATE): it is only the next tangent point, the
         SCP never stops on it (_converged), and each further try would be a whole solve for
-        accuracy the next step does not use (planar2-swing at K = 1000: four tries and the
-        cvxpy form, all AlmostSolved, where the next step was Solved at once). Likewise its
-        first PrimalInfeasible answer: an empty restriction only sends the step to the elastic
-        form, which is the same step where the restriction was not empty after all (m16ib-xz
-        under rate limits: three more tries and the cvxpy form, all calling it empty; a Panda
-        move: a later try solved it). An elastic answer that stretches nothing is such a step
-        and does not count as elastic.
+        accuracy the next step does not use (docs/solvers.md). Likewise its first
+        PrimalInfeasible answer: an empty restriction only sends the step to the elastic form,
+        which is the same step where the restriction was not empty after all (a later try
+        would have solved it). An elastic answer that stretches nothing is such a step and does
+        not count as elastic.
         A restriction (_iterates) that admits no timing is a statement about the iterate, not
         the problem: the step is solved again in the elastic form (solvers/_conic.py), which
         moves towards the limits; while its stretch is above STRETCH_TOL the SCP cannot stop
@@ -550,9 +556,11 @@ class ConvexClarabel(Backend):
                     + boundary_note(self.problem))
             self._empty_run += 1
             if self._empty_run <= ELASTIC_STEPS_MAX:
-                solution = self._screened_solve(dataclasses.replace(model, elastic_price=ELASTIC_PRICE), accept)
+                # the elastic form is empty only through rows that never stretch: every try on it
+                elastic_accept = tuple(s for s in accept if s is not Status.INFEASIBLE)
+                solution = self._screened_solve(dataclasses.replace(model, elastic_price=ELASTIC_PRICE), elastic_accept)
                 if solution.status.success and not self._stretched:   # Clarabel called it empty wrongly
-                    self._empty_run -= 1
+                    self._empty_run = 0
                 else:
                     self._elastic_steps += 1
             if solution.status is Status.INFEASIBLE:
@@ -619,8 +627,7 @@ class ConvexClarabel(Backend):
         time margin. Every timing that meets the limits meets these, so where they admit none,
         no timing exists. The linear acceleration's chord time is not its motion's: no time row.
         Only whether a timing exists is asked, so the damage terms are left out: their power
-        cones made it the hardest model of a solve (m16ib-xz under rate limits: four tries
-        InsufficientProgress, then the cvxpy form)."""
+        cones made it the hardest model of a solve (docs/solvers.md)."""
         n = self._n_exact_rows
         cycle = np.inf if self.grid.linear else self.problem.cycle_time_s / self.problem.original_cycle_time_s
         return dataclasses.replace(model, limit_rows=model.limit_rows[:n], limit_bound=model.limit_bound[:n],

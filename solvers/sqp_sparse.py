@@ -29,7 +29,7 @@ from ._qp_solvers import QP_SOLVER_NAMES, installed_qp_solver
 from ._sqp_backend import Hessian, SQPBackend
 from ._sqp_hessian import block_diagonal, positive_definite
 from ._start import TIME_GRID_SQP_RULES
-from .base import Rule
+from .base import RawResult, Rule
 
 #: The eigenvalue floor of the blocks. At a rest end of the path f' = f'' = 0, so the first
 #: and last steps' path accelerations and jerks move almost no torque and the Hessian reduced
@@ -59,6 +59,12 @@ class SparseSQP(SQPBackend):
     def _hessian_for(self, y0: np.ndarray) -> Hessian:
         return _CurvatureScaled(self.nlp, self.options["hessian_floor"])
 
+    def _run(self, hessian: _CurvatureScaled, y: np.ndarray, reference: tuple[float, float]) -> RawResult:
+        """One SQP run (after a refinement round or a rest restart too): its first Hessian is
+        the paper's, its scale measured only along that run's own moves."""
+        hessian.restart()
+        return super()._run(hessian, y, reference)
+
 
 class _CurvatureScaled:
     """The paper's Hessian, the one-step blocks B_k at y each made positive definite (P_k),
@@ -69,12 +75,17 @@ class _CurvatureScaled:
     Where the Lagrangian is indefinite (the UR10 moves, docs/sqp.md), P's curvature along every
     step was far above the true one, so each QP step fell short of the model's own optimum along
     it and the loop converged linearly, to its iteration limit where convex and IPOPT converge.
-    sigma is the secant ratio in exact second derivatives, so no extra evaluation;
+    sigma is the exact curvature along d over the convexified one (a ratio of quadratic forms
+    of the exact and the convexified blocks at y), so no extra evaluation;
     where the blocks are convex it is 1 and H is the paper's. Kept between calls at the same y
-    (the stationarity probe asks again there)."""
+    (the stationarity probe asks again there); `restart` forgets the last point."""
 
     def __init__(self, nlp, floor: float):
         self.nlp, self.floor = nlp, floor
+        self.restart()
+
+    def restart(self) -> None:
+        """The next call gives the paper's blocks, unscaled (a new SQP run)."""
         self._y, self._scale = None, 1.0
 
     def __call__(self, y: np.ndarray, mu: np.ndarray, worst: int):

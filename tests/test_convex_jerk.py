@@ -251,8 +251,10 @@ def test_the_relaxation_of_an_empty_restriction_is_a_feasibility_model(planar):
     the speed limits (constant acceleration) it is INFEASIBLE."""
     backend = ConvexClarabel(limited_to_original(planar, jerk_factor=0.05), 20)
     backend._b_tangent, backend._a_tangent = backend.grid.original_b(), None
-    relaxation = backend._relaxation(backend.conic_model())
-    assert relaxation.damage == ()
+    model = backend.conic_model()
+    relaxation = backend._relaxation(model)
+    assert relaxation.damage == () and relaxation.limit_rows.shape[0] == backend._n_exact_rows
+    assert (relaxation.limit_rows != model.limit_rows[:backend._n_exact_rows]).nnz == 0
     direct = relaxation.solve(backend._settings)
     statement, _, _, _, _ = relaxation.as_cvxpy()
     assert direct.status is Status.OPTIMAL and solve_statement(statement) == "optimal"

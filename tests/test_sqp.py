@@ -348,7 +348,7 @@ def test_the_sparse_hessian_keeps_the_exact_curvature_along_the_last_move(curvat
     curvature along the last move, within [CURVATURE_SCALE_MIN, 1]: the paper's P where the
     blocks are convex along it (its eigenvalue 2 here), half of P where the exact curvature is
     half of P's (an eigenvalue 0.5 against a floor of 1 on the move's direction), the least
-    share where it is negative; P itself at the first point."""
+    share where it is negative; P itself at the first point of a run."""
     from pathlife.solvers.sqp_sparse import CURVATURE_SCALE_MIN, _CurvatureScaled
 
     K, floor = 3, 1.0
@@ -363,8 +363,11 @@ def test_the_sparse_hessian_keeps_the_exact_curvature_along_the_last_move(curvat
     scale = CURVATURE_SCALE_MIN if expected is None else expected
     assert np.allclose(hessian(moved, None, 0).toarray(), scale * convex)
     assert np.allclose(hessian(moved, None, 0).toarray(), scale * convex)   # asked again at the same point
+    hessian.restart()   # a new SQP run: the paper's blocks again, whatever the last run's moves
+    assert np.allclose(hessian(y, None, 0).toarray(), convex)
 
 
+@pytest.mark.slow
 def test_sqp_sparse_converges_on_a_ur10_move_whose_lagrangian_is_indefinite(ur10_toml, real_arm_motions):
     """The UR10 rest-to-rest move at K = 100, where the convexified blocks alone converged
     linearly to the iteration limit (docs/sqp.md): OPTIMAL, feasible at 1 kHz, within 0.1 % of
