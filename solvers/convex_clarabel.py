@@ -637,7 +637,7 @@ class ConvexClarabel(Backend):
         """Clarabel on `model` with the back-end's tries, within the deadline. A try that solved
         a model where the first stopped short goes first from then on: the next step's model is
         a neighbour of this one (seen with rate limits: the first try ended InsufficientProgress
-        at most steps, a wasted solve each time)."""
+        at most steps, a wasted solve each time). `accept`: as ConicModel.solve's."""
         self.deadline.check()
         solution = model.solve(self._settings, self.deadline, accept)
         self._clarabel_s += solution.solve_time_s
