@@ -381,20 +381,30 @@ class ConicSolution:
         return float(self.x[-1]) if self.settings is not None else np.inf
 
 
-#: A stronger equilibration than Clarabel's default (more passes, wider scalings): the scaled
-#: model still spans decades (interval times and damage terms shrink with ds), and with the
-#: default passes Clarabel ends InsufficientProgress or AlmostSolved on the larger grids of
-#: m16ib-xz and on a UR10, each a wasted solve before the next try.
-STRONG_EQUILIBRATION = {"equilibrate_max_iter": 50, "equilibrate_min_scaling": 1e-8, "equilibrate_max_scaling": 1e8}
-#: Clarabel's tries on each model, in order (each with the back-end's `clarabel` option on top).
-#: First the strong equilibration without iterative refinement of the KKT solves: on these
-#: models the refinement took a large share of each solve and saved no iterations (the
-#: objective moved by less than Clarabel's own tolerance). Where that stops short: with the
-#: refinement, then Clarabel's defaults, then without equilibration (the model is scaled by
-#: hand), which solved the sizes where the others stalled. Each later try runs only where the
-#: earlier ones stopped short.
-TRIES = ({**STRONG_EQUILIBRATION, "iterative_refinement_enable": False}, STRONG_EQUILIBRATION,
-         {}, {"equilibrate_enable": False})
+#: Clarabel's tries on each model, in order (each with the back-end's `clarabel` option on top);
+#: each later try runs only where the earlier ones stopped short (InsufficientProgress,
+#: AlmostSolved), and a try that solved goes first from then on (ConvexClarabel._conic_solve).
+#: Chosen on the models the convex back-end solved on 44 cases (the embedded problems from
+#: K = 10 to 1000, with and without rate limits, a UR10 and a Panda on three motions each;
+#: docs/solvers.md, "Clarabel's tries"), by the Clarabel time of the whole chain and the models
+#: it left to cvxpy, and checked on each half (embedded, arms) on its own:
+#: - Clarabel's own equilibration without iterative refinement of the KKT solves (on these
+#:   models the refinement cost a large share of each solve and saved no iterations) and a
+#:   step of at most 0.9 of the way to the cone's boundary (the power cones' InsufficientProgress
+#:   comes from steps that end too close to it);
+#: - without equilibration (the model is scaled by hand), which solved most models where the
+#:   equilibration made the KKT solves stall;
+#: - a strong equilibration (wide scalings), first with few passes, then with many: each
+#:   solved models that every earlier try left (the many passes were the first try before,
+#:   and alone solved a UR10's model that the rest of the chain left to cvxpy);
+#: - without equilibration with the refinement, the last before cvxpy.
+#: The many passes first, the choice before, stopped short on a third of the models.
+STRONG_EQUILIBRATION = {"equilibrate_min_scaling": 1e-8, "equilibrate_max_scaling": 1e8}
+TRIES = ({"iterative_refinement_enable": False, "max_step_fraction": 0.9},
+         {"equilibrate_enable": False, "iterative_refinement_enable": False},
+         {**STRONG_EQUILIBRATION, "equilibrate_max_iter": 10, "iterative_refinement_enable": False},
+         {**STRONG_EQUILIBRATION, "equilibrate_max_iter": 50, "iterative_refinement_enable": False},
+         {"equilibrate_enable": False})
 
 
 def clarabel_settings(options: dict | None, verbose: bool) -> tuple[clarabel.DefaultSettings, ...]:
