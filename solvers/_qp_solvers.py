@@ -10,7 +10,7 @@ rows), and a status whose `usable` says whether the step may be taken. QP_SOLVER
 solvers installed here, filled at import; UNAVAILABLE_QP_SOLVERS names the others with the
 reason they are missing, so an option asking for one is refused with that reason.
 
-Clarabel is called directly (its Ruiz equilibration tried in two strengths, below); the others
+Clarabel is called directly (a chain of settings, CLARABEL_TRIES below); the others
 through qpsolvers' `solve_problem`, which gives them one API, at the accuracy Clarabel stops at
 by default (1e-8 absolute), so that a step does not change with the solver beyond it.
 """
@@ -53,23 +53,24 @@ def feasible(A: sp.csc_matrix, b: np.ndarray, n_eq: int, x: np.ndarray) -> bool:
                 and residual[n_eq:].max(initial=0.0) <= QP_FEASIBILITY_TOL)
 
 
-#: Clarabel's Ruiz equilibration: first longer and wider than its defaults (50 passes,
-#: scalings in [1e-8, 1e8]), then, if Clarabel fails on the QP that way, its defaults (10
-#: passes, [1e-4, 1e4]). The limit rows' gradients span many decades (a joint that barely moves
-#: next to one at its torque limit), and with the defaults Clarabel calls some box-bounded QPs
-#: of the embedded cases DualInfeasible. The strong one solves those, but alone it fails on
-#: others (InsufficientProgress, with acceleration limits), which the defaults solve. The
-#: other order loses the gains: the QPs the defaults do solve lead the iteration elsewhere.
+#: A strong Ruiz equilibration (50 passes, scalings in [1e-8, 1e8]): the limit rows' gradients
+#: span many decades (a joint that barely moves next to one at its torque limit), and with
+#: Clarabel's defaults it calls some box-bounded QPs of the embedded cases DualInfeasible.
 STRONG_EQUILIBRATION = {"equilibrate_max_iter": 50, "equilibrate_min_scaling": 1e-8, "equilibrate_max_scaling": 1e8}
 
-#: Clarabel's tries, in order: (settings, whether an answer short of Solved is taken). The
-#: first skips Clarabel's iterative refinement of every KKT solve, most of its time on these
-#: QPs, growing with K, and is taken only when Clarabel reports Solved, i.e. its residuals and
-#: gap are within the same tolerances as with refinement; otherwise the QP is solved again
-#: with refinement in each equilibration (STRONG_EQUILIBRATION's reasons), whose AlmostSolved and
-#: feasible InsufficientProgress answers are taken too. Taking the unrefined AlmostSolved
-#: answers as well was faster on some grids and far slower on others (more SQP iterations).
-CLARABEL_TRIES = (({**STRONG_EQUILIBRATION, "iterative_refinement_enable": False}, False),
+#: Clarabel's tries, in order: (settings, whether an answer short of Solved is taken).
+#: The first uses no equilibration and no iterative refinement of the KKT solves, and is taken
+#: only when Clarabel reports Solved (its residuals and gap within the same tolerances as with
+#: refinement). On 1105 QPs of sqp-sparse runs (m16ib-xz at K = 100 and 1000, planar2-swing at
+#: K = 1000, m16ib-pick-place, a UR10 and a Panda at K = 100) it was Solved on 97 % of them, the
+#: strong equilibration on 82 % and Clarabel's own on 82 %: the QP is scaled by the NLP's own
+#: scaling, and an equilibration on top mostly made its KKT solves stall (NumericalError,
+#: AlmostSolved). The refinement was most of each solve's time, growing with K. Otherwise the
+#: QP is solved again with refinement, in the strong equilibration and then Clarabel's, whose
+#: AlmostSolved and feasible InsufficientProgress answers are taken too (docs/sqp.md, "The
+#: QP's tries"). Taking the unrefined AlmostSolved answers as well was faster on some grids and
+#: far slower on others (more SQP iterations).
+CLARABEL_TRIES = (({"equilibrate_enable": False, "iterative_refinement_enable": False}, False),
                   (STRONG_EQUILIBRATION, True), ({}, True))
 
 
