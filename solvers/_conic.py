@@ -384,21 +384,22 @@ class ConicSolution:
 #: Clarabel's tries on each model, in order (each with the back-end's `clarabel` option on top);
 #: each later try runs only where the earlier ones stopped short (InsufficientProgress,
 #: AlmostSolved), and a try that solved goes first from then on (ConvexClarabel._conic_solve).
-#: Chosen on the models the convex back-end solved on 44 cases (the embedded problems from
-#: K = 10 to 1000, with and without rate limits, a UR10 and a Panda on three motions each;
-#: docs/solvers.md, "Clarabel's tries"), by the Clarabel time of the whole chain and the models
-#: it left to cvxpy, and checked on each half (embedded, arms) on its own:
+#: Chosen on the models the convex back-end solved on the embedded problems (small to large
+#: grids, with and without rate limits) and on a UR10 and a Panda (three motions each), by
+#: the Clarabel time of the whole chain and the models it left to cvxpy, and checked on each
+#: half (embedded, arms) on its own (docs/solvers.md, "Clarabel's tries", has the counts):
 #: - Clarabel's own equilibration without iterative refinement of the KKT solves (on these
 #:   models the refinement cost a large share of each solve and saved no iterations) and a
-#:   step of at most 0.9 of the way to the cone's boundary (the power cones' InsufficientProgress
-#:   comes from steps that end too close to it);
+#:   step of at most 0.9 of the way to the cones' boundary (Clarabel's is 0.99: alone, either
+#:   solved about as many models, but as the chain's first try the shorter step left fewer to
+#:   the later tries);
 #: - without equilibration (the model is scaled by hand), which solved most models where the
 #:   equilibration made the KKT solves stall;
 #: - a strong equilibration (wide scalings), first with few passes, then with many: each
 #:   solved models that every earlier try left (the many passes were the first try before,
 #:   and alone solved a UR10's model that the rest of the chain left to cvxpy);
 #: - without equilibration with the refinement, the last before cvxpy.
-#: The many passes first, the choice before, stopped short on a third of the models.
+#: The many passes first, the choice before, stopped short far more often than this chain.
 STRONG_EQUILIBRATION = {"equilibrate_min_scaling": 1e-8, "equilibrate_max_scaling": 1e8}
 TRIES = ({"iterative_refinement_enable": False, "max_step_fraction": 0.9},
          {"equilibrate_enable": False, "iterative_refinement_enable": False},

@@ -61,15 +61,14 @@ STRONG_EQUILIBRATION = {"equilibrate_max_iter": 50, "equilibrate_min_scaling": 1
 #: Clarabel's tries, in order: (settings, whether an answer short of Solved is taken).
 #: The first uses no equilibration and no iterative refinement of the KKT solves, and is taken
 #: only when Clarabel reports Solved (its residuals and gap within the same tolerances as with
-#: refinement). On 1105 QPs of sqp-sparse runs (m16ib-xz at K = 100 and 1000, planar2-swing at
-#: K = 1000, m16ib-pick-place, a UR10 and a Panda at K = 100) it was Solved on 97 % of them, the
-#: strong equilibration on 82 % and Clarabel's own on 82 %: the QP is scaled by the NLP's own
-#: scaling, and an equilibration on top mostly made its KKT solves stall (NumericalError,
-#: AlmostSolved). The refinement was most of each solve's time, growing with K. Otherwise the
-#: QP is solved again with refinement, in the strong equilibration and then Clarabel's, whose
-#: AlmostSolved and feasible InsufficientProgress answers are taken too (docs/sqp.md, "The
-#: QP's tries"). Taking the unrefined AlmostSolved answers as well was faster on some grids and
-#: far slower on others (more SQP iterations).
+#: refinement). On QPs dumped from sqp-sparse runs on the embedded cases and two arms it was
+#: Solved far more often than with the strong equilibration or Clarabel's own, in less time:
+#: the QP is already scaled by the NLP, and an equilibration on top mostly made its KKT solves
+#: stall (NumericalError, AlmostSolved); the refinement was most of each solve's time, growing
+#: with K (docs/sqp.md, "The QP's tries", has the counts). Otherwise the QP is solved again
+#: with refinement, in the strong equilibration and then Clarabel's, whose AlmostSolved and
+#: feasible InsufficientProgress answers are taken too. Taking the unrefined AlmostSolved
+#: answers as well was faster on some grids and far slower on others (more SQP iterations).
 CLARABEL_TRIES = (({"equilibrate_enable": False, "iterative_refinement_enable": False}, False),
                   (STRONG_EQUILIBRATION, True), ({}, True))
 
