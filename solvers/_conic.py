@@ -381,9 +381,12 @@ class ConicSolution:
         return float(self.x[-1]) if self.settings is not None else np.inf
 
 
+#: Ruiz equilibration's widest scalings (Clarabel's own are 1e-4 to 1e4), for the strong tries.
+WIDE_SCALINGS = {"equilibrate_min_scaling": 1e-8, "equilibrate_max_scaling": 1e8}
 #: Clarabel's tries on each model, in order (each with the back-end's `clarabel` option on top);
-#: each later try runs only where the earlier ones stopped short (InsufficientProgress,
-#: AlmostSolved), and a try that solved goes first from then on (ConvexClarabel._conic_solve).
+#: each later try runs only where the earlier ones ended in a status the caller does not
+#: accept (ConicModel.solve), and a try that solved goes first from then on
+#: (ConvexClarabel._conic_solve).
 #: Chosen on the models the convex back-end solved on the embedded problems (small to large
 #: grids, with and without rate limits) and on a UR10 and a Panda (three motions each), by
 #: the Clarabel time of the whole chain and the models it left to cvxpy, and checked on each
@@ -400,22 +403,30 @@ class ConicSolution:
 #:   and alone solved a UR10's model that the rest of the chain left to cvxpy);
 #: - without equilibration with the refinement, the last before cvxpy.
 #: The many passes first, the choice before, stopped short far more often than this chain.
-STRONG_EQUILIBRATION = {"equilibrate_min_scaling": 1e-8, "equilibrate_max_scaling": 1e8}
 TRIES = ({"iterative_refinement_enable": False, "max_step_fraction": 0.9},
          {"equilibrate_enable": False, "iterative_refinement_enable": False},
-         {**STRONG_EQUILIBRATION, "equilibrate_max_iter": 10, "iterative_refinement_enable": False},
-         {**STRONG_EQUILIBRATION, "equilibrate_max_iter": 50, "iterative_refinement_enable": False},
+         {**WIDE_SCALINGS, "equilibrate_max_iter": 10, "iterative_refinement_enable": False},
+         {**WIDE_SCALINGS, "equilibrate_max_iter": 50, "iterative_refinement_enable": False},
          {"equilibrate_enable": False})
+
+
+def _effect(settings: dict) -> dict:
+    """A try's settings without those that do nothing in it: the equilibration's passes and
+    scalings where the equilibration is off (so that tries differing only there run once)."""
+    if settings.get("equilibrate_enable", True):
+        return settings
+    return {name: value for name, value in settings.items()
+            if not name.startswith("equilibrate_") or name == "equilibrate_enable"}
 
 
 def clarabel_settings(options: dict | None, verbose: bool) -> tuple[clarabel.DefaultSettings, ...]:
     """Clarabel's settings for each of TRIES with the back-end's `clarabel` option (setting
-    name: value) applied on top; a setting the option fixes is tried once."""
+    name: value) applied on top; tries the option makes alike (_effect) run once."""
     options = dict(options or {})
     tries = []
     for base in TRIES:
         merged = {**base, **options}
-        if merged in [t[1] for t in tries]:
+        if _effect(merged) in [_effect(t[1]) for t in tries]:
             continue
         settings = clarabel.DefaultSettings()
         settings.verbose = bool(verbose)

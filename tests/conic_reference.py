@@ -20,7 +20,8 @@ def solve_statement(statement) -> str:
     with warnings.catch_warnings():  # 10/3 is rational: cvxpy's SOC tower is exact
         warnings.filterwarnings("ignore", message="Power atom with exponent")
         for settings in TRIES:
-            statement.solve(solver="CLARABEL", **settings)
+            # no warm start: cvxpy would lay each try's settings over the cached solver's last ones
+            statement.solve(solver="CLARABEL", warm_start=False, **settings)
             if statement.status == "optimal":
                 break
     return statement.status

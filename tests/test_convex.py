@@ -162,6 +162,39 @@ def test_the_scp_goes_on_from_almost_solved_steps_but_never_ends_on_one(planar, 
     assert lazy.evaluate().worst_life_kh == pytest.approx(reference.evaluate().worst_life_kh, rel=1e-5)
 
 
+def test_a_try_that_solved_where_the_first_stopped_short_goes_first(planar):
+    """Where the first try stops short (here: its iteration limit) and a later one solves the
+    model, that later try leads for the next step's model (its neighbour), so the stopped try
+    is not paid again at every step."""
+    import clarabel
+
+    backend = ConvexClarabel(planar, 30)
+    short = clarabel.DefaultSettings()
+    short.verbose, short.max_iter = False, 2
+    solving = backend._setup_settings[0]
+    backend._settings = (short, solving)
+    answer = backend._conic_solve(backend.conic_model())
+    assert answer.status is Status.OPTIMAL and answer.settings is solving
+    assert backend._settings == (solving, short)
+
+
+def test_the_clarabel_option_applies_to_every_try_and_tries_it_makes_alike_run_once():
+    """The `clarabel` option goes on top of each of TRIES; tries it makes identical, or alike
+    but for settings that do nothing (the equilibration's passes where it is off), run once."""
+    from pathlife.solvers._conic import TRIES, clarabel_settings
+
+    assert len(clarabel_settings(None, False)) == len(TRIES)
+    unequilibrated = [t for t in TRIES if t.get("equilibrate_enable", True) is False]
+    off = clarabel_settings({"equilibrate_enable": False}, False)
+    distinct = {tuple(sorted((k, v) for k, v in t.items() if not k.startswith("equilibrate_")))
+                for t in TRIES}
+    assert len(unequilibrated) < len(off) == len(distinct) < len(TRIES)
+    assert all(not s.equilibrate_enable for s in off)
+    fixed = clarabel_settings({"equilibrate_enable": False, "iterative_refinement_enable": True,
+                               "max_step_fraction": 0.9}, False)
+    assert len(fixed) == 1 and fixed[0].iterative_refinement_enable and fixed[0].max_step_fraction == 0.9
+
+
 def test_an_unknown_clarabel_setting_is_a_clear_error(planar):
     with pytest.raises(SolverOptionError, match="no setting 'tol_gap'"):
         solve(planar, "convex", K=10, clarabel={"tol_gap": 1e-9})
