@@ -389,24 +389,22 @@ WIDE_SCALINGS = {"equilibrate_min_scaling": 1e-8, "equilibrate_max_scaling": 1e8
 #: (ConvexClarabel._conic_solve).
 #: Chosen on the models the convex back-end solved on the embedded problems (small to large
 #: grids, with and without rate limits) and on a UR10 and a Panda (three motions each), by
-#: the Clarabel time of the whole chain and the models it left to cvxpy, and checked on each
-#: half (embedded, arms) on its own (docs/solvers.md, "Clarabel's tries", has the counts):
-#: - Clarabel's own equilibration without iterative refinement of the KKT solves (on these
-#:   models the refinement cost a large share of each solve and saved no iterations) and a
-#:   step of at most 0.9 of the way to the cones' boundary (Clarabel's is 0.99: alone, either
-#:   solved about as many models, but as the chain's first try the shorter step left fewer to
-#:   the later tries);
-#: - without equilibration (the model is scaled by hand), which solved most models where the
-#:   equilibration made the KKT solves stall;
-#: - a strong equilibration (wide scalings), first with few passes, then with many: each
-#:   solved models that every earlier try left (the many passes were the first try before,
-#:   and alone solved a UR10's model that the rest of the chain left to cvxpy);
+#: the Clarabel time of the whole chain and the models it left to cvxpy, then checked on
+#: further cases (docs/solvers.md, "Clarabel's tries", has the counts):
+#: - a strong equilibration (wide scalings, many passes) without iterative refinement of the
+#:   KKT solves: on these models the refinement cost a large share of each solve and saved no
+#:   iterations. It comes first as it did before: on a UR10's moves it solved the first step
+#:   where the others took several tries and a second step;
+#: - Clarabel's own equilibration, and a step of at most 0.9 of the way to the cones'
+#:   boundary (Clarabel's is 0.99), which solved most models the first stopped short on;
+#: - without equilibration (the model is scaled by hand), which solved most of the rest;
+#: - the wide scalings with few passes;
 #: - without equilibration with the refinement, the last before cvxpy.
-#: The many passes first, the choice before, stopped short far more often than this chain.
-TRIES = ({"iterative_refinement_enable": False, "max_step_fraction": 0.9},
+#: The second try before was the first with the refinement, which failed where the first had.
+TRIES = ({**WIDE_SCALINGS, "equilibrate_max_iter": 50, "iterative_refinement_enable": False},
+         {"iterative_refinement_enable": False, "max_step_fraction": 0.9},
          {"equilibrate_enable": False, "iterative_refinement_enable": False},
          {**WIDE_SCALINGS, "equilibrate_max_iter": 10, "iterative_refinement_enable": False},
-         {**WIDE_SCALINGS, "equilibrate_max_iter": 50, "iterative_refinement_enable": False},
          {"equilibrate_enable": False})
 
 

@@ -172,7 +172,7 @@ def test_a_try_that_solved_where_the_first_stopped_short_goes_first(planar):
     short = clarabel.DefaultSettings()
     short.verbose, short.max_iter = False, 2
     solving = backend._setup_settings[0]
-    backend._settings = (short, solving)
+    backend._settings, backend._clarabel_s = (short, solving), 0.0   # as _solve sets them
     answer = backend._conic_solve(backend.conic_model())
     assert answer.status is Status.OPTIMAL and answer.settings is solving
     assert backend._settings == (solving, short)
