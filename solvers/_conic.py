@@ -421,10 +421,10 @@ def clarabel_settings(options: dict | None, verbose: bool) -> tuple[clarabel.Def
     """Clarabel's settings for each of TRIES with the back-end's `clarabel` option (setting
     name: value) applied on top; tries the option makes alike (_effect) run once."""
     options = dict(options or {})
-    tries = []
+    tries, effects = [], []
     for base in TRIES:
         merged = {**base, **options}
-        if _effect(merged) in [_effect(t[1]) for t in tries]:
+        if _effect(merged) in effects:
             continue
         settings = clarabel.DefaultSettings()
         settings.verbose = bool(verbose)
@@ -432,5 +432,6 @@ def clarabel_settings(options: dict | None, verbose: bool) -> tuple[clarabel.Def
             if not hasattr(settings, name):
                 raise SolverOptionError(f"convex: Clarabel has no setting {name!r} (option clarabel)")
             setattr(settings, name, value)
-        tries.append((settings, merged))
-    return tuple(t[0] for t in tries)
+        tries.append(settings)
+        effects.append(_effect(merged))
+    return tuple(tries)

@@ -636,8 +636,9 @@ class ConvexClarabel(Backend):
     def _conic_solve(self, model: ConicModel, accept: tuple[Status, ...] = (Status.OPTIMAL,)) -> ConicSolution:
         """Clarabel on `model` with the back-end's tries, within the deadline. A try that solved
         a model where the first stopped short goes first from then on: the next step's model is
-        a neighbour of this one (seen with rate limits: the former first try ended InsufficientProgress
-        at most steps, a wasted solve each time). `accept`: as ConicModel.solve's."""
+        a neighbour of this one (seen with rate limits: the former first try ended
+        InsufficientProgress at most steps, a wasted solve each time). `accept`: as
+        ConicModel.solve's."""
         self.deadline.check()
         solution = model.solve(self._settings, self.deadline, accept)
         self._clarabel_s += solution.solve_time_s
