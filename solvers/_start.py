@@ -15,10 +15,15 @@ them (convex_clarabel). From the original timing instead, sqp-sparse under such 
 at poorer local optima (percents below the convex optimum on m16ib-xz) and took more
 iterations; the result's `start` says "convex".
 
-The original timing is the start instead when the DP's timing, sampled on the back-end's time
-grid (TimeGridNLP.start), has the worse objective: a coarse time grid cannot follow it,
-and a solve from such a start runs out of iterations or of refinement rounds; when the
-s-grid start or the solve from its timing fails.
+Where the DP's timing is no start (sampled on the back-end's time grid, TimeGridNLP.start,
+it has the worse objective than the original: a coarse time grid cannot follow it), or the
+DP or the solve from its timing fails, the convex back-end's timing on as many nodes is tried
+next (fallback_start): the two s grids differ (the DP's speed levels against the convex
+optimum between them), and so do the basins their timings lead the SQP into (seen: a UR10
+via-point move whose solve from the DP's timing ran out of iterations converged from the
+convex one, and on m16ib-xz at K = 10 the convex timing is a start where the DP's is not).
+The original timing is the start when neither s-grid start is: where both are worse than it
+on the time grid, or they or the solves from them fail.
 The message and RawResult.start say which start the result came from.
 """
 
@@ -73,8 +78,8 @@ def _described(backend: Backend, why: str) -> str:
     if isinstance(backend, GriddedDP):
         return f"started from {_timing_of(backend)} ({why}{DP_START_NODES} nodes, {DP_START_LEVELS} levels)"
     unmet = " or ".join(GriddedDP.unimposed_rate_limits(backend.problem))
-    return (f"started from {_timing_of(backend)} ({why}the DP cannot impose {unmet} limits; "
-            f"{DP_START_NODES} nodes)")
+    because = f"the DP cannot impose {unmet} limits; " if unmet else ""
+    return f"started from {_timing_of(backend)} ({why}{because}{backend.grid.n_nodes} nodes)"
 
 
 #: A start whose largest limit breach on the back-end's grid (TimeGridNLP.violation) exceeds
@@ -82,14 +87,24 @@ def _described(backend: Backend, why: str) -> str:
 BROKEN_START_VIOLATION = 1e-6
 
 
+def fallback_start(backend: Backend) -> Backend | None:
+    """The s-grid start tried after the DP's `backend` (module docstring): the convex back-end
+    on as many nodes; None after the convex one (nothing further but the original timing)."""
+    if not isinstance(backend, GriddedDP):
+        return None
+    return ConvexClarabel(backend.problem, backend.grid.n_nodes)
+
+
 def solved_from_start(nlp: TimeGridNLP, start_backend: Backend | None, start: str,
                       solve_from: Callable[[np.ndarray], RawResult], deadline: Deadline | None = None) -> RawResult:
     """solve_from(the s-grid start's timing on the back-end's grid, nlp.start) when there is an
     s-grid start `start_backend` (s_grid_start) and that timing's objective is better than the original
-    timing's; else, and if the s-grid start or the solve from its timing fails,
+    timing's; else, and if the s-grid start or the solve from its timing fails, the same with
+    its fallback_start (set up here, so its set-up counts as solve time), and failing that
     solve_from(nlp.start()) (the original timing). The message and RawResult.start ("dp",
-    "convex" or "original") say where the result started. The s-grid start runs under
-    `deadline` (the back-end's time limit).
+    "convex" or "original") say where the result started, and why each start before it was
+    passed over; the iterations of every solve count. The s-grid starts run under `deadline`
+    (the back-end's time limit).
 
     An original timing that breaks the limits (by more than BROKEN_START_VIOLATION) is a poor
     start whatever `start` says: the elastic QPs first have to buy feasibility back, and IPOPT
@@ -104,24 +119,30 @@ def solved_from_start(nlp: TimeGridNLP, start_backend: Backend | None, start: st
         start_backend = s_grid_start(nlp.problem, "dp")
     if start_backend is None:
         return _started(solve_from(original), "original", f"started from the original timing (start={start!r})")
-    found, nit = start_backend.solve(deadline=deadline), 0
     why = f"the original timing breaks the limits by {breach:.2g}; " if broken else ""
-    if not found.status.success:
-        failure = f"{why}the {start_backend.name} start ended {found.status.value}"
-    else:
-        from_start = nlp.start(nlp.grid.states_of(found.retiming))
-        on_grid, at_original = nlp.goal(from_start), nlp.goal(original)
-        if on_grid >= at_original and not broken:
-            failure = (f"on this grid {_timing_of(start_backend)} is worse than the original: objective "
-                       f"{on_grid:.4g} against {at_original:.4g}")
+    nit, failures, backend = 0, [], start_backend
+    while backend is not None:
+        found = backend.solve(deadline=deadline)
+        if not found.status.success:
+            failures.append(f"the {backend.name} start ended {found.status.value}")
         else:
-            raw = solve_from(from_start)
-            if raw.status.success:
-                return _started(raw, start_backend.name, _described(start_backend, why))
-            failure = f"{why}the solve from {_timing_of(start_backend)} ended {raw.status.value}"
-            nit = raw.nit
+            from_start = nlp.start(nlp.grid.states_of(found.retiming))
+            on_grid, at_original = nlp.goal(from_start), nlp.goal(original)
+            if on_grid >= at_original and not broken:
+                failures.append(f"on this grid {_timing_of(backend)} is worse than the original: objective "
+                                f"{on_grid:.4g} against {at_original:.4g}")
+            else:
+                raw = solve_from(from_start)
+                passed_over = "".join(f"{failure}; " for failure in failures)
+                if raw.status.success:
+                    return _started(replace(raw, nit=raw.nit + nit), backend.name,
+                                    _described(backend, why + passed_over))
+                failures.append(f"the solve from {_timing_of(backend)} ended {raw.status.value}")
+                nit += raw.nit
+        backend = fallback_start(backend)
     raw = solve_from(original)
-    return _started(replace(raw, nit=raw.nit + nit), "original", f"started from the original timing ({failure})")
+    return _started(replace(raw, nit=raw.nit + nit), "original",
+                    f"started from the original timing ({why}{'; '.join(failures)})")
 
 
 def _started(raw: RawResult, where: str, note: str) -> RawResult:

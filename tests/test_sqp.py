@@ -17,7 +17,7 @@ from pathlife.solvers._qp_solvers import QP_SOLVERS
 from pathlife.solvers._sqp_hessian import block_diagonal, positive_definite
 from pathlife.solvers._sqp_qp import ELASTIC_EQUALITY_TOL, SCREEN_MARGIN, _solve_qp_rows, solve_qp
 from pathlife.solvers._sqp_refine import stretched_rest
-from pathlife.solvers._start import BROKEN_START_VIOLATION, s_grid_start, solved_from_start
+from pathlife.solvers._start import BROKEN_START_VIOLATION, fallback_start, s_grid_start, solved_from_start
 from pathlife.solvers.base import RawResult
 from pathlife.solvers.convex_clarabel import ConvexClarabel
 from pathlife.solvers.sqp_dense import DampedBFGS
@@ -57,9 +57,10 @@ def test_the_dp_start_reaches_a_longer_life_than_the_papers_start():
     assert from_dp.evaluate().worst_life_kh > from_original.evaluate().worst_life_kh
 
 
-def test_a_failed_solve_from_the_dp_start_falls_back_to_the_original_timing(planar):
-    """Whatever goes wrong from the DP's timing, the original timing is tried, and the message
-    says why; the iterations of both count."""
+def test_a_failed_solve_from_the_dp_start_falls_back_to_the_convex_then_the_original(planar):
+    """Whatever goes wrong from the DP's timing, the convex back-end's timing is tried next, then
+    the original timing; the message says why each was passed over, and every solve's
+    iterations count."""
     nlp = TimeGridNLP(planar, 20, 3, "paper")
     original = nlp.start()
     starts = []
@@ -71,16 +72,37 @@ def test_a_failed_solve_from_the_dp_start_falls_back_to_the_original_timing(plan
         return RawResult(Status.OPTIMAL, planar.original_retiming(), nit=3, message="converged")
 
     raw = solved_from_start(nlp, s_grid_start(planar, "dp"), "dp", solve_from)
-    assert not np.array_equal(starts[0], original) and np.array_equal(starts[1], original)
-    assert raw.status is Status.OPTIMAL and raw.nit == 10 and raw.start == "original"
-    assert "the solve from the DP's timing ended max_iter" in raw.message
+    assert len(starts) == 3 and np.array_equal(starts[2], original)
+    assert not np.allclose(starts[0], starts[1])   # the two s-grid timings differ
+    assert raw.status is Status.OPTIMAL and raw.nit == 17 and raw.start == "original"
+    assert ("the solve from the DP's timing ended max_iter; the solve from the convex back-end's timing "
+            "ended max_iter") in raw.message
 
 
-def test_a_grid_too_coarse_for_the_dp_timing_starts_from_the_original():
+def test_the_convex_start_takes_over_where_the_dp_start_fails(planar):
+    """The fallback is the convex back-end on the DP's nodes, and a success from it says so."""
+    nlp = TimeGridNLP(planar, 20, 3, "paper")
+    dp = s_grid_start(planar, "dp")
+    fallback = fallback_start(dp)
+    assert isinstance(fallback, ConvexClarabel) and fallback.grid.n_nodes == dp.grid.n_nodes
+    assert fallback_start(fallback) is None
+    starts = []
+
+    def solve_from(y0):
+        starts.append(y0)
+        status = Status.OPTIMAL if len(starts) == 2 else Status.MAX_ITER
+        return RawResult(status, planar.original_retiming(), nit=5, message="done")
+
+    raw = solved_from_start(nlp, dp, "dp", solve_from)
+    assert raw.status is Status.OPTIMAL and raw.start == "convex" and raw.nit == 10
+    assert "started from the convex back-end's timing (the solve from the DP's timing ended max_iter" in raw.message
+
+
+def test_a_grid_too_coarse_for_the_dp_timing_starts_from_the_convex_one():
     """m16ib-xz at K = 10: sampled on the time grid the DP's timing has 12 times the original's
-    worst damage (measured), so it is no start."""
+    worst damage (measured), so it is no start; the convex back-end's timing is."""
     solution = solve(load_problem("m16ib-xz"), "sqp-sparse", K=10)
-    assert solution.success and solution.start == "original"
+    assert solution.success and solution.start == "convex", solution.message
     assert "the DP's timing is worse than the original" in solution.message
 
 
