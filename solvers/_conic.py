@@ -230,8 +230,9 @@ class ConicModel:
                 settings.time_limit = own_limit
             seconds, iterations = seconds + solution.solve_time, iterations + solution.iterations
             start = self.limit_rows_start
+            z, n_limits = np.asarray(solution.z), self.limit_rows.shape[0]
             answer = ConicSolution(self, str(solution.status), np.asarray(solution.x), seconds, iterations,
-                                   settings, np.asarray(solution.z)[start:start + self.limit_rows.shape[0]])
+                                   settings, z[start:start + n_limits], float(z[start + n_limits]))
             if best is None or _RANK.index(answer.status) < _RANK.index(best.status):
                 best = answer
             if best.status in accept:
@@ -342,6 +343,8 @@ class ConicSolution:
     #: The multiplier z_r >= 0 of each limit row: relaxing row r by d lowers the optimum by
     #: about z_r d (None: unknown, a solver error).
     limit_duals: np.ndarray | None = dataclasses.field(default=None, repr=False, compare=False)
+    #: The cycle-time row's multiplier (None: unknown, the cvxpy fallback or a solver error).
+    time_dual: float | None = dataclasses.field(default=None, repr=False, compare=False)
 
     def time_alone_s(self) -> float:
         """Wall seconds of Clarabel alone on this answer's model with the settings that gave it,

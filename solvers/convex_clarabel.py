@@ -60,7 +60,8 @@ time (SGrid.motion_time, b quadratic) differs from it by an excess that each SCP
 off the next step's budget, to first order about the last iterate (its value and gradient in
 (b, a): _correct_time), and the SCP stops only once the motion fits the cycle time.
 Without viscous friction the constant acceleration needs one step; the linear one iterates
-until the objective settles.
+until the objective settles or the next step could not gain: the priced gap (_tangent_gap)
+then also counts what rebuilding the rate rows and the time row at the solution would relax.
 Default acceleration "auto": linear where the robot has jerk or torque-rate limits, else
 constant, so that results without such limits stay those of the constant transcription (the
 paper's, one conic solve without viscous friction); ask for "linear" to get continuous
@@ -355,9 +356,10 @@ class ConvexClarabel(Backend):
         RATE_SPLIT_MARGIN (T' > 0); only an iterate whose V alone, of the other sign than the
         rate, exceeds that is left out of its restriction."""
         grid, ch, b_ref = self.grid, self.checks, self.b_ref
-        points, slots = [], []
+        points, slots, rows_of = [], [], []
         if grid.rate_limits.size == 0:
             self._rate_point, self._rate_slot = np.zeros(0, int), np.zeros(0, int)
+            self._rate_meta = ()
             return rows, bounds
         x = np.maximum(x_point, RATE_TANGENT_FLOOR)
         every = _Rows(grid, ch.interval, ch.theta)
@@ -382,7 +384,12 @@ class ConvexClarabel(Backend):
                     bounds.append(w / limit)
                 points += [np.arange(len(ch))] * (1 + has_v)
                 slots += [np.full(len(ch), 2 * k + side)] * (1 + has_v)
+                n = len(ch)
+                rows_of += [(np.full(n, is_r), x, w, np.full(n, limit), np.full(n, sign), np.full(n, has_v))
+                            for is_r in (True, False)[:1 + has_v]]
         self._rate_point, self._rate_slot = np.concatenate(points), np.concatenate(slots)
+        #: per rate row (is it an R row, tangent point x, split w, limit T, sign, has the channel a V)
+        self._rate_meta = tuple(np.concatenate(column) for column in zip(*rows_of, strict=True))
         return rows, bounds
 
     def _iterate_rates(self) -> tuple[np.ndarray, np.ndarray]:
@@ -472,7 +479,7 @@ class ConvexClarabel(Backend):
             if not status.success:
                 return RawResult(status, None, nit=nit, message=message, history=tuple(history))
             value = self._last_solution.objective
-            converged = self._converged(status, b, b_next, a_next, previous, value) and not self._stretched
+            converged = self._converged(status, b_next, a_next, previous, value) and not self._stretched
             b, a = b_next, a_next
             bad, theta, worst_ratio = self.grid.worst_violations(b, a=a)
             history.append(IterationRecord(value, max(worst_ratio - 1.0, 0.0)))
@@ -649,40 +656,82 @@ class ConvexClarabel(Backend):
             self.deadline.check()
         return solution
 
-    def _converged(self, status: Status, b_tangent: np.ndarray, b: np.ndarray, a: np.ndarray | None,
-                   previous: float, value: float) -> bool:
-        """Whether the SCP may stop at the step from tangent point b_tangent to its solution (b,
-        a) of objective value (previous: the step before's on the same check points, inf if
-        none). Without viscous friction the constant acceleration's restriction is exact: one
-        step. Else: what the restriction's conservatism costs at its solution is below scp_tol
-        of the objective (_tangent_gap; trusted on a fully solved step only), or the objective
-        changed by less than scp_tol and, with the linear acceleration (whose time correction
-        is set here), the motion fits the cycle time. Every iterate meets the limits and,
-        without the linear acceleration's time correction, the objective never rises."""
-        tol = self.options["scp_tol"]
-        fits = self._correct_time(b, a) if self.grid.linear else True
+    def _converged(self, status: Status, b: np.ndarray, a: np.ndarray | None, previous: float, value: float) -> bool:
+        """Whether the SCP may stop at the step from its iterate to its solution (b, a) of
+        objective value (previous: the step before's on the same check points, inf if none).
+        Without viscous friction the constant acceleration's restriction is exact: one step.
+        Else, where the motion fits the cycle time (the linear acceleration's time correction
+        is set here): what the restriction's conservatism costs at its solution is below
+        scp_tol of the objective (_tangent_gap; trusted on a fully solved step only), or the
+        objective changed by less than scp_tol. Every iterate meets the limits and,
+        without the linear acceleration's time correction, the objective never rises. The gap
+        is taken before _correct_time moves the time row to the new iterate."""
         if not self._iterates:
             return True
-        tight = (not self.grid.linear and status is Status.OPTIMAL
-                 and self._tangent_gap(b_tangent, b) <= tol * abs(value))
-        return tight or (abs(previous - value) <= tol * abs(value) and fits)
+        tol = self.options["scp_tol"]
+        gap = self._tangent_gap(b, a) if status is Status.OPTIMAL else np.inf
+        fits = self._correct_time(b, a) if self.grid.linear else True
+        return fits and (gap <= tol * abs(value) or abs(previous - value) <= tol * abs(value))
 
-    def _tangent_gap(self, b_tangent: np.ndarray, b: np.ndarray) -> float:
-        """What the next SCP step could gain at most, to first order, over this one's solution b
-        (the restriction built at b_tangent), in scaled damage: sum over the limit rows of
-        z_r |fv f'| sqrt(b_ref) / limit * (sqrt x - sqrt x_bar)^2 / (2 sqrt x_bar), with z_r
-        Clarabel's multiplier of row r, x = b_p / b_ref at its check point and the tangent's
-        excess over sqrt at x. The next step (tangent at b) relaxes each row at b by that
-        excess, which lowers the optimum by about z_r times it; a row that does not bind (z_r
-        = 0) gains nothing however loose its tangent, so a start far from the optimum where no
-        limit binds costs no step. Infinite where the duals are unknown."""
-        duals = self._last_solution.limit_duals
-        if duals is None:
+    def _tangent_gap(self, b: np.ndarray, a: np.ndarray | None) -> float:
+        """What the next SCP step could gain at most, to first order, over this one's solution
+        (b, a) (the restriction built at the iterate self._b_tangent, self._a_tangent), in
+        scaled damage: sum over the rows r of z_r d_r, z_r Clarabel's multiplier of row r and
+        d_r >= 0 how much the next step's restriction (built at the solution) relaxes row r
+        there. The viscous rows: d_r = |fv f'| sqrt(b_ref) / limit * (sqrt x - sqrt x_bar)^2 /
+        (2 sqrt x_bar), the tangent's excess over sqrt at x = b_p / b_ref, the tangent at x_bar;
+        the rate rows: _rate_relaxation; the linear acceleration's time row: _time_relaxation.
+        Relaxing row r by d lowers the optimum by about z_r d; a row that does not bind (z_r =
+        0) gains nothing however loose its restriction, so a start far from the optimum where
+        no limit binds costs no step. Infinite where the duals are unknown."""
+        solution = self._last_solution
+        if solution.limit_duals is None:
             return np.inf
-        x_bar = np.maximum(self._at_checks(b_tangent), VISCOUS_TANGENT_FLOOR)   # as conic_model's
-        excess = (np.sqrt(self._at_checks(b)) - np.sqrt(x_bar)) ** 2 / (2.0 * np.sqrt(x_bar))
+        x_bar = np.maximum(self._tangent_b(), VISCOUS_TANGENT_FLOOR)   # as conic_model's
+        excess = (np.sqrt(np.maximum(self._at_checks(b, a), 0.0)) - np.sqrt(x_bar)) ** 2 / (2.0 * np.sqrt(x_bar))
+        relaxation = self._row_shares * excess[self._row_points]
+        if self._rate_point.size:
+            relaxation[-self._rate_point.size:] = np.maximum(self._rate_relaxation(b, a), 0.0)
         kept = slice(None) if self._kept_rows is None else self._kept_rows
-        return float(np.dot(np.maximum(duals, 0.0), (self._row_shares * excess[self._row_points])[kept]))
+        gap = float(np.dot(np.maximum(solution.limit_duals, 0.0), relaxation[kept]))
+        if self.grid.linear:
+            if solution.time_dual is None:
+                return np.inf
+            gap += max(solution.time_dual, 0.0) * max(self._time_relaxation(b, a), 0.0)
+        return gap
+
+    def _rate_relaxation(self, b: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """How much each rate row of the last model (_rate_rows) relaxes at the solution (b, a)
+        when built again there, in the row's own scale. With y = b_p / b_ref at its check point,
+        x its tangent point, w its split and w' the split the solution gives (as _rate_rows sets
+        it), an R row's bound goes from the tangent at x, 1.5 / sqrt(x) - y / (2 x^1.5), to
+        (T - w') / (T - w) times the tangent at max(y, RATE_TANGENT_FLOOR) (1 / sqrt(y) above
+        the floor), and a V row's from w / T to w' / T."""
+        is_r, x, w, limit, sign, has_v = self._rate_meta
+        grid, ch = self.grid, self.checks
+        b_p, a_p, da_p = grid.state_at(b, a, ch.interval, ch.theta)
+        b_p = np.maximum(b_p, 0.0)
+        sd_r, v = grid.rates(ch, a_p, da_p, b_p)
+        point, channel = self._rate_point, self._rate_slot // 2
+        sd_r, v, y = sd_r[point, channel], v[point, channel], b_p[point] / self.b_ref
+        slack = np.maximum(limit - sign * (sd_r + v), 0.0)
+        w_next = np.where(has_v, np.minimum(sign * v + 0.5 * slack, (1.0 - RATE_SPLIT_MARGIN) * limit), 0.0)
+        x_next = np.maximum(y, RATE_TANGENT_FLOOR)
+        tangent_next = 1.5 / np.sqrt(x_next) - y / (2.0 * x_next ** 1.5)
+        tangent = 1.5 / np.sqrt(x) - y / (2.0 * x ** 1.5)
+        return np.where(is_r, (limit - w_next) / (limit - w) * tangent_next - tangent, (w_next - w) / limit)
+
+    def _time_relaxation(self, b: np.ndarray, a: np.ndarray) -> float:
+        """How much the linear acceleration's time row relaxes at the solution (b, a) when the
+        next step's time correction is taken there (_correct_time): the excess this model
+        budgets for it, to first order about the last iterate, less its own excess (scaled by
+        T_original; < 0 where the next row is tighter)."""
+        grid, b_ref, t_ref = self.grid, self.b_ref, self.problem.original_cycle_time_s
+        excess = (grid.motion_time(b, a) - float(grid.interval_times(b).sum())) / t_ref
+        budgeted = self._time_offset
+        if self._time_slope is not None:
+            budgeted += float(self._time_slope[:2 * grid.n_nodes] @ np.concatenate([b, a])) / b_ref
+        return budgeted - excess
 
     def _correct_time(self, b: np.ndarray, a: np.ndarray) -> bool:
         """Set the next step's time correction (linear acceleration): the excess e of the motion

@@ -97,6 +97,23 @@ def test_the_linear_conic_model_reaches_cvxpys_optimum(planar_jerk):
     assert_direct_model_meets_cvxpy(ConvexClarabel(planar_jerk, 20))
 
 
+@pytest.mark.parametrize(("name", "factor", "K"), [("planar2-swing", 1.0, 40), ("m16ib-xz", 2.0, 30)])
+def test_the_linear_step_the_scp_does_not_take_would_not_gain(name, factor, K):
+    """With the linear acceleration the SCP may also stop on the priced gap, which then counts
+    the rate rows' and the time row's relaxation (ConvexClarabel._tangent_gap): one more step,
+    the restriction at the final solution with its time correction, on the final check
+    points, improves the objective by at most scp_tol (first order; twice it allowed)."""
+    problem = limited_to_original(load_problem(name), jerk_factor=factor)
+    backend = ConvexClarabel(problem, K)
+    raw = backend.solve()
+    assert raw.status is Status.OPTIMAL, raw.message
+    final = raw.objective / backend.d_ref
+    backend._b_tangent, backend._a_tangent = raw.extras["b"], raw.extras["a"]
+    further = backend.conic_model().solve(backend._settings)
+    assert further.status is Status.OPTIMAL
+    assert further.objective >= final * (1.0 - 2.0 * backend.options["scp_tol"])
+
+
 def test_the_time_row_with_its_first_order_correction_reaches_cvxpys_optimum(planar_jerk):
     """The time row carrying the linear acceleration's time excess to first order (set at a
     solved step by _correct_time) is the same in the direct assembly and in cvxpy."""
