@@ -5,8 +5,8 @@ ConicModel; this module turns it into Clarabel's standard form A x + s = h, s in
 and states the same model once more in cvxpy (as_cvxpy), as the readable form it is tested
 against. All quantities are scaled (b and a by 1 / b_ref, time by T_original, damage by d_ref).
 
-Variables x = [beta (N), alpha (n_accel), root (N), t, y (N-1), v (one per damage point)
-and, in the elastic form, e];
+Variables x = [beta (N), alpha (n_accel), root (N), t, y (N-1), v (one per damage point),
+p (one per held interval) and, in the elastic form, e];
 the first 2N + n_accel ("core": beta, alpha, root) are the ones the linear and damage rows act
 on. alpha is one path acceleration per interval (constant acceleration, n_accel = N - 1) or
 per node (linear acceleration, n_accel = N; problems/s_grid.py).
@@ -21,6 +21,14 @@ per node (linear acceleration, n_accel = N; problems/s_grid.py).
                  i.e. y_i z_i >= 2 ds: y_i bounds the interval's time 2 ds / (sd_i + sd_{i+1})
     power(1/c)   (v_r, 1, w_r^(1/c) tau_r): |w_r^(1/c) tau_r| <= v_r^(1/c) 1^(1-1/c),
                  i.e. v_r >= w_r |tau_r|^c, with tau_r = T_r core + g_r the scaled torque
+    held         sigma (B - beta) >= 0 on the whole of interval i (linear acceleration,
+                 held_intervals, held_bound B, held_side sigma: +1 holds beta <= B, -1 beta >=
+                 B): there beta is the quadratic with Bernstein coefficients beta_i, c_i =
+                 beta_i + ds alpha_i, beta_{i+1}, and sigma (B - beta) = u (1-th)^2 + 2 m th (1-th)
+                 + w th^2 (u, m, w = sigma (B - beta_i), sigma (B - c_i), sigma (B - beta_{i+1}))
+                 is >= 0 on [0, 1] exactly when u, w >= 0 and m >= -sqrt(u w): with p_i, the
+                 SOC(3) ||(u - w, 2 p_i)|| <= u + w (which also gives u, w >= 0) and m + p_i >= 0
+                 (nonnegative).
 Folding the quadrature weight w_r into the cone keeps one cone per damage point and no
 extra linear row per point.
 
@@ -103,6 +111,12 @@ class ConicModel:
     #: Coefficients over the core variables added to the cycle-time row, sum y + time_slope
     #: core <= cycle (the linear acceleration's first-order time correction); None: none.
     time_slope: np.ndarray | None = None
+    #: Intervals (linear acceleration) whose quadratic beta is held on one side of held_bound
+    #: (scaled; held_side +1: below it, -1: above it) on the whole interval, not only at the
+    #: check points (module docstring, "held").
+    held_intervals: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=int))
+    held_bound: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    held_side: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
 
     @property
     def elastic(self) -> bool:
@@ -139,7 +153,11 @@ class ConicModel:
         n_v = sum(d.offset.size for d in self.damage)
         i_beta, i_alpha, i_root = 0, N, N + self.n_accel
         i_t, i_y, i_v = self.n_core, self.n_core + 1, self.n_core + N
-        i_e = i_v + n_v   # the stretch e (elastic form only)
+        held, bound = np.asarray(self.held_intervals, dtype=int), np.asarray(self.held_bound, dtype=float)
+        side = np.asarray(self.held_side, dtype=float)
+        n_held = held.size
+        i_p = i_v + n_v   # the held intervals' p
+        i_e = i_p + n_held   # the stretch e (elastic form only), x's last
         n_x = i_e + int(self.elastic)
         nodes, ints = np.arange(N), np.arange(N - 1)
         a = _Triplets()
@@ -179,7 +197,11 @@ class ConicModel:
             a.add([0], [i_t], [-1.0], 1, 0.0)
         if self.elastic:
             a.add([0], [i_e], [-1.0], 1, 0.0)
-        n_nonneg = 2 * N + n_limits + 1 + max(len(self.damage), 1) + int(self.elastic)
+        # the held intervals' middle coefficient, m + p >= 0: sigma (beta_i + ds alpha_i) - p_i <= sigma B
+        held_rows = np.arange(n_held)
+        a.add(np.tile(held_rows, 3), np.concatenate([i_beta + held, i_alpha + held, i_p + held_rows]),
+              np.concatenate([side, side * ds, -np.ones(n_held)]), n_held, side * bound)
+        n_nonneg = 2 * N + n_limits + 1 + max(len(self.damage), 1) + int(self.elastic) + n_held
         # SOC(3) per node: s = (beta_i + 1, beta_i - 1, 2 root_i)
         r3 = 3 * nodes
         a.add(np.concatenate([r3, r3 + 1, r3 + 2]), np.concatenate([i_beta + nodes, i_beta + nodes, i_root + nodes]),
@@ -190,6 +212,13 @@ class ConicModel:
               np.tile(np.concatenate([i_y + ints, i_root + ints, i_root + ints + 1]), 2),
               np.concatenate([-np.ones(3 * (N - 1)), -np.ones(N - 1), np.ones(2 * (N - 1))]),
               3 * (N - 1), np.tile([0.0, 0.0, 2.0 * np.sqrt(2.0 * ds)], N - 1))
+        # SOC(3) per held interval: s = (u + w, u - w, 2 p) = (sigma (2 B - beta_i - beta_{i+1}),
+        # sigma (beta_{i+1} - beta_i), 2 p)
+        r3 = 3 * held_rows
+        a.add(np.concatenate([r3, r3, r3 + 1, r3 + 1, r3 + 2]),
+              np.concatenate([i_beta + held, i_beta + held + 1, i_beta + held, i_beta + held + 1, i_p + held_rows]),
+              np.concatenate([side, side, side, -side, np.full(n_held, -2.0)]),
+              3 * n_held, np.column_stack([2.0 * side * bound, np.zeros(n_held), np.zeros(n_held)]).ravel())
         # power cones per damage point: s = (v_r, 1, w_r^(1/c) tau_r)
         start, cones_pow = i_v, []
         for d in self.damage:
@@ -201,7 +230,7 @@ class ConicModel:
             start += k
         A, h = a.matrix(n_x)
         cones = ([clarabel.ZeroConeT(self.n_zero), clarabel.NonnegativeConeT(n_nonneg)]
-                 + [clarabel.SecondOrderConeT(3)] * (2 * N - 1) + cones_pow)
+                 + [clarabel.SecondOrderConeT(3)] * (2 * N - 1 + n_held) + cones_pow)
         q = np.zeros(n_x)
         q[i_t] = 1.0
         if self.elastic:
@@ -299,6 +328,13 @@ class ConicModel:
             cons.append(beta[self.pinned_nodes] == self.pinned_beta)
         if len(self.pinned_accel_nodes):
             cons.append(alpha[self.pinned_accel_nodes] == 0.0)
+        if len(self.held_intervals):   # the module docstring's "held" intervals
+            i, bound = np.asarray(self.held_intervals, dtype=int), np.asarray(self.held_bound, dtype=float)
+            side = np.asarray(self.held_side, dtype=float)
+            p = cp.Variable(i.size, name="held_slack")
+            u, w = cp.multiply(side, bound - beta[i]), cp.multiply(side, bound - beta[i + 1])
+            m = cp.multiply(side, bound - beta[i] - ds * alpha[i])
+            cons += [cp.SOC(u + w, cp.vstack([u - w, 2.0 * p]), axis=0), m + p >= 0.0]
         for d in self.damage:
             cons.append(d.weight @ cp.power(cp.abs(d.torque_map @ core + d.offset), d.exponent) + d.constant <= t)
         if not self.damage:

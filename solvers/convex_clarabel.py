@@ -62,6 +62,10 @@ off the next step's budget, to first order about the last iterate (its value and
 Without viscous friction the constant acceleration needs one step; the linear one iterates
 until the objective settles or the next step could not gain: the priced gap (_tangent_gap)
 then also counts what rebuilding the rate rows and the time row at the solution would relax.
+The linear acceleration's b is quadratic on each interval: b >= 0 holds on the whole of
+every interval, and the path-speed cap on the whole of each interval where the cap is the
+speed bound all along, by one second-order cone each (solvers/_conic.py, "held" intervals);
+the other limits hold at the check points and the dense check.
 Default acceleration "auto": linear where the robot has jerk or torque-rate limits, else
 constant, so that results without such limits stay those of the constant transcription (the
 paper's, one conic solve without viscous friction); ask for "linear" to get continuous
@@ -207,6 +211,7 @@ class ConvexClarabel(Backend):
         self.b_ref = 1.0 / problem.original_cycle_time_s ** 2
         self.checks = self._setup_checks = self.grid.regular_points()
         _ = self.grid.dense_points   # gathered in the set-up (cached): every SCP step checks on them
+        self._held = self._held_intervals()   # the same in every model of this grid
         self._b_tangent, self._a_tangent = self.grid.original_b(), None
         self._time_offset, self._time_slope = 0.0, None   # the time correction (_correct_time)
         self.static_violation = self._static_violation()
@@ -215,6 +220,25 @@ class ConvexClarabel(Backend):
         self._settings = self._setup_settings = clarabel_settings(self.options["clarabel"], self.options["verbose"])
         self._last_solution: ConicSolution | None = None   # the last conic solve (the floor, RawResult)
         self._coarse = self._coarse_backend()
+
+    def _held_intervals(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """ConicModel's held intervals as (intervals, scaled bounds, sides): with the linear
+        acceleration, b >= 0 on every interval, and b below the path-speed cap on each interval
+        whose speed bound is the cap at every dense point; none for the constant acceleration,
+        whose b is the chord of its nodes. Between the check points an interval's quadratic b
+        could dip below 0, where the motion would stop (seen: m16ib-xz at K = 10, whose SCP then
+        had no motion time to correct), or bulge over the cap, and each refinement round's
+        point only moved the bulge (seen on m16ib-xz near its rests, round after round)."""
+        grid = self.grid
+        if not grid.linear:
+            return np.zeros(0, dtype=int), np.zeros(0), np.zeros(0)
+        theta, points = grid.dense_points
+        cap_sq = self.problem.path_speed_max ** 2
+        capped = np.flatnonzero((points.b_max >= cap_sq * (1.0 - 1e-12)).reshape(-1, theta.size).all(axis=1))
+        every = np.arange(grid.n_nodes - 1)
+        return (np.concatenate([every, capped]),
+                np.concatenate([np.zeros(every.size), np.full(capped.size, cap_sq / self.b_ref)]),
+                np.concatenate([-np.ones(every.size), np.ones(capped.size)]))
 
     def _static_violation(self) -> str:
         """A torque limit broken at some point whatever the timing (rows that do not move)."""
@@ -296,12 +320,6 @@ class ConvexClarabel(Backend):
         # a chord of sqrt below it on [0, b_max]: sqrt(b_p) >= b_p / sqrt(b_max) (linear acceleration,
         # whose b between nodes is not the chord of the node roots)
         chord = np.where(np.isfinite(bound), 1.0 / np.sqrt(bound), 0.0)
-        if grid.linear:   # b >= 0 between the nodes, where b is quadratic
-            every = _Rows(grid, ch.interval, ch.theta)
-            rows.append(every.core(b=-1.0))
-            bounds.append(np.zeros(len(ch)))
-            points.append(np.arange(len(ch)))
-            shares.append(np.zeros(len(ch)))
         # drive-torque (and acceleration) limits, each scaled by its limit; rows that do not move are
         # left out. Upper side: sqrt(b_p) by the tangent (above it) where fv f' > 0, by the root rows
         # (below it) where fv f' < 0; the lower side the other way round.
@@ -338,14 +356,15 @@ class ConvexClarabel(Backend):
         pinned = grid.pinned_nodes()   # the boundary rule: b fixed where the original moves at an end
         moving = moving_ends(self.problem)
         accel_pins = np.array([0] * moving[0] + [N - 1] * moving[1], dtype=int) if grid.linear else np.zeros(0, int)
-        # every limit row may stretch in the elastic form but b >= 0 between the nodes (a sqrt's domain)
+        # every limit row may stretch in the elastic form (b >= 0 between the linear acceleration's
+        # nodes, a sqrt's domain, is in the held intervals' cones, which never stretch)
         stretchable = np.ones(sum(r.shape[0] for r in rows), bool)
-        if grid.linear:
-            stretchable[rows[0].shape[0]:rows[0].shape[0] + len(ch)] = False
-        self._n_exact_rows = rows[0].shape[0] + (len(ch) if grid.linear else 0)   # speed rows, b >= 0
+        self._n_exact_rows = rows[0].shape[0]   # the speed rows
+        held, bound, side = self._held
         return ConicModel(N, grid.ds, self._cycle - self._time_offset, sp.vstack(rows, format="csr"),
                           np.concatenate(bounds), self._damage, pinned, np.full(pinned.size, grid.pinned_b / b_ref),
-                          grid.linear, accel_pins, stretchable, time_slope=self._time_slope)
+                          grid.linear, accel_pins, stretchable, time_slope=self._time_slope,
+                          held_intervals=held, held_bound=bound, held_side=side)
 
     def _rate_rows(self, x_point: np.ndarray, rows: list, bounds: list) -> tuple[list, list]:
         """rows, bounds with the rate restriction appended (module docstring): for each rate

@@ -114,6 +114,43 @@ def test_the_linear_step_the_scp_does_not_take_would_not_gain(name, factor, K):
     assert further.objective >= final * (1.0 - 2.0 * backend.options["scp_tol"])
 
 
+def test_the_capped_intervals_reach_cvxpys_optimum(xz):
+    """m16ib-xz rides the path-speed cap near its rests: the capped intervals' cones (b below
+    the cap on the whole interval) assembled for Clarabel and stated in cvxpy agree."""
+    backend = ConvexClarabel(xz, 30, acceleration="linear")
+    assert np.any(backend._held[2] > 0)   # some intervals capped, besides b >= 0 on all
+    assert_direct_model_meets_cvxpy(backend)
+
+
+def test_a_capped_interval_stays_below_the_cap_between_its_check_points(xz):
+    """The linear acceleration's b is quadratic on an interval: where the optimum rides the
+    path-speed cap, its check points alone let b bulge over the cap between them (up to the
+    dense check's tolerance). The capped intervals' cones hold it below the cap everywhere,
+    to Clarabel's accuracy."""
+    backend = ConvexClarabel(xz, 100, acceleration="linear")
+    solution = backend.solve()
+    assert solution.status is Status.OPTIMAL, solution.message
+    grid, (held, _, side) = backend.grid, backend._held
+    capped = held[side > 0]
+    theta = np.linspace(0.0, 1.0, 201)
+    b_p = grid.state_at(solution.extras["b"], solution.extras["a"], np.repeat(capped, theta.size),
+                        np.tile(theta, capped.size))[0]
+    cap_sq = xz.path_speed_max ** 2
+    assert b_p.max() >= cap_sq * (1.0 - 1e-6)   # the optimum does ride the cap there
+    assert b_p.max() <= cap_sq * (1.0 + 1e-7)
+
+
+def test_the_linear_acceleration_keeps_b_nonnegative_between_its_check_points(xz):
+    """m16ib-xz at K = 10 with the linear acceleration: an iterate's quadratic b dipped below 0
+    between the check points, and computing its motion time raised an exception out of the
+    solve. Held at b >= 0 on every interval, the solve ends in a status, and a success is a
+    feasible motion."""
+    solution = solve(xz, "convex", K=10, acceleration="linear")
+    assert isinstance(solution.status, Status)
+    if solution.success:
+        assert solution.evaluate().feasible
+
+
 def test_the_time_row_with_its_first_order_correction_reaches_cvxpys_optimum(planar_jerk):
     """The time row carrying the linear acceleration's time excess to first order (set at a
     solved step by _correct_time) is the same in the direct assembly and in cvxpy."""
