@@ -16,7 +16,7 @@ at poorer local optima (percents below the convex optimum on m16ib-xz) and took 
 iterations; the result's `start` says "convex".
 
 Where the DP's timing is no start (sampled on the back-end's time grid, TimeGridNLP.start,
-it has the worse objective than the original: a coarse time grid cannot follow it), or the
+it has a worse objective than the original: a coarse time grid cannot follow it), or the
 DP or the solve from its timing fails, the convex back-end's timing on as many nodes is tried
 next (fallback_start): the two s grids differ (the DP's speed levels against the convex
 optimum between them), and so do the basins their timings lead the SQP into (seen: a UR10
@@ -83,7 +83,7 @@ def _described(backend: Backend, why: str) -> str:
 
 
 #: A start whose largest limit breach on the back-end's grid (TimeGridNLP.violation) exceeds
-#: this breaks the limits: the time-grid back-ends then start from the DP's timing instead.
+#: this breaks the limits: the time-grid back-ends then start from an s-grid timing instead.
 BROKEN_START_VIOLATION = 1e-6
 
 
@@ -139,7 +139,8 @@ def solved_from_start(nlp: TimeGridNLP, start_backend: Backend | None, start: st
                                     _described(backend, why + passed_over))
                 failures.append(f"the solve from {_timing_of(backend)} ended {raw.status.value}")
                 nit += raw.nit
-        backend = fallback_start(backend)
+        # a start that ran out of the time limit leaves none for another
+        backend = None if deadline is not None and deadline.expired() else fallback_start(backend)
     raw = solve_from(original)
     return _started(replace(raw, nit=raw.nit + nit), "original",
                     f"started from the original timing ({why}{'; '.join(failures)})")

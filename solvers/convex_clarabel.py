@@ -80,6 +80,7 @@ import itertools
 import numpy as np
 import scipy.sparse as sp
 
+from ..models.errors import ProblemError
 from ..problems.boundaries import boundary_note, moving_ends
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
@@ -498,7 +499,11 @@ class ConvexClarabel(Backend):
             if not status.success:
                 return RawResult(status, None, nit=nit, message=message, history=tuple(history))
             value = self._last_solution.objective
-            converged = self._converged(status, b_next, a_next, previous, value) and not self._stretched
+            try:
+                converged = self._converged(status, b_next, a_next, previous, value) and not self._stretched
+            except ProblemError as exc:   # b touched 0 inside an interval (to Clarabel's accuracy)
+                return RawResult(Status.ERROR, None, nit=nit, history=tuple(history),
+                                 message=f"the SCP's step {nit} has no motion time ({exc}); raise K")
             b, a = b_next, a_next
             bad, theta, worst_ratio = self.grid.worst_violations(b, a=a)
             history.append(IterationRecord(value, max(worst_ratio - 1.0, 0.0)))
@@ -680,8 +685,8 @@ class ConvexClarabel(Backend):
         objective value (previous: the step before's on the same check points, inf if none).
         Without viscous friction the constant acceleration's restriction is exact: one step.
         Else, where the motion fits the cycle time (the linear acceleration's time correction
-        is set here): what the restriction's conservatism costs at its solution is below
-        scp_tol of the objective (_tangent_gap; trusted on a fully solved step only), or the
+        is set here): what the next step could gain over its solution is below scp_tol of
+        the objective (_tangent_gap; trusted on a fully solved step only), or the
         objective changed by less than scp_tol. Every iterate meets the limits and,
         without the linear acceleration's time correction, the objective never rises. The gap
         is taken before _correct_time moves the time row to the new iterate."""

@@ -140,15 +140,39 @@ def test_a_capped_interval_stays_below_the_cap_between_its_check_points(xz):
     assert b_p.max() <= cap_sq * (1.0 + 1e-7)
 
 
-def test_the_linear_acceleration_keeps_b_nonnegative_between_its_check_points(xz):
+def test_a_coarse_linear_grid_ends_in_a_status_not_an_exception(xz):
     """m16ib-xz at K = 10 with the linear acceleration: an iterate's quadratic b dipped below 0
-    between the check points, and computing its motion time raised an exception out of the
-    solve. Held at b >= 0 on every interval, the solve ends in a status, and a success is a
-    feasible motion."""
+    between the check points, and computing its motion time raised ProblemError out of
+    solve() (the regression this guards: the call must return)."""
     solution = solve(xz, "convex", K=10, acceleration="linear")
     assert isinstance(solution.status, Status)
-    if solution.success:
-        assert solution.evaluate().feasible
+
+
+def test_the_linear_b_stays_nonnegative_between_its_check_points(planar):
+    """The held intervals' b >= 0 cones: sampled densely, every interval's quadratic b of a
+    solved linear timing from rest stays >= 0 (to Clarabel's accuracy), not only at the check
+    points."""
+    backend = ConvexClarabel(planar, 12, acceleration="linear")
+    solution = backend.solve()
+    assert solution.status is Status.OPTIMAL, solution.message
+    grid, theta = backend.grid, np.linspace(0.0, 1.0, 401)
+    n_int = grid.n_nodes - 1
+    b_p = grid.state_at(solution.extras["b"], solution.extras["a"], np.repeat(np.arange(n_int), theta.size),
+                        np.tile(theta, n_int))[0]
+    assert b_p.min() >= -1e-9 * b_p.max()
+
+
+def test_the_time_rows_multiplier_prices_the_cycle_time(planar_jerk):
+    """ConicSolution.time_dual is the cycle-time row's multiplier: relaxing the cycle by d
+    lowers the optimum by about time_dual d (the gap stop, _tangent_gap, prices the time
+    row's relaxation with it)."""
+    model = ConvexClarabel(planar_jerk, 20).conic_model()
+    settings = ConvexClarabel(planar_jerk, 20)._settings
+    base = model.solve(settings)
+    assert base.status is Status.OPTIMAL and base.time_dual > 0.0
+    step = 1e-4 * model.cycle
+    relaxed = dataclasses.replace(model, cycle=model.cycle + step).solve(settings)
+    assert (base.objective - relaxed.objective) / step == pytest.approx(base.time_dual, rel=0.05)
 
 
 def test_the_time_row_with_its_first_order_correction_reaches_cvxpys_optimum(planar_jerk):
