@@ -150,6 +150,15 @@ def interior_points(n_nodes: int) -> int:
     return 1 if n_nodes >= FINE_GRID_NODES else 3
 
 
+def _rate_split(limit, sign, sd_r, v):
+    """The rate restriction's split w of side `sign` (module docstring) at rates sd R and V:
+    sign V plus half the side's slack T - sign (sd R + V), capped RATE_SPLIT_MARGIN below T.
+    One formula for the rows (_rate_rows) and for what rebuilding them relaxes
+    (_rate_relaxation), which must agree."""
+    slack = np.maximum(limit - sign * (sd_r + v), 0.0)
+    return np.minimum(sign * v + 0.5 * slack, (1.0 - RATE_SPLIT_MARGIN) * limit)
+
+
 class _Rows:
     """Sparse maps of the variables (alpha, beta) at points s_i + theta ds, rows r = (i[r], theta[r]).
     Constant acceleration: b at the point is (1 - theta) b_i + theta b_{i+1}; a is the interval's
@@ -390,11 +399,7 @@ class ConvexClarabel(Backend):
             has_v = bool(np.any(ch.rate_qa[:, k]) or np.any(ch.rate_qb[:, k]))
             qa, qb = ch.rate_qa[:, k] * b_ref / limit, ch.rate_qb[:, k] * b_ref / limit
             for side, sign in enumerate((1.0, -1.0)):
-                if has_v:
-                    slack = np.maximum(limit - sign * (sd_r[:, k] + v[:, k]), 0.0)
-                    w = np.minimum(sign * v[:, k] + 0.5 * slack, (1.0 - RATE_SPLIT_MARGIN) * limit)
-                else:
-                    w = np.zeros(len(ch))
+                w = _rate_split(limit, sign, sd_r[:, k], v[:, k]) if has_v else np.zeros(len(ch))
                 scale = sign * np.sqrt(b_ref) / (limit - w)
                 da, a, b = (getattr(ch, f"rate_{n}")[:, k] * b_ref * scale for n in ("da", "a", "b"))
                 rows.append(every.core(b=b + cap, a=a, da=da))
@@ -738,8 +743,7 @@ class ConvexClarabel(Backend):
         sd_r, v = grid.rates(ch, a_p, da_p, b_p)
         point, channel = self._rate_point, self._rate_slot // 2
         sd_r, v, y = sd_r[point, channel], v[point, channel], b_p[point] / self.b_ref
-        slack = np.maximum(limit - sign * (sd_r + v), 0.0)
-        w_next = np.where(has_v, np.minimum(sign * v + 0.5 * slack, (1.0 - RATE_SPLIT_MARGIN) * limit), 0.0)
+        w_next = np.where(has_v, _rate_split(limit, sign, sd_r, v), 0.0)
         x_next = np.maximum(y, RATE_TANGENT_FLOOR)
         tangent_next = 1.5 / np.sqrt(x_next) - y / (2.0 * x_next ** 1.5)
         tangent = 1.5 / np.sqrt(x) - y / (2.0 * x ** 1.5)
