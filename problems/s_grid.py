@@ -111,6 +111,16 @@ class CheckPoints:
                              for f in CheckPoints.__dataclass_fields__))
 
 
+def _moving_throughout(b_q: np.ndarray, interval: np.ndarray) -> None:
+    """ProblemError where a time quadrature's b at some point (rows of intervals `interval`)
+    is not positive: the path speed reaches zero inside that interval, and its time is not
+    finite."""
+    stopped = b_q <= 0.0
+    if np.any(stopped):
+        raise ProblemError(f"the path speed reaches zero inside interval {int(interval[stopped][0])}: "
+                           "the motion would stop")
+
+
 class SGrid:
     """The s-domain transcription of `problem` on n_nodes uniform nodes, `interior` (odd)
     check points inside every interval."""
@@ -125,6 +135,7 @@ class SGrid:
         if acceleration not in ACCELERATIONS:
             raise ProblemError(f"acceleration must be one of {', '.join(ACCELERATIONS)}, got {acceleration!r}")
         self.linear = acceleration == "linear"
+        self._time_points: dict[tuple[int, int], tuple[np.ndarray, ...]] = {}   # time_points' cache
         self.problem = problem
         self.n_nodes = int(n_nodes)
         self.interior = int(interior)
@@ -341,9 +352,7 @@ class SGrid:
         seconds = np.zeros(n_int * M)
         for th, coefficient in halves:
             b_q, _, _ = self.state_at(b, a, piece_interval, th)
-            if np.any(b_q <= 0.0):
-                i = int(piece_interval[np.any(b_q <= 0.0, axis=1), 0][0])
-                raise ProblemError(f"the path speed reaches zero inside interval {i}: the motion would stop")
+            _moving_throughout(b_q, piece_interval)
             seconds += scale * (coefficient / np.sqrt(b_q)).sum(axis=1)
         keep = np.tile(np.r_[False, np.ones(M, bool)], n_int)   # each node once: an interval's
         keep[0] = True                                         # start is the previous one's end
@@ -353,12 +362,16 @@ class SGrid:
 
     @cached_property
     def _time_quadrature(self) -> tuple[np.ndarray, tuple[tuple[np.ndarray, np.ndarray], ...], float]:
-        """(piece interval, ((theta, coefficient) of each half piece), scale) of linear_samples'
-        quadrature: a piece's time is scale * sum(coefficient / sqrt(b(theta))) over its two
+        """linear_samples' quadrature (_quadrature with RETIMING_PIECES, TIME_GAUSS_POINTS)."""
+        return self._quadrature(RETIMING_PIECES, TIME_GAUSS_POINTS)
+
+    def _quadrature(self, M: int, points: int) -> tuple[np.ndarray, tuple[tuple[np.ndarray, np.ndarray], ...], float]:
+        """(piece interval, ((theta, coefficient) of each half piece), scale) on M pieces per
+        interval: a piece's time is scale * sum(coefficient / sqrt(b(theta))) over its two
         halves, each integrated from its outer end with theta = theta_end -+ h w^2 (h half a
-        piece, Gauss-Legendre in w on [0, 1]), the same for every b and a."""
-        n_int, M = self.n_nodes - 1, RETIMING_PIECES
-        w, weight = np.polynomial.legendre.leggauss(TIME_GAUSS_POINTS)
+        piece, `points` Gauss-Legendre points in w on [0, 1]), the same for every b and a."""
+        n_int = self.n_nodes - 1
+        w, weight = np.polynomial.legendre.leggauss(points)
         w, weight = 0.5 * (w + 1.0), 0.5 * weight                    # on [0, 1]
         half = 0.5 / M                                               # half a piece, in theta
         piece_start = np.tile(np.linspace(0.0, 1.0, M + 1)[:-1], n_int)[:, None]
@@ -367,23 +380,39 @@ class SGrid:
         piece_interval = np.broadcast_to(np.repeat(np.arange(n_int), M)[:, None], halves[0][0].shape)
         return piece_interval, halves, self.ds * half
 
-    def motion_time_gradient(self, b: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(dT/db, dT/da) [s per unit of b, of a], each (N,), of the linear acceleration's
-        motion_time at node values b, a, by the same quadrature: on interval i, b(theta) = b_i +
-        ds ((2 theta - theta^2) a_i + theta^2 a_{i+1}), and d/dx b^(-1/2) = -b^(-3/2) db/dx / 2.
-        At a rest node (b_i = 0) dT/db_i has no finite value: there it is as large as the
-        quadrature's first point makes it, a number for a caller to guard."""
-        piece_interval, halves, scale = self._time_quadrature
+    def time_points(self, pieces: int = RETIMING_PIECES, points: int = TIME_GAUSS_POINTS
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(interval, theta, weight) of a quadrature of the linear acceleration's motion time,
+        T = sum_q weight_q / sqrt(b(theta_q)) over the points q of every interval: `pieces`
+        pieces per interval, each half piece integrated from its outer end with theta = theta_end
+        -+ h w^2 (h half a piece, `points` Gauss-Legendre points in w on [0, 1]), as
+        linear_samples does (a rest node's 1 / sqrt(b) singularity made smooth). b(theta_q) is
+        linear in (b, a) and 1 / sqrt is convex, so the sum is convex in (b, a): the convex
+        back-end imposes a coarse one as cones."""
+        key = (int(pieces), int(points))
+        if key not in self._time_points:
+            piece_interval, halves, scale = self._quadrature(*key)
+            theta = np.concatenate([th for th, _ in halves], axis=1)
+            weight = np.concatenate([np.broadcast_to(c, th.shape) for th, c in halves], axis=1) * scale
+            interval = np.concatenate([piece_interval, piece_interval], axis=1)
+            self._time_points[key] = (interval.ravel(), theta.ravel(), weight.ravel())
+        return self._time_points[key]
+
+    def quadrature_time(self, b: np.ndarray, a: np.ndarray, pieces: int = RETIMING_PIECES,
+                        points: int = TIME_GAUSS_POINTS) -> tuple[float, np.ndarray, np.ndarray]:
+        """(T, dT/db, dT/da) [s, s per unit of b, of a; gradients (N,)] of time_points' quadrature
+        at node values b, a: on interval i, b(theta) = b_i + ds ((2 theta - theta^2) a_i +
+        theta^2 a_{i+1}), and d/dx b^(-1/2) = -b^(-3/2) db/dx / 2. At a rest node (b_i = 0)
+        dT/db_i has no finite value: there it is as large as the quadrature's first point makes
+        it, a number for a caller to guard."""
+        interval, theta, weight = self.time_points(pieces, points)
         N, ds = self.n_nodes, self.ds
-        d_b, d_a = np.zeros(N), np.zeros(N)
-        index = piece_interval.ravel()
-        for th, coefficient in halves:
-            b_q, _, _ = self.state_at(b, a, piece_interval, th)
-            slope = -0.5 * scale * coefficient / b_q ** 1.5
-            d_b += np.bincount(index, slope.ravel(), N)
-            d_a += np.bincount(index, (slope * ds * (2.0 * th - th ** 2)).ravel(), N)
-            d_a += np.bincount(index + 1, (slope * ds * th ** 2).ravel(), N)
-        return d_b, d_a
+        b_q = self.state_at(b, a, interval, theta)[0]
+        _moving_throughout(b_q, interval)
+        slope = -0.5 * weight / b_q ** 1.5
+        d_a = (np.bincount(interval, slope * ds * (2.0 * theta - theta ** 2), N)
+               + np.bincount(interval + 1, slope * ds * theta ** 2, N))
+        return float(np.sum(weight / np.sqrt(b_q))), np.bincount(interval, slope, N), d_a
 
     def motion_time(self, b: np.ndarray, a: np.ndarray | None = None) -> float:
         """The motion's duration [s]: the sum of interval_times (constant acceleration; a None),

@@ -5,8 +5,9 @@ ConicModel; this module turns it into Clarabel's standard form A x + s = h, s in
 and states the same model once more in cvxpy (as_cvxpy), as the readable form it is tested
 against. All quantities are scaled (b and a by 1 / b_ref, time by T_original, damage by d_ref).
 
-Variables x = [beta (N), alpha (n_accel), root (N), t, y (N-1), v (one per damage point),
-p (one per held interval) and, in the elastic form, e];
+Variables x = [beta (N), alpha (n_accel), root (N), t, y (N-1; none with time points),
+v (one per damage point), p (one per held interval), u (one per time point) and, in the
+elastic form, e];
 the first 2N + n_accel ("core": beta, alpha, root) are the ones the linear and damage rows act
 on. alpha is one path acceleration per interval (constant acceleration, n_accel = N - 1) or
 per node (linear acceleration, n_accel = N; problems/s_grid.py).
@@ -15,7 +16,7 @@ per node (linear acceleration, n_accel = N; problems/s_grid.py).
                  beta_{i+1} - beta_i - ds (alpha_i + alpha_{i+1}) = 0    (linear)
                  beta, alpha = their pinned values at the pinned nodes (the boundary rule)
     nonnegative  beta >= 0, root >= 0, the linear rows L core <= l (limits, speed caps),
-                 sum_i y_i <= cycle, sum_{r in joint j} v_r + constant_j <= t
+                 sum_i y_i <= cycle (or the time points' row), sum_{r in joint j} v_r + constant_j <= t
     SOC(3)       ||(beta_i - 1, 2 root_i)|| <= beta_i + 1      i.e. root_i^2 <= beta_i
     SOC(3)       ||(y_i - z_i, 2 sqrt(2 ds))|| <= y_i + z_i,  z_i = root_i + root_{i+1},
                  i.e. y_i z_i >= 2 ds: y_i bounds the interval's time 2 ds / (sd_i + sd_{i+1})
@@ -31,6 +32,13 @@ per node (linear acceleration, n_accel = N; problems/s_grid.py).
                  (nonnegative).
 Folding the quadrature weight w_r into the cone keeps one cone per damage point and no
 extra linear row per point.
+
+Time points (linear acceleration): the chord sum is the motion time of the constant
+acceleration only. With time_points, the time row is sum_q weight_q u_q <= cycle over a
+quadrature of the integral of ds / sqrt(b) (SGrid.time_points), u_q >= beta_q^(-1/2) by one
+power(2/3) cone (u_q, beta_q, 1) each: u^(2/3) beta^(1/3) >= 1, i.e. u^2 beta >= 1. beta_q is
+linear in the core variables and 1 / sqrt convex, so this is the convex model of the motion
+time itself, not a linearisation of it; y and its cones are then left out.
 
 The elastic form (elastic_price > 0) lets the limit rows marked `stretchable` stretch by one
 shared e >= 0 at the price elastic_price e in the objective (an exact penalty: where the
@@ -111,6 +119,12 @@ class ConicModel:
     #: Coefficients over the core variables added to the cycle-time row, sum y + time_slope
     #: core <= cycle (the linear acceleration's first-order time correction); None: none.
     time_slope: np.ndarray | None = None
+    #: The linear acceleration's model time (module docstring, "time points"): beta at each
+    #: quadrature point as rows over the core variables, and the points' weights; the time row
+    #: is then sum_q weight_q u_q + time_slope core <= cycle with u_q >= beta_q^(-1/2), and the
+    #: chord cones (y) are left out. None: the chord sum.
+    time_points: sp.csr_matrix | None = None
+    time_weights: np.ndarray | None = None
     #: Intervals (linear acceleration) whose quadratic beta is held on one side of held_bound
     #: (scaled; held_side +1: below it, -1: above it) on the whole interval, not only at the
     #: check points (module docstring, "held").
@@ -152,12 +166,17 @@ class ConicModel:
         N, ds = self.n_nodes, self.ds
         n_v = sum(d.offset.size for d in self.damage)
         i_beta, i_alpha, i_root = 0, N, N + self.n_accel
-        i_t, i_y, i_v = self.n_core, self.n_core + 1, self.n_core + N
+        timed = self.time_points is not None
+        n_y = 0 if timed else N - 1
+        i_t, i_y = self.n_core, self.n_core + 1
+        i_v = i_y + n_y
         held, bound = np.asarray(self.held_intervals, dtype=int), np.asarray(self.held_bound, dtype=float)
         side = np.asarray(self.held_side, dtype=float)
         n_held = held.size
         i_p = i_v + n_v   # the held intervals' p
-        i_e = i_p + n_held   # the stretch e (elastic form only), x's last
+        n_u = self.time_points.shape[0] if timed else 0
+        i_u = i_p + n_held   # the time points' u
+        i_e = i_u + n_u   # the stretch e (elastic form only), x's last
         n_x = i_e + int(self.elastic)
         nodes, ints = np.arange(N), np.arange(N - 1)
         a = _Triplets()
@@ -185,8 +204,10 @@ class ConicModel:
         a.add(np.concatenate(rows), np.concatenate(cols), np.concatenate(vals), n_limits, self.limit_bound)
         slope = np.zeros(0) if self.time_slope is None else self.time_slope
         sloped = np.flatnonzero(slope)
-        a.add(np.zeros(N - 1 + sloped.size, dtype=int), np.concatenate([i_y + ints, sloped]),
-              np.concatenate([np.ones(N - 1), slope[sloped]]), 1, self.cycle)
+        time_cols, time_vals = ((i_u + np.arange(n_u), self.time_weights) if timed
+                                else (i_y + ints, np.ones(N - 1)))
+        a.add(np.zeros(time_cols.size + sloped.size, dtype=int), np.concatenate([time_cols, sloped]),
+              np.concatenate([time_vals, slope[sloped]]), 1, self.cycle)
         start = i_v
         for d in self.damage:
             k = d.offset.size
@@ -207,11 +228,11 @@ class ConicModel:
         a.add(np.concatenate([r3, r3 + 1, r3 + 2]), np.concatenate([i_beta + nodes, i_beta + nodes, i_root + nodes]),
               np.concatenate([-np.ones(N), -np.ones(N), np.full(N, -2.0)]), 3 * N, np.tile([1.0, -1.0, 0.0], N))
         # SOC(3) per interval: s = (y_i + z_i, y_i - z_i, 2 sqrt(2 ds)), z_i = root_i + root_{i+1}
-        r3 = 3 * ints
+        r3 = 3 * np.arange(n_y)
         a.add(np.concatenate([r3, r3, r3, r3 + 1, r3 + 1, r3 + 1]),
-              np.tile(np.concatenate([i_y + ints, i_root + ints, i_root + ints + 1]), 2),
-              np.concatenate([-np.ones(3 * (N - 1)), -np.ones(N - 1), np.ones(2 * (N - 1))]),
-              3 * (N - 1), np.tile([0.0, 0.0, 2.0 * np.sqrt(2.0 * ds)], N - 1))
+              np.tile(np.concatenate([i_y + r3 // 3, i_root + r3 // 3, i_root + r3 // 3 + 1]), 2),
+              np.concatenate([-np.ones(3 * n_y), -np.ones(n_y), np.ones(2 * n_y)]),
+              3 * n_y, np.tile([0.0, 0.0, 2.0 * np.sqrt(2.0 * ds)], n_y))
         # SOC(3) per held interval: s = (u + w, u - w, 2 p) = (sigma (2 B - beta_i - beta_{i+1}),
         # sigma (beta_{i+1} - beta_i), 2 p)
         r3 = 3 * held_rows
@@ -228,9 +249,16 @@ class ConicModel:
                   np.concatenate([-np.ones(k), vals]), 3 * k, h)
             cones_pow += [clarabel.PowerConeT(1.0 / d.exponent)] * k
             start += k
+        # power(2/3) cones per time point: s = (u_q, beta_q, 1)
+        if timed:
+            points = self.time_points.tocoo()
+            a.add(np.concatenate([3 * np.arange(n_u), 3 * points.row + 1]),
+                  np.concatenate([i_u + np.arange(n_u), points.col]),
+                  np.concatenate([-np.ones(n_u), -points.data]), 3 * n_u, np.tile([0.0, 0.0, 1.0], n_u))
         A, h = a.matrix(n_x)
         cones = ([clarabel.ZeroConeT(self.n_zero), clarabel.NonnegativeConeT(n_nonneg)]
-                 + [clarabel.SecondOrderConeT(3)] * (2 * N - 1 + n_held) + cones_pow)
+                 + [clarabel.SecondOrderConeT(3)] * (N + n_y + n_held) + cones_pow
+                 + [clarabel.PowerConeT(2.0 / 3.0)] * n_u)
         q = np.zeros(n_x)
         q[i_t] = 1.0
         if self.elastic:
@@ -319,10 +347,11 @@ class ConicModel:
             limits = limits - self._stretchable.astype(float) * stretch
             objective = t + self.elastic_price * stretch
         limit_rows = limits <= self.limit_bound
+        time = (self.time_weights @ cp.power(self.time_points @ core, -0.5) if self.time_points is not None
+                else cp.sum(2.0 * ds * cp.inv_pos(root[:-1] + root[1:])))
         cons = [beta[1:] - beta[:-1] == step,
                 root <= cp.sqrt(beta),
-                cp.sum(2.0 * ds * cp.inv_pos(root[:-1] + root[1:]))
-                + (0.0 if self.time_slope is None else self.time_slope @ core) <= self.cycle,
+                time + (0.0 if self.time_slope is None else self.time_slope @ core) <= self.cycle,
                 limit_rows]
         if len(self.pinned_nodes):
             cons.append(beta[self.pinned_nodes] == self.pinned_beta)

@@ -55,10 +55,13 @@ restriction caps b at 3 b_k at a rate row, so each step can at most triple b the
 Each step solves the rate rows as a working set (_screened_solve): the rows where the
 iterate's rate comes near its limit, and any row a solve without it broke (then solved again);
 the answer meets every row, so it is the whole restriction's optimum.
-The model's time stays the chord sum 2 ds / (sd_i + sd_{i+1}); the linear acceleration's own
-time (SGrid.motion_time, b quadratic) differs from it by an excess that each SCP step takes
-off the next step's budget, to first order about the last iterate (its value and gradient in
-(b, a): _correct_time), and the SCP stops only once the motion fits the cycle time.
+The linear acceleration's time is the integral of ds / sqrt(b) over the quadratic b, convex
+in (b, a): the model imposes a coarse quadrature of it as cones (SGrid.time_points with
+MODEL_TIME_PIECES and MODEL_TIME_POINTS; solvers/_conic.py, "time points"). The motion time
+the retiming takes (SGrid.motion_time, a fine quadrature of the same integral) differs from
+it by the coarse one's error, which each SCP step takes off the next step's budget, to first
+order about the last iterate (_correct_time); the SCP stops only once the motion fits the
+cycle time.
 Without viscous friction the constant acceleration needs one step; the linear one iterates
 until the objective settles or the next step could not gain: the priced gap (_tangent_gap)
 then also counts what rebuilding the rate rows and the time row at the solution would relax.
@@ -116,8 +119,12 @@ STRETCH_TOL = 1e-7
 #: original's peak jerk and torque rate: about one channel-point in ten above a tenth of it).
 RATE_SCREEN_SHARE = 0.1
 #: Below this share of b_ref a node counts as a rest for the time correction's gradient
-#: (_correct_time): there the motion time and the chord sum have no finite slope in b.
+#: (_time_excess): there the quadratures of the motion time have no finite slope in b.
 TIME_SLOPE_FLOOR = 1e-2
+#: The linear acceleration's model time (solvers/_conic.py, "time points"): SGrid.time_points
+#: with this many pieces per interval and Gauss points per half piece.
+MODEL_TIME_PIECES = 1
+MODEL_TIME_POINTS = 2
 #: A left-out row broken by more than this (scaled; the rows' bounds are of order 1) at a
 #: screened solve's answer joins the working set: above Clarabel's own feasibility tolerance.
 SCREEN_TOL = 1e-7
@@ -222,6 +229,7 @@ class ConvexClarabel(Backend):
         self.checks = self._setup_checks = self.grid.regular_points()
         _ = self.grid.dense_points   # gathered in the set-up (cached): every SCP step checks on them
         self._held = self._held_intervals()   # the same in every model of this grid
+        self._time_points = self._model_time_points()   # likewise
         self._b_tangent, self._a_tangent = self.grid.original_b(), None
         self._time_offset, self._time_slope = 0.0, None   # the time correction (_correct_time)
         self.static_violation = self._static_violation()
@@ -249,6 +257,15 @@ class ConvexClarabel(Backend):
         return (np.concatenate([every, capped]),
                 np.concatenate([np.zeros(every.size), np.full(capped.size, cap_sq / self.b_ref)]),
                 np.concatenate([-np.ones(every.size), np.ones(capped.size)]))
+
+    def _model_time_points(self) -> tuple[sp.csr_matrix | None, np.ndarray | None]:
+        """ConicModel's time points and weights of the linear acceleration (its quadrature of
+        the motion time, MODEL_TIME_PIECES and MODEL_TIME_POINTS); none for the constant one,
+        whose chord sum is its motion time."""
+        if not self.grid.linear:
+            return None, None
+        interval, theta, weight = self.grid.time_points(MODEL_TIME_PIECES, MODEL_TIME_POINTS)
+        return _Rows(self.grid, interval, theta).core(b=1.0), weight
 
     def _static_violation(self) -> str:
         """A torque limit broken at some point whatever the timing (rows that do not move)."""
@@ -374,6 +391,7 @@ class ConvexClarabel(Backend):
         return ConicModel(N, grid.ds, self._cycle - self._time_offset, sp.vstack(rows, format="csr"),
                           np.concatenate(bounds), self._damage, pinned, np.full(pinned.size, grid.pinned_b / b_ref),
                           grid.linear, accel_pins, stretchable, time_slope=self._time_slope,
+                          time_points=self._time_points[0], time_weights=self._time_points[1],
                           held_intervals=held, held_bound=bound, held_side=side)
 
     def _rate_rows(self, x_point: np.ndarray, rows: list, bounds: list) -> tuple[list, list]:
@@ -661,13 +679,15 @@ class ConvexClarabel(Backend):
         limits and the path-speed cap, b >= 0, the pins of the boundary rule and, with the
         constant acceleration (whose chord time is the motion's), the cycle time without the
         time margin. Every timing that meets the limits meets these, so where they admit none,
-        no timing exists. The linear acceleration's chord time is not its motion's: no time row.
+        no timing exists. The linear acceleration's model time is a quadrature of its motion's,
+        neither above nor below it for sure: no time row.
         Only whether a timing exists is asked, so the damage terms are left out: their power
         cones made it the hardest model of a solve (docs/solvers.md)."""
         n = self._n_exact_rows
         cycle = np.inf if self.grid.linear else self.problem.cycle_time_s / self.problem.original_cycle_time_s
         return dataclasses.replace(model, limit_rows=model.limit_rows[:n], limit_bound=model.limit_bound[:n],
-                                   stretchable=None, cycle=cycle, time_slope=None, damage=())
+                                   stretchable=None, cycle=cycle, time_slope=None, time_points=None,
+                                   time_weights=None, damage=())
 
     def _conic_solve(self, model: ConicModel, accept: tuple[Status, ...] = (Status.OPTIMAL,)) -> ConicSolution:
         """Clarabel on `model` with the back-end's tries, within the deadline. A try that solved
@@ -749,13 +769,25 @@ class ConvexClarabel(Backend):
         tangent = 1.5 / np.sqrt(x) - y / (2.0 * x ** 1.5)
         return np.where(is_r, (limit - w_next) / (limit - w) * tangent_next - tangent, (w_next - w) / limit)
 
+    def _time_excess(self, b: np.ndarray, a: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        """(e, de/db, de/da) at node values (b, a): the excess e of the motion time (SGrid's
+        fine quadrature, the one the retiming takes) over the model's coarse one
+        (MODEL_TIME_PIECES, MODEL_TIME_POINTS), scaled by T_original; the gradients are left
+        at zero at rest nodes (below TIME_SLOPE_FLOOR b_ref), where neither has a finite slope."""
+        grid, t_ref = self.grid, self.problem.original_cycle_time_s
+        fine, fine_b, fine_a = grid.quadrature_time(b, a)
+        coarse, coarse_b, coarse_a = grid.quadrature_time(b, a, MODEL_TIME_PIECES, MODEL_TIME_POINTS)
+        moving = b > TIME_SLOPE_FLOOR * self.b_ref
+        return ((fine - coarse) / t_ref, np.where(moving, fine_b - coarse_b, 0.0) / t_ref,
+                (fine_a - coarse_a) / t_ref)
+
     def _time_relaxation(self, b: np.ndarray, a: np.ndarray) -> float:
         """How much the linear acceleration's time row relaxes at the solution (b, a) when the
         next step's time correction is taken there (_correct_time): the excess this model
         budgets for it, to first order about the last iterate, less its own excess (scaled by
         T_original; < 0 where the next row is tighter)."""
-        grid, b_ref, t_ref = self.grid, self.b_ref, self.problem.original_cycle_time_s
-        excess = (grid.motion_time(b, a) - float(grid.interval_times(b).sum())) / t_ref
+        grid, b_ref = self.grid, self.b_ref
+        excess = self._time_excess(b, a)[0]
         budgeted = self._time_offset
         if self._time_slope is not None:
             budgeted += float(self._time_slope[:2 * grid.n_nodes] @ np.concatenate([b, a])) / b_ref
@@ -763,23 +795,17 @@ class ConvexClarabel(Backend):
 
     def _correct_time(self, b: np.ndarray, a: np.ndarray) -> bool:
         """Set the next step's time correction (linear acceleration): the excess e of the motion
-        time over the chord sum the model budgets, scaled by T_original, and its gradient g
-        over the core variables at x = (b, a), so that the next model's time row is
-        chord + g x' <= cycle - (e - g x), the offset e - g x and the slope g kept for it. Taken
-        at the last iterate alone, the excess lagged a step behind the solution, and the SCP
-        spent its last steps only on fitting the cycle (seen on m16ib-xz under rate limits).
-        True if the motion fits the cycle."""
-        grid, b_ref, t_ref = self.grid, self.b_ref, self.problem.original_cycle_time_s
-        motion_s = grid.motion_time(b, a)
-        excess = (motion_s - float(grid.interval_times(b).sum())) / t_ref
-        root = np.sqrt(np.maximum(b, 0.0))
-        moving = b > TIME_SLOPE_FLOOR * b_ref
-        d_motion_b, d_motion_a = grid.motion_time_gradient(b, a)
-        with np.errstate(divide="ignore", invalid="ignore"):   # rests: left out by `moving`
-            per_pair = -grid.ds / (root[:-1] + root[1:]) ** 2
-            d_chord_b = np.concatenate([per_pair / root[:-1], [0.0]]) + np.concatenate([[0.0], per_pair / root[1:]])
-        d_b = np.where(moving, d_motion_b - d_chord_b, 0.0)
+        time over the model's (_time_excess) and its gradient g over the core variables at x =
+        (b, a), so that the next model's time row is model time + g x' <= cycle - (e - g x),
+        the offset e - g x and the slope g kept for it. The model's time is a coarse quadrature
+        of the same convex integral, so e is that quadrature's error: small, and as smooth as
+        b. (A correction of the chord sum instead carried the whole curvature of the motion
+        time in b and a to first order only, and on coarse grids its steps swung a from node
+        to node with a growing amplitude; seen: m16ib-xz at K = 10, which never fitted its
+        cycle.) True if the motion fits the cycle."""
+        grid, b_ref = self.grid, self.b_ref
+        excess, d_b, d_a = self._time_excess(b, a)
         # over the core [beta, alpha, root] = [b, a, sqrt b] / (b_ref, b_ref, sqrt b_ref); no root term
-        self._time_slope = np.concatenate([d_b, d_motion_a, np.zeros(grid.n_nodes)]) * b_ref / t_ref
-        self._time_offset = excess - float(d_b @ b + d_motion_a @ a) / t_ref
-        return motion_s <= self.problem.cycle_time_s
+        self._time_slope = np.concatenate([d_b, d_a, np.zeros(grid.n_nodes)]) * b_ref
+        self._time_offset = excess - float(d_b @ b + d_a @ a)
+        return grid.motion_time(b, a) <= self.problem.cycle_time_s

@@ -140,12 +140,20 @@ def test_a_capped_interval_stays_below_the_cap_between_its_check_points(xz):
     assert b_p.max() <= cap_sq * (1.0 + 1e-7)
 
 
-def test_a_coarse_linear_grid_ends_in_a_status_not_an_exception(xz):
-    """m16ib-xz at K = 10 with the linear acceleration: an iterate's quadratic b dipped below 0
-    between the check points, and computing its motion time raised ProblemError out of
-    solve() (the regression this guards: the call must return)."""
-    solution = solve(xz, "convex", K=10, acceleration="linear")
-    assert isinstance(solution.status, Status)
+@pytest.mark.parametrize("jerk_factor", [None, 1.0])
+def test_a_coarse_linear_grid_fits_its_cycle(xz, jerk_factor):
+    """m16ib-xz at K = 10 with the linear acceleration, with and without the original's jerk
+    and torque rate as limits. Two regressions: an iterate's quadratic b dipped below 0
+    between the check points and solve() raised ProblemError; then, with the chord sum as
+    the model's time, the first-order time correction swung a from node to node with a
+    growing amplitude and the SCP ended MAX_ITER, never fitting the cycle. Now it converges,
+    its motion lasts at most the cycle time and the 1 kHz evaluator finds no limit broken."""
+    problem = xz if jerk_factor is None else limited_to_original(xz, jerk_factor=jerk_factor,
+                                                                 torque_rate_factor=jerk_factor)
+    solution = solve(problem, "convex", K=10, acceleration="linear")
+    assert solution.status is Status.OPTIMAL, solution.message
+    assert solution.retiming.duration_s <= problem.cycle_time_s * (1.0 + 1e-9)
+    assert solution.evaluate().feasible
 
 
 def test_the_linear_b_stays_nonnegative_between_its_check_points(planar):
@@ -187,12 +195,15 @@ def test_the_time_row_with_its_first_order_correction_reaches_cvxpys_optimum(pla
 
 
 def test_the_motion_time_gradient_is_its_finite_difference(planar):
-    """SGrid.motion_time_gradient against central differences of SGrid.motion_time, on a
-    linear-acceleration profile away from rest (where the slope in b is finite)."""
+    """SGrid.quadrature_time's gradient against central differences of SGrid.motion_time, on a
+    linear-acceleration profile away from rest (where the slope in b is finite); its value
+    is motion_time's (the same quadrature), and a coarse one's within a small share of it."""
     grid = SGrid(planar, 12, acceleration="linear")
     b, a = _profile(grid, 0.5 / planar.cycle_time_s ** 2)
     b = b + 0.3 / planar.cycle_time_s ** 2
-    d_b, d_a = grid.motion_time_gradient(b, a)
+    seconds, d_b, d_a = grid.quadrature_time(b, a)
+    assert seconds == pytest.approx(grid.motion_time(b, a), rel=1e-12)
+    assert grid.quadrature_time(b, a, pieces=1, points=2)[0] == pytest.approx(seconds, rel=1e-3)
     for value, slope in ((b, d_b), (a, d_a)):
         h = 1e-6 * np.abs(value).max()
         for i in range(grid.n_nodes):
