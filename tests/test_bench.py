@@ -1,6 +1,7 @@
 import ast
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -25,14 +26,15 @@ def test_sweep_gives_one_tidy_row_per_run():
 
 
 def test_convex_rows_time_clarabel_alone_as_their_floor_and_table3_shows_the_ratio():
-    """floor_s: Clarabel alone on convex's final conic data, positive and below the whole
-    solve (which ran that solve and more); NaN for a back-end without a floor; table3 renders
-    the ratio for convex only."""
+    """floor_s: Clarabel alone on convex's final conic data, timed and positive; NaN for a
+    back-end without a floor; table3 renders the ratio for convex only. (No comparison of
+    the two times: where the solve is that one Clarabel solve, which is below the other is
+    the machine's load, and it failed under load.)"""
     sweep = Sweep(problems=("planar2-swing",), solvers=("convex", "dp"), sizes={"convex": (10, 20), "dp": (10,)},
                   repeats=1)
     frame = run_sweep(sweep)
     convex, dp = frame[frame.solver == "convex"], frame[frame.solver == "dp"]
-    assert (convex.floor_s > 0).all() and (convex.floor_s < convex.solve_s).all()
+    assert (convex.floor_s > 0).all() and np.isfinite(convex.floor_s).all()
     assert dp.floor_s.isna().all()
     table = table3(frame, "planar2-swing")
     header = next(line for line in table.splitlines() if line.startswith("| K |"))
