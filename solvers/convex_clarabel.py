@@ -124,7 +124,7 @@ TIME_SLOPE_FLOOR = 1e-2
 #: The linear acceleration's model time (solvers/_conic.py, "time points"): SGrid.time_points
 #: with this many pieces per interval and Gauss points per half piece.
 MODEL_TIME_PIECES = 1
-MODEL_TIME_POINTS = 2
+MODEL_TIME_POINTS = 1
 #: A left-out row broken by more than this (scaled; the rows' bounds are of order 1) at a
 #: screened solve's answer joins the working set: above Clarabel's own feasibility tolerance.
 SCREEN_TOL = 1e-7
