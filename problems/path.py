@@ -29,7 +29,8 @@ from ..models.errors import ProblemError
 
 SPLINE_DEGREE = 5
 MIN_SAMPLES = SPLINE_DEGREE + 1
-#: An end counts as "at rest" when its first-interval speed is below this share of the peak speed.
+#: An end counts as "at rest" when its first interval's mean speed, or its speed from the cubic
+#: through its four end samples, is below this share of the peak sampled speed.
 REST_SPEED_SHARE = 1e-3
 #: A joint counts as not moved by the path where its motion is at most this share of the
 #: motion's scale (module doc): its samples' span against the largest joint span, and per
@@ -64,10 +65,13 @@ class JointPath:
         """f(s) = q_o(s T) through samples (t_k, q_k) of the original trajectory.
 
         ends: "rest" forces f' = f'' = 0 at both ends; "free" estimates them;
-        "auto" chooses "rest" at an end whose first-interval speed is below
-        REST_SPEED_SHARE of the peak sampled speed, else "free". A free end takes f' and f''
-        from the cubic through its four end samples. Joints the samples barely move are set
-        exactly constant first (module doc, STILL_SHARE).
+        "auto" chooses "rest" at an end whose first interval's mean speed, or whose speed from
+        the cubic through its four end samples, is below REST_SPEED_SHARE of the peak sampled
+        speed, else "free"; a free end takes f' and f'' from that cubic. (The mean speed alone
+        counted a motion that leaves rest with a nonzero acceleration, a trapezoid or a clamped
+        spline, as moving, since it grows with the sample period, and whether a quintic did
+        depended on the sampling rate; the cubic is exact for such ends.) Joints the samples
+        barely move are set exactly constant first (module doc, STILL_SHARE).
         """
         t = np.asarray(time_s, dtype=float)
         q = np.asarray(q_rad, dtype=float)
@@ -94,8 +98,10 @@ class JointPath:
         if not speed.max() > 0.0:
             raise ProblemError("motion samples: no joint moves, so there is nothing to re-time")
         peak = float(speed.max())
-        at_rest = [ends == "rest" or (ends == "auto" and float(speed[i].max()) < REST_SPEED_SHARE * peak)
-                   for i in (0, -1)]
+        end_speed = [min(float(speed[end].max()), np.abs(_end_derivatives(s, q, end)[0]).max() / duration)
+                     for end in (0, -1)]
+        at_rest = [ends == "rest" or (ends == "auto" and speed_at_end < REST_SPEED_SHARE * peak)
+                   for speed_at_end in end_speed]
         bc = tuple(_end_condition(s, q, end, rest) for end, rest in zip((0, -1), at_rest, strict=False))
         spline = make_interp_spline(s, q, k=SPLINE_DEGREE, bc_type=bc, axis=0)
         return cls(spline, duration, s, q, at_rest[0], at_rest[1])
@@ -153,13 +159,20 @@ def _still_joints_snapped(q: np.ndarray) -> np.ndarray:
     return q
 
 
-def _end_condition(s: np.ndarray, q: np.ndarray, end: int, at_rest: bool) -> list:
-    """[(1, f'), (2, f'')] at one end: zero at rest, else those of the cubic through the
-    four samples at that end (a local estimate, exact for cubic motion)."""
-    if at_rest:
-        zeros = np.zeros(q.shape[1])
-        return [(1, zeros), (2, zeros)]
+def _end_derivatives(s: np.ndarray, q: np.ndarray, end: int) -> tuple[np.ndarray, np.ndarray]:
+    """(f', f'') per joint at one end (0 or -1), of the cubic through the four samples there
+    (a local estimate, exact for cubic motion)."""
     idx = np.arange(4) if end == 0 else np.arange(-4, 0)
     cubic = np.polynomial.polynomial.Polynomial.fit
     fits = [cubic(s[idx], q[idx, j], 3) for j in range(q.shape[1])]
-    return [(order, np.array([fit.deriv(order)(s[end]) for fit in fits])) for order in (1, 2)]
+    first, second = (np.array([fit.deriv(order)(s[end]) for fit in fits]) for order in (1, 2))
+    return first, second
+
+
+def _end_condition(s: np.ndarray, q: np.ndarray, end: int, at_rest: bool) -> list:
+    """[(1, f'), (2, f'')] at one end: zero at rest, else _end_derivatives."""
+    if at_rest:
+        zeros = np.zeros(q.shape[1])
+        return [(1, zeros), (2, zeros)]
+    first, second = _end_derivatives(s, q, end)
+    return [(1, first), (2, second)]

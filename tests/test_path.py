@@ -39,6 +39,19 @@ def test_rest_ends_are_detected_and_exact():
     assert np.abs(path.d2q_ds2(np.array([0.0, 1.0]))).max() < 1e-9  # peak |f"| is 5.8
 
 
+@pytest.mark.parametrize("rate_hz", [50, 250, 1000])
+def test_an_end_that_leaves_rest_accelerating_is_at_rest_at_any_sampling_rate(rate_hz):
+    """A trapezoidal profile leaves and reaches rest with its full acceleration: its first
+    interval's mean speed is a / 2 per sample period, above 1e-3 of the peak at every rate
+    here, and it counted as a moving end. The cubic through the end samples is exact there."""
+    accel_s, cruise_s = 0.3, 0.4
+    t = np.linspace(0.0, 2 * accel_s + cruise_s, int(round((2 * accel_s + cruise_s) * rate_hz)) + 1)
+    v = np.clip(np.minimum(t, t[-1] - t) / accel_s, 0.0, 1.0)
+    q = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))])
+    path = JointPath.from_samples(t, np.stack([q, -0.5 * q], axis=1))
+    assert path.starts_at_rest and path.ends_at_rest
+
+
 def test_moving_ends_are_free():
     t = np.linspace(0, 1, 50)
     path = JointPath.from_samples(t, np.stack([t, t**2], axis=1))
