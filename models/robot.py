@@ -27,7 +27,7 @@ from . import schema
 from .errors import IKError, ModelError
 from .reducer import Reducer
 from .sizes import checked_file
-from .urdf import driven_model, read_urdf
+from .urdf import driven_model, frame_id, read_urdf
 
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 #: Robots shipped with pathlife: the paper's FANUC M-16iB and a 2-link planar test arm.
@@ -152,7 +152,7 @@ def _attach_payload(model: pin.Model, table: dict, where: str, default_frame: st
     inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
     if np.linalg.eigvalsh(inertia).min() < -1e-12:
         raise ModelError(f"{where}: field 'inertia_kgm2' is not positive semi-definite")
-    placed = model.frames[model.getFrameId(frame)]
+    placed = model.frames[frame_id(model, frame)]
     model.appendBodyToJoint(placed.parentJoint, pin.Inertia(mass, com, inertia), placed.placement)
 
 
@@ -214,7 +214,7 @@ class RobotModel:
         self.locked = dict(locked or {})
         self.drives = tuple(drives)
         self.tool_frame = tool_frame
-        self.tool_frame_id = model.getFrameId(tool_frame)
+        self.tool_frame_id = frame_id(model, tool_frame)
         self.joint_names = tuple(urdf_names)
         self.q_lower = np.array(model.lowerPositionLimit, dtype=float)
         self.q_upper = np.array(model.upperPositionLimit, dtype=float)

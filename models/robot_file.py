@@ -29,7 +29,7 @@ import pinocchio as pin
 from .errors import ModelError
 from .robot import RPM_TO_RAD_S
 from .schema import PLACEHOLDER, nearest
-from .urdf import _PRISMATIC, _REVOLUTE, read_urdf
+from .urdf import _PRISMATIC, _REVOLUTE, frame_id, read_urdf
 
 #: The distribution whose robots/ folder `--from NAME` reads, and the variable that names it in
 #: the written TOML (as tests/data/ur10 and tests/data/panda do).
@@ -113,7 +113,7 @@ def split_joints(urdf_path: Path, tool_frame: str) -> tuple[list[UrdfJoint], lis
     if not model.existFrame(tool_frame):
         frames = [frame.name for frame in model.frames if frame.name != "universe"]
         raise ModelError(f"{urdf_path}: --tool '{tool_frame}' is not a frame of the URDF{nearest(tool_frame, frames)}")
-    chain = set(model.supports[model.frames[model.getFrameId(tool_frame)].parentJoint]) - {0}
+    chain = set(model.supports[model.frames[frame_id(model, tool_frame)].parentJoint]) - {0}
     if not chain:
         raise ModelError(f"{urdf_path}: no joint moves the tool frame '{tool_frame}' (it is fixed to the base); "
                          f"give --tool a frame at the end of the arm")

@@ -62,6 +62,22 @@ def read_urdf(urdf_path: Path) -> pin.Model:
     return model
 
 
+#: Which frame a name means where a URDF gives several frames that name (a link and the fixed
+#: joint that carries it, e.g. a gripper's): the link first, then a frame of the user's, the
+#: fixed joint, the joint.
+_FRAME_PREFERENCE = (pin.FrameType.BODY, pin.FrameType.OP_FRAME, pin.FrameType.FIXED_JOINT, pin.FrameType.JOINT,
+                     pin.FrameType.SENSOR)
+
+
+def frame_id(model: pin.Model, name: str) -> int:
+    """The id of the frame `name` (_FRAME_PREFERENCE where several frames have that name:
+    pinocchio's getFrameId refuses such a name unless told the type)."""
+    for frame_type in _FRAME_PREFERENCE:
+        if model.existFrame(name, frame_type):
+            return int(model.getFrameId(name, frame_type))
+    raise ModelError(f"'{name}' is not a frame of the URDF")
+
+
 def _movable_joints(model: pin.Model) -> list[str]:
     return [model.names[j] for j in range(1, model.njoints)]
 
@@ -85,7 +101,7 @@ def driven_model(model: pin.Model, driven: list[str], locked: dict[str, float], 
                          f"give each joint one of them")
     if not model.existFrame(tool_frame):
         raise ModelError(f"{where}: tool frame '{tool_frame}' is not a frame of the URDF")
-    chain = model.supports[model.frames[model.getFrameId(tool_frame)].parentJoint]
+    chain = model.supports[model.frames[frame_id(model, tool_frame)].parentJoint]
     unplaced = [model.names[j] for j in chain if j > 0 and model.names[j] not in driven
                 and model.names[j] not in locked]
     if unplaced:

@@ -116,6 +116,19 @@ def test_an_unknown_tool_frame_is_named_with_the_nearest(example_robot_data, cap
     assert "--tool 'panda_hand_tpc' is not a frame of the URDF" in error and "'panda_hand_tcp'" in error
 
 
+def test_a_tool_frame_named_like_a_link_and_its_joint_is_the_link(example_robot_data, tmp_path, capsys):
+    """The Unitree Z1's gripperStator is a link and the fixed joint that carries it: pinocchio's
+    getFrameId refuses such a name without a frame type, and init and check raised its
+    ValueError as a traceback. The link is meant; init, check and the loaded robot agree."""
+    robot_toml = tmp_path / "z1.toml"
+    urdf = example_robot_data / "z1_description" / "urdf" / "z1.urdf"
+    init(capsys, str(urdf), "--tool", "gripperStator", "-o", str(robot_toml))
+    robot_toml.write_text(fill(robot_toml.read_text()))
+    assert main(["robot", "check", str(robot_toml)]) == 0
+    robot = RobotModel.from_toml(robot_toml)
+    assert robot.model.frames[robot.tool_frame_id].type == pin.FrameType.BODY
+
+
 def test_an_unknown_robot_name_lists_the_ones_there_are(example_robot_data, capsys):
     assert main(["robot", "init", "--from", "ur11", "--tool", "tool0"]) == 2
     error = capsys.readouterr().err
