@@ -10,6 +10,7 @@ the joint trajectory q_o(t) is C2. The tool orientation is fixed along the whole
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from math import comb
 
@@ -20,6 +21,10 @@ from scipy.interpolate import PPoly, make_interp_spline
 from ..models.errors import IKError, ProblemError
 from ..models.robot import RobotModel
 from .path import JointPath
+
+#: A turn at a waypoint whose cosine is below this (sharper than about 177 degrees) reverses
+#: the path: the blend's curve folds back onto itself, and the TCP would have to stop there.
+REVERSAL_COSINE = -0.999
 
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)
 
@@ -48,10 +53,22 @@ class BlendedPolyline:
         if np.any(seg_len < 1e-9):
             i = int(np.flatnonzero(seg_len < 1e-9)[0])
             raise ProblemError(f"waypoints {i} and {i + 1} coincide; remove one of them")
-        if blend_m < 0 or np.any(2 * blend_m > seg_len[1:-1]) or (len(p) > 2 and blend_m > min(seg_len[[0, -1]])):
+        if not (math.isfinite(blend_m) and blend_m >= 0.0):
+            raise ProblemError(f"blend_m must be a finite length >= 0 in m, got {blend_m!r}")
+        unit = seg / seg_len[:, None]
+        if len(p) > 2:
+            turn = np.einsum("ij,ij->i", unit[:-1], unit[1:])   # cosine of the turn at each interior waypoint
+            if blend_m == 0.0:
+                i = int(np.argmin(turn)) + 1
+                raise ProblemError(f"blend_m = 0 leaves a sharp corner at waypoint {i}, which the TCP cannot pass "
+                                   "without stopping; every interior waypoint needs a blend radius > 0 (m)")
+            if np.any(turn < REVERSAL_COSINE):
+                i = int(np.flatnonzero(turn < REVERSAL_COSINE)[0]) + 1
+                raise ProblemError(f"the path turns back on itself at waypoint {i}, where no blend can turn it; "
+                                   "make it two motions, one ending and one starting there at rest")
+        if np.any(2 * blend_m > seg_len[1:-1]) or (len(p) > 2 and blend_m > min(seg_len[[0, -1]])):
             raise ProblemError(f"blend_m = {blend_m} m does not fit the segments (lengths "
                                f"{np.round(seg_len, 3).tolist()} m); use a smaller blend")
-        unit = seg / seg_len[:, None]
         self._pieces = []  # (sigma_start, sigma_end, kind, data)
         sigma = 0.0
         start = p[0]

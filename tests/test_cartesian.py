@@ -54,3 +54,17 @@ def test_unreachable_waypoint_is_named(m16ib):
 def test_blend_too_large_is_refused():
     with pytest.raises(ProblemError, match="blend"):
         BlendedPolyline(np.array([[0, 0, 0], [0.1, 0, 0], [0.1, 0.1, 0]]), 0.3)
+
+
+@pytest.mark.parametrize("points, blend_m, message", [
+    ([[0, 0, 0], [0.5, 0, 0], [0.5, 0.5, 0]], 0.0, "sharp corner at waypoint 1"),
+    ([[0, 0, 0], [0.5, 0, 0], [0.5, 0.5, 0]], float("nan"), "finite length >= 0"),
+    ([[0, 0, 0], [0.5, 0, 0], [0.5, 0.5, 0]], -0.1, "finite length >= 0"),
+    ([[0, 0, 0], [0.5, 0, 0], [0.1, 0, 0]], 0.05, "turns back on itself at waypoint 1"),
+])
+def test_a_blend_that_cannot_be_followed_is_refused_with_the_reason(points, blend_m, message):
+    """A blend of 0 or NaN ended in scipy's traceback (duplicate or NaN spline knots), a
+    negative one was told to be smaller, and a path that reverses at a waypoint was blended
+    into a curve folded onto itself, an original breaking its torque limits 34 times over."""
+    with pytest.raises(ProblemError, match=message):
+        BlendedPolyline(np.array(points, dtype=float), blend_m)
