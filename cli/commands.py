@@ -109,7 +109,7 @@ def _cmd_evaluate(args) -> int:
     else:
         print(robot_line(problem.robot))
         print(evaluation_table(evaluation, f"{problem.name}: original trajectory"))
-    return 0
+    return 0 if evaluation.feasible else 1   # as solve's: a script can tell a broken limit
 
 
 def _cmd_tmin(args) -> int:

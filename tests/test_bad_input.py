@@ -211,3 +211,14 @@ def test_a_robot_without_reducer_data_is_told_so(tmp_path, capsys):
     argv = ["evaluate", "--robot", str(toml), "--motion", str(write_csv(tmp_path / "m.csv", motion_rows()))]
     run_bad(capsys, tmp_path, argv, "robot 'planar 2-link test arm' has no reducer data, so there is no life to "
                                     "optimise: give at least one [[joint]] a [joint.reducer] table")
+
+
+def test_evaluate_exits_1_when_the_original_breaks_a_limit(tmp_path, capsys):
+    """The planar arm's move in 0.35 s instead of 1.4 s breaks its torque limits: the verdict
+    says so and the exit code is 1, as solve's is for a broken limit (it was 0)."""
+    toml = _planar_toml(tmp_path, lambda text: text)
+    motion = write_csv(tmp_path / "fast.csv", motion_rows(duration_s=0.35))
+    assert main(["evaluate", "--robot", str(toml), "--motion", str(motion)]) == 1
+    assert "feasible: NO" in capsys.readouterr().out
+    slow = write_csv(tmp_path / "slow.csv", motion_rows())
+    assert main(["evaluate", "--robot", str(toml), "--motion", str(slow)]) == 0
