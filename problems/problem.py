@@ -125,7 +125,7 @@ class Problem:
 
     objective: "worst" maximises min_i L_i (the paper's eq. 11), "sum" maximises sum_i L_i.
     life_joints: indices of the joints whose reducer life counts (default: all with reducer
-    data). path_speed_cap: kappa, every back-end keeps sd <= kappa / T_original.
+    data). path_speed_cap: kappa, every back-end keeps sd <= kappa / min(T_original, T).
     """
 
     def __init__(self, robot: RobotModel, path: JointPath, cycle_time_s: float | None = None, *,
@@ -189,8 +189,11 @@ class Problem:
 
     @property
     def path_speed_max(self) -> float:
-        """The cap on sd [1/s]: kappa / T_original."""
-        return self.path_speed_cap / self.original_cycle_time_s
+        """The cap on sd [1/s]: kappa / min(T_original, T), the cap scaled to the cycle asked
+        for where it is shorter. It only keeps sd finite where nothing physical bounds it (a
+        rest end); taken from T_original alone, it also bounded every faster cycle: a slow
+        original could never be re-timed below T_original / kappa, whatever the robot can do."""
+        return self.path_speed_cap / min(self.original_cycle_time_s, self.cycle_time_s)
 
     def path_speed_max_sq(self, dq_ds: np.ndarray) -> np.ndarray:
         """The largest sd^2 [1/s^2] at points with path slopes dq_ds (rows, n): min over the

@@ -73,7 +73,7 @@ class TimeGridNLP:
         lb = np.full(self.n, -np.inf)
         ub = np.full(self.n, np.inf)
         lb[0:self.n_x:4], ub[0:self.n_x:4] = 0.0, 1.0
-        lb[1:self.n_x:4], ub[1:self.n_x:4] = 0.0, problem.path_speed_cap
+        lb[1:self.n_x:4], ub[1:self.n_x:4] = 0.0, problem.path_speed_max * problem.original_cycle_time_s
         pinned, value = self.grid.pinned_states()   # the boundary rule (problems/boundaries.py)
         lb[pinned], ub[pinned] = value, value
         self.lb, self.ub = lb, ub

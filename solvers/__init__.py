@@ -121,16 +121,18 @@ def check_supported(solver: str, cls: type[Backend], problem: Problem) -> None:
 
 def below_minimum_cycle_time(problem: Problem) -> str:
     """Why no back-end can meet the problem's cycle time ('' if it may): checked with toppra's
-    T_min before any solve, whenever the cycle time is shorter than the original's."""
+    time-optimal timing under the problem's limits and path-speed cap before any solve,
+    whenever the cycle time is shorter than the original's; the reason names T_min."""
     if problem.cycle_time_s >= problem.original_cycle_time_s:
         return ""
-    from .time_optimal import minimum_cycle_time
-    fastest = minimum_cycle_time(problem)
+    from .time_optimal import minimum_cycle_time, time_optimal
+    fastest = time_optimal(problem)
     if fastest is None:
         return "no timing of this path meets the limits (toppra found no feasible parametrisation)"
     if problem.cycle_time_s < fastest.cycle_time_s:
+        shortest = minimum_cycle_time(problem)
         return (f"cycle time {problem.cycle_time_s:.4f} s is below the minimum T_min = "
-                f"{fastest.cycle_time_s:.4f} s under these limits (toppra); ask for T >= T_min")
+                f"{shortest.cycle_time_s:.4f} s under these limits (toppra); ask for T >= T_min")
     return ""
 
 

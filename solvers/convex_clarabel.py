@@ -90,7 +90,7 @@ from ..problems.retiming import Retiming
 from ..problems.s_grid import ACCELERATIONS, CheckPoints, SGrid
 from ._conic import ConicModel, ConicSolution, DamageRows, clarabel_settings
 from .base import Backend, IterationRecord, RawResult, Rule, SolverOptionError, Status
-from .time_optimal import minimum_cycle_time
+from .time_optimal import time_optimal
 
 #: A torque that cannot change by more than this share of its scale, over every timing the
 #: path-speed cap allows, counts as constant: a joint that barely moves would otherwise hand
@@ -480,7 +480,7 @@ class ConvexClarabel(Backend):
                                     f"({coarse.nit} step(s))")
                 return np.interp(grid.s, self._coarse.grid.s, coarse.extras["b"])
         original = grid.original_b()
-        fastest = minimum_cycle_time(problem) if problem.cycle_time_s < problem.original_cycle_time_s else None
+        fastest = time_optimal(problem) if problem.cycle_time_s < problem.original_cycle_time_s else None
         if fastest is None:
             return original
         s, sd, _ = fastest.retiming.sample(np.linspace(0.0, fastest.cycle_time_s, 4 * grid.n_nodes + 1))

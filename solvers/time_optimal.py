@@ -107,15 +107,45 @@ class TimeOptimal:
 _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # projected dynamics -> {key: result}
 
 
-def minimum_cycle_time(problem: Problem, n_grid: int = DEFAULT_GRID, max_iter: int = 20,
-                       tol: float = 1e-7) -> TimeOptimal | None:
-    """T_min of `problem` (its cycle time plays no part). None if no timing meets the limits.
-    Cached per robot, path, path-speed cap and acceleration limits (problems made by Problem.replace share it)."""
+def time_optimal(problem: Problem, n_grid: int = DEFAULT_GRID, max_iter: int = 20,
+                 tol: float = 1e-7) -> TimeOptimal | None:
+    """The time-optimal timing of `problem` under its limits and its path-speed cap, which
+    its cycle time sets (Problem.path_speed_max); None if no timing meets the limits. Cached
+    per robot, path, cap and acceleration limits (problems made by Problem.replace share it)."""
     per_path = _CACHE.setdefault(problem.dynamics, {})
-    key = (problem.path_speed_cap, tuple(problem.robot.accel_max_rad_s2), n_grid, max_iter, tol)
+    key = (problem.path_speed_max, tuple(problem.robot.accel_max_rad_s2), n_grid, max_iter, tol)
     if key not in per_path:
         per_path[key] = _solve_time_optimal(problem, n_grid, max_iter, tol)
     return per_path[key]
+
+
+#: minimum_cycle_time stops once a round shortens T_min by less than this share.
+CAP_ROUND_TOL = 1e-4
+#: ... or after this many rounds (each shortens the part of T_min the cap sets by 1 / kappa).
+CAP_ROUNDS_MAX = 20
+
+
+def minimum_cycle_time(problem: Problem, n_grid: int = DEFAULT_GRID, max_iter: int = 20,
+                       tol: float = 1e-7) -> TimeOptimal | None:
+    """T_min: the shortest cycle time a timing of this path can have under the limits (the
+    cycle time of `problem` plays no part). The path-speed cap is kappa / T for a cycle T
+    shorter than the original's, so T_min is the fixed point T = time_optimal at the cap
+    kappa / T: from T_original, each round solves time_optimal at the last round's T. The
+    part of the time the cap sets shrinks by at least 1 / kappa a round (it is at most the
+    capped length over kappa / T), so the rounds converge, and a cycle below the fixed point
+    has no timing (docs/design.md). None if no timing meets the limits."""
+    cycle = problem.original_cycle_time_s
+    fastest, rounds = None, 0
+    for rounds in range(1, CAP_ROUNDS_MAX + 1):  # noqa: B007 (the count is reported)
+        result = time_optimal(problem.replace(cycle_time_s=cycle), n_grid, max_iter, tol)
+        if result is None:
+            return fastest
+        shorter = fastest is None or result.cycle_time_s < fastest.cycle_time_s * (1.0 - CAP_ROUND_TOL)
+        fastest = result if fastest is None or result.cycle_time_s < fastest.cycle_time_s else fastest
+        if not shorter:
+            break
+        cycle = min(cycle, result.cycle_time_s)
+    return fastest
 
 
 def _solve_time_optimal(problem: Problem, n_grid: int, max_iter: int, tol: float) -> TimeOptimal | None:

@@ -1,6 +1,8 @@
 import pytest
 
 from pathlife.problems import evaluate, load_problem
+from pathlife.problems.path import JointPath
+from pathlife.problems.problem import Problem
 from pathlife.solvers import Status, available_solvers, minimum_cycle_time, solve
 
 
@@ -36,3 +38,27 @@ def test_convex_is_feasible_just_above_t_min():
         solution = solve(quick, "convex", K=K)
         assert solution.success, (K, factor, solution.message)
         assert evaluate(quick, solution.retiming).feasible
+
+
+def test_t_min_does_not_depend_on_how_slow_the_original_is():
+    """The path-speed cap is kappa / min(T_original, T): taken from T_original alone, a slow
+    original could never be re-timed below T_original / kappa (a UR5 move sampled over 2 s
+    got T_min = 0.67 s, the same path over 0.6 s 0.44 s). The same path at three speeds now
+    has one T_min, a cycle just above it solves, and one just below is refused."""
+    base = load_problem("planar2-swing")
+    path = base.path
+    shortest = []
+    for stretch in (1.0, 3.0, 6.0):
+        slow = JointPath.from_samples(path.s_knots * path.original_duration_s * stretch, path.q_knots)
+        problem = Problem(base.robot, slow, name=f"planar2 x{stretch}")
+        fastest = minimum_cycle_time(problem)
+        shortest.append(fastest.cycle_time_s)
+        if stretch == 6.0:
+            assert fastest.cycle_time_s < problem.original_cycle_time_s / problem.path_speed_cap
+            quick = problem.replace(cycle_time_s=1.01 * fastest.cycle_time_s)
+            solution = solve(quick, "convex", K=100)
+            assert solution.success, solution.message
+            assert evaluate(quick, solution.retiming).feasible
+            refused = solve(problem.replace(cycle_time_s=0.99 * fastest.cycle_time_s), "convex", K=100)
+            assert refused.status is Status.INFEASIBLE and "T_min" in refused.message
+    assert max(shortest) == pytest.approx(min(shortest), rel=2e-3)
