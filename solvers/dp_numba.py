@@ -427,10 +427,11 @@ class GriddedDP(Backend):
                                                                          iterations, first_step)
                 passes += n_pass
                 if path is None:
-                    return RawResult(Status.INFEASIBLE, None, nit=passes, history=tuple(history),
+                    # a statement about the level grid, not a proof that no timing exists
+                    return RawResult(Status.ERROR, None, nit=passes, history=tuple(history),
                                      message=f"no sequence of the {levels.shape[1]} speed levels meets the limits "
                                              f"within the cycle time {cycle:.4f} s{boundary_note(self.problem)} "
-                                             f"({stage} grid); "
+                                             f"({stage} grid; not a proof that no timing does); "
                                              f"raise levels or K")
                 b = self._b_of(levels, path)
                 bad, theta, worst_ratio = self.grid.worst_violations(b)

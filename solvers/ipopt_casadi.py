@@ -72,8 +72,11 @@ _IPOPT_STATUS = {
     "Maximum_Iterations_Exceeded": Status.MAX_ITER,
     "Maximum_CpuTime_Exceeded": Status.TIME_LIMIT,     # IPOPT's own max_cpu_time / max_wall_time
     "Maximum_WallTime_Exceeded": Status.TIME_LIMIT,
-    "Infeasible_Problem_Detected": Status.INFEASIBLE,
 }
+#: IPOPT's Infeasible_Problem_Detected is a point where it could not reduce the constraint
+#: violation further: local, no proof that no timing exists (INFEASIBLE means proven), so it
+#: is an ERROR that says so (seen: a segment whose original meets every limit).
+LOCAL_INFEASIBILITY = "Infeasible_Problem_Detected"
 
 #: At most this many solves with updated Coulomb signs (each warm-started from the last).
 COULOMB_ROUNDS = 4
@@ -478,6 +481,9 @@ class IpoptCasadi(StartedBackend):
         if status.success and worse(goal, reference[0]):
             return RawResult(Status.ERROR, None, nit=nit, message=message + "; worse than the start", extras=extras,
                              x=x)
+        if ipopt_status == LOCAL_INFEASIBILITY:
+            message += ("; a point of local infeasibility, not a proof that no timing meets the limits: "
+                        "try another start or back-end (convex)")
         if not status.success:
             return RawResult(status, None, nit=nit, message=message, extras=extras, x=x,
                              last_retiming=nlp.grid.retiming(x))

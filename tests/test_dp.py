@@ -41,11 +41,13 @@ def test_dp_meets_a_shorter_cycle_time(planar):
 
 
 def test_too_few_levels_for_the_cycle_time_is_a_status(planar):
-    """Near T_min a coarse level grid has no admissible sequence: a status, and the original back."""
+    """Near T_min a coarse level grid has no admissible sequence: a status, and the original
+    back. ERROR, not INFEASIBLE: the cycle time is feasible (1.0005 T_min), only the grid is
+    too coarse for it, and INFEASIBLE means proven."""
     from pathlife.solvers import minimum_cycle_time
     tight = planar.replace(cycle_time_s=1.0005 * minimum_cycle_time(planar).cycle_time_s)
     solution = solve(tight, "dp", K=20, levels=5)
-    assert solution.status is Status.INFEASIBLE and "levels" in solution.message
+    assert solution.status is Status.ERROR and "levels" in solution.message
     assert solution.retiming.duration_s == pytest.approx(planar.original_cycle_time_s)
 
 

@@ -36,6 +36,16 @@ def test_the_casadi_model_matches_the_shared_nlp(planar):
     assert np.allclose(np.maximum(limits[:, 2], limits[:, 3]), speed, atol=1e-6)
 
 
+def test_ipopts_local_infeasibility_is_an_error_not_a_proof(planar):
+    """IPOPT's Infeasible_Problem_Detected is a point where it could not reduce the violation
+    (seen: a segment with moving ends, under its original's jerk, whose original meets every
+    limit): reported ERROR with that reason, never INFEASIBLE, which means proven."""
+    backend = IpoptCasadi(planar, 10, **IpoptCasadi.default_options)
+    y = backend.nlp.start(None)
+    raw = backend._judge(y, "Infeasible_Problem_Detected", 7, (np.inf, np.inf))
+    assert raw.status is Status.ERROR and "not a proof" in raw.message
+
+
 def test_refinement_pins_points_at_the_kinks_of_the_m16ib_path():
     """Fixed-time points let the optimum slide a torque kink into another gap; pinned-in-s
     points hold it: the result passes the dense check and the 1 kHz evaluator after at least
