@@ -122,9 +122,14 @@ def check_supported(solver: str, cls: type[Backend], problem: Problem) -> None:
 def below_minimum_cycle_time(problem: Problem) -> str:
     """Why no back-end can meet the problem's cycle time ('' if it may): checked with toppra's
     time-optimal timing under the problem's limits and path-speed cap before any solve,
-    whenever the cycle time is shorter than the original's; the reason names T_min."""
+    whenever the cycle time is shorter than the original's, or the original breaks a limit
+    in it (then only T_min can say whether any timing fits: the time-grid back-ends ran to
+    their iteration limits on such motions, and convex's restriction stayed empty, where
+    toppra proves in a second that none exists); the reason names T_min."""
     if problem.cycle_time_s >= problem.original_cycle_time_s:
-        return ""
+        from ..problems.evaluate import evaluate
+        if evaluate(problem, problem.original_retiming()).feasible:
+            return ""
     from .time_optimal import minimum_cycle_time, time_optimal
     fastest = time_optimal(problem)
     if fastest is None:

@@ -62,3 +62,18 @@ def test_t_min_does_not_depend_on_how_slow_the_original_is():
             refused = solve(problem.replace(cycle_time_s=0.99 * fastest.cycle_time_s), "convex", K=100)
             assert refused.status is Status.INFEASIBLE and "T_min" in refused.message
     assert max(shortest) == pytest.approx(min(shortest), rel=2e-3)
+
+
+def test_an_original_too_fast_for_any_timing_is_infeasible_before_any_solve():
+    """At its own cycle time the pre-check was skipped, so a motion no timing can run in its
+    duration went to the back-ends (sqp-sparse ran 25-36 s to its iteration limit on such
+    motions): toppra's T_min above the cycle proves it first."""
+    base = load_problem("planar2-swing")
+    fastest = minimum_cycle_time(base)
+    path = base.path
+    rushed = JointPath.from_samples(path.s_knots * 0.9 * fastest.cycle_time_s, path.q_knots)
+    problem = Problem(base.robot, rushed, name="planar2 rushed")
+    assert not evaluate(problem, problem.original_retiming()).feasible
+    solution = solve(problem, "sqp-sparse", K=30)
+    assert solution.status is Status.INFEASIBLE and "T_min" in solution.message
+    assert solution.setup_s == 0.0 and solution.solve_s == 0.0
