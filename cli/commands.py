@@ -129,9 +129,11 @@ def _cmd_tmin(args) -> int:
         print(json.dumps(result, indent=2))
     else:
         print(robot_line(problem.robot))
+        share = (f"{100 * result['ratio']:.1f} % of it is the least possible" if result["ratio"] <= 1.0 else
+                 "no timing of this path runs in the original's duration: it breaks a limit")
         print(f"{problem.name}: T_min = {fastest.cycle_time_s:.4f} s (toppra, {fastest.n_grid} grid points, "
               f"{fastest.iterations} viscous iterations); original cycle {problem.original_cycle_time_s:.4f} s "
-              f"({100 * result['ratio']:.1f} % of it is the least possible)")
+              f"({share})")
     return 0
 
 
@@ -154,7 +156,7 @@ def _cmd_solve(args) -> int:
     _progress(f"solving {problem.name} with {args.solver} at K = {args.K} ...")
     if args.export_rate_hz != DEFAULT_RATE_HZ:
         check_evaluation_size(problem.robot.n_joints, max(problem.cycle_time_s, problem.original_cycle_time_s),
-                              args.export_rate_hz)
+                              args.export_rate_hz, flag="--export-rate-hz")
     solution = solve(problem, args.solver, K=args.K, **options)
     original, optimised = solution.evaluate_original(args.export_rate_hz), solution.evaluate(args.export_rate_hz)
     result = solution_record(problem, solution, original, optimised)

@@ -142,15 +142,15 @@ def check_solve_size(solver: str, n_joints: int, K: float, options: dict, horizo
                     f"{worst}, more than the {_size(available)} available; {change}")
 
 
-def check_evaluation_size(n_joints: int, horizon_s: float, rate_hz: float,
+def check_evaluation_size(n_joints: int, horizon_s: float, rate_hz: float, flag: str = "--rate-hz",
                           available_bytes: int | None = None) -> None:
     """Raise SizeError when sampling horizon_s at rate_hz cannot fit (`pathlife evaluate`)."""
     available = available_memory_bytes() if available_bytes is None else available_bytes
     need = evaluator_bytes(n_joints, horizon_s, rate_hz)
     if need > available:
         rate = _largest_fitting(lambda r: evaluator_bytes(n_joints, horizon_s, r), 0, rate_hz, available, whole=False)
-        raise SizeError(f"--rate-hz {rate_hz:g} over {horizon_s:g} s needs about {_size(need)}, more than the "
-                        f"{_size(available)} available; the largest --rate-hz that fits is {rate:.4g}")
+        raise SizeError(f"{flag} {rate_hz:g} over {horizon_s:g} s needs about {_size(need)}, more than the "
+                        f"{_size(available)} available; the largest {flag} that fits is {rate:.4g}")
 
 
 def _largest_fitting(cost: Callable[[float], float], low: float, high: float, available: float, *,

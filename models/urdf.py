@@ -100,7 +100,9 @@ def driven_model(model: pin.Model, driven: list[str], locked: dict[str, float], 
         raise ModelError(f"{where}: joint(s) {', '.join(both)} are both driven ([[joint]]) and [locked]; "
                          f"give each joint one of them")
     if not model.existFrame(tool_frame):
-        raise ModelError(f"{where}: tool frame '{tool_frame}' is not a frame of the URDF")
+        frames = [frame.name for frame in model.frames if frame.name != "universe"]
+        raise ModelError(f"{where}: tool frame '{tool_frame}' is not a frame of the URDF"
+                         f"{nearest(tool_frame, frames)}")
     chain = model.supports[model.frames[frame_id(model, tool_frame)].parentJoint]
     unplaced = [model.names[j] for j in chain if j > 0 and model.names[j] not in driven
                 and model.names[j] not in locked]

@@ -200,6 +200,8 @@ def test_a_continuous_joint_is_one_angle_without_position_limits(tmp_path, capsy
      ["[locked] finger_a_joint = 0.05 is outside the joint's limits [0, 0.04]"]),
     (lambda u: u, lambda t: t[:t.rindex("[[joint]]")],
      ["joint(s) joint_2 move the tool frame 'tool0' but have no [[joint]] table"]),
+    (lambda u: u, lambda t: t.replace('tool_frame = "tool0"', 'tool_frame = "tool1"'),
+     ["tool frame 'tool1' is not a frame of the URDF; did you mean 'tool0'?"]),
     (lambda u: u, lambda t: t.replace("[[joint]]", "[locked]\njoint_2 = 0.1\n\n[[joint]]", 1),
      ["joint(s) joint_2 are both driven ([[joint]]) and [locked]"]),
 ])
