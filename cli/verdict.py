@@ -54,10 +54,18 @@ def evaluation_table(evaluation: Evaluation, title: str = "") -> str:
     return "\n".join(lines)
 
 
+def _percent(gain: float | None) -> str:
+    """A relative gain as a signed percentage; None (an infinite life on either side) said so."""
+    return "not finite (an infinite life)" if gain is None else f"{100 * gain:+.2f} %"
+
+
 def gain_lines(record: dict) -> str:
     """The worst-life gain of a solution_record, naming its baseline: an infeasible original is
     said so, with the gain against the original slowed until feasible where there is one."""
-    gain = f"worst-case life gain: {100 * record['worst_life_gain']:+.2f} %"
+    gain = f"worst-case life gain: {_percent(record['worst_life_gain'])}"
+    if record.get("objective") == "sum":
+        gain = (f"sum-of-lives gain (the objective): {_percent(record['sum_life_gain'])}; {gain} "
+                "(the sum can rise while the worst life falls)")
     if record["baseline_feasible"]:
         return gain + " (against the original timing)"
     lines = [gain + " against the original timing, which is INFEASIBLE (see its verdict above): "
@@ -66,7 +74,7 @@ def gain_lines(record: dict) -> str:
     if slowed is None:
         lines.append(f"no feasible baseline: {record['no_feasible_baseline']}")
     else:
-        lines.append(f"worst-case life gain: {100 * slowed['worst_life_gain']:+.2f} % against the original slowed "
+        lines.append(f"worst-case life gain: {_percent(slowed['worst_life_gain'])} against the original slowed "
                      f"uniformly to {slowed['motion_time_s']:.4f} s (feasible; worst life "
                      f"{_life(slowed['evaluation']['worst_life_kh'])} kh)")
     return "\n".join(lines)

@@ -4,6 +4,7 @@ interrupted or failed run leaves no partial file behind."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import secrets
 import tempfile
@@ -100,8 +101,13 @@ def trace_frame(evaluation: Evaluation) -> pd.DataFrame:
     return pd.DataFrame(columns)
 
 
-def _gain(solution, optimised: Evaluation, baseline: Evaluation) -> float:
-    return optimised.worst_life_kh / baseline.worst_life_kh - 1.0 if solution.success else 0.0
+def _gain(solution, optimised: Evaluation, baseline: Evaluation, life: str = "worst_life_kh") -> float | None:
+    """The relative gain of `life` (an Evaluation's worst_life_kh or sum_life_kh); 0 for a
+    failed solve (it returns the original), None where either life is infinite."""
+    if not solution.success:
+        return 0.0
+    new, old = getattr(optimised, life), getattr(baseline, life)
+    return new / old - 1.0 if math.isfinite(new) and math.isfinite(old) and old > 0 else None
 
 
 def solution_record(problem, solution, original: Evaluation, optimised: Evaluation) -> dict:
@@ -115,7 +121,10 @@ def solution_record(problem, solution, original: Evaluation, optimised: Evaluati
               "setup_s": solution.setup_s, "solve_s": solution.solve_s, "nit": solution.nit,
               "original": original.to_dict(), "optimized": optimised.to_dict(),
               "worst_life_gain": _gain(solution, optimised, original),
-              "worst_life_gain_baseline": "original", "baseline_feasible": original.feasible}
+              "worst_life_gain_baseline": "original", "baseline_feasible": original.feasible,
+              "objective": problem.objective}
+    if problem.objective == "sum":   # what was maximised; the worst life may fall for it
+        record["sum_life_gain"] = _gain(solution, optimised, original, "sum_life_kh")
     if not original.feasible:
         slowed, why = slowed_original(problem)
         record["slowed_original"] = None if slowed is None else {

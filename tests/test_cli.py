@@ -89,6 +89,12 @@ def test_solve_the_sum_of_lives(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["status"] == "optimal" and out["optimized"]["feasible"]
     assert out["optimized"]["sum_life_kh"] > 1.2 * out["original"]["sum_life_kh"]
+    assert out["objective"] == "sum"
+    assert out["sum_life_gain"] == out["optimized"]["sum_life_kh"] / out["original"]["sum_life_kh"] - 1
+    # the terminal names the gain of what was maximised, not only the worst life's
+    assert main(["solve", "--problem", "planar2-swing", "--solver", "sqp-sparse", "--K", "20", "--objective",
+                 "sum"]) == 0
+    assert f"sum-of-lives gain (the objective): {100 * out['sum_life_gain']:+.2f} %" in capsys.readouterr().out
     assert main(["solve", "--problem", "planar2-swing", "--solver", "convex", "--objective", "sum"]) == 2
     err = capsys.readouterr().err
     assert "optimises objective 'worst' only, not 'sum'" in err and "sqp-sparse" in err
