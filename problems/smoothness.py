@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..models.errors import ProblemError
+from .boundaries import moving_ends
 from .problem import Problem
 from .sampling import DEFAULT_RATE_HZ, Trace, check_rate, sample
 
@@ -73,12 +74,13 @@ def limited_to_original(problem: Problem, jerk_factor: float | None = None,
     no jerk whatever the timing and gets no jerk limit; a zero peak anywhere else cannot be
     scaled (it would hold the joint still) and is a ProblemError naming the joint."""
     original = original_roughness(problem, rate_hz)
+    end_jerk, end_rate = moving_end_rates(problem)
     robot = problem.robot
     moves = np.abs(problem.path.dq_ds(np.linspace(0.0, 1.0, 2001))).max(axis=0) > 0.0
     limits = {}
     for kind, factor, peaks, current in (
-            ("jerk_max_rad_s3", jerk_factor, original.peak_jerk_rad_s3, robot.jerk_max_rad_s3),
-            ("torque_rate_max_nm_s", torque_rate_factor, original.peak_torque_rate_nm_s,
+            ("jerk_max_rad_s3", jerk_factor, np.maximum(original.peak_jerk_rad_s3, end_jerk), robot.jerk_max_rad_s3),
+            ("torque_rate_max_nm_s", torque_rate_factor, np.maximum(original.peak_torque_rate_nm_s, end_rate),
              robot.torque_rate_max_nm_s)):
         if factor is None:
             continue
@@ -99,6 +101,27 @@ def limited_to_original(problem: Problem, jerk_factor: float | None = None,
 
 
 _WHAT = {"jerk_max_rad_s3": "jerk", "torque_rate_max_nm_s": "drive-torque rate"}
+
+
+def moving_end_rates(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """The original's exact jerk [rad/s^3] and drive-torque rate [N m/s] per joint at the ends
+    where it moves (the larger of the two; zeros where both rest): sd = 1 / T_original, sdd =
+    sddd = 0 there, so the jerk is f^(3) sd^3 and the rate the projected dynamics' at those (the
+    drive torque without Coulomb, as the roughness). At a moving end the motion goes on into
+    the next segment, so its rate there is what the controller sees across the join, but the
+    differences at rate_hz stop half a sample short of it; where the peak sits at such an end,
+    the original broke a limit taken from the differences alone, and no timing could keep the
+    end the boundary rule pins (seen: an xArm7 sine segment, by 0.18 %, every back-end failing).
+    At a rest end the joint comes from rest, and the differences are what the controller sees."""
+    n = problem.robot.n_joints
+    s = np.array([0.0, 1.0])[np.array(moving_ends(problem))]
+    if s.size == 0:
+        return np.zeros(n), np.zeros(n)
+    sd = 1.0 / problem.original_cycle_time_s
+    jerk = np.abs(problem.path.d3q_ds3(s)) * sd ** 3
+    terms = problem.dynamics.torque_rate_terms(s)   # the monomials at sdd = sddd = 0: sd^3, sd, sd^2
+    rate = np.abs(terms[2] * sd ** 3 + terms[3] * sd + terms[5] * sd ** 2)
+    return jerk.max(axis=0), rate.max(axis=0)
 
 
 def check_factor(factor, what: str) -> float:

@@ -48,6 +48,37 @@ def test_the_original_peak_jerk_is_the_paths_third_derivative(planar):
     assert peaks == pytest.approx(exact, rel=1e-2)
 
 
+def test_a_moving_end_at_the_peak_keeps_the_original_within_its_own_limits(planar):
+    """A segment that starts moving with its largest torque rate at the start: the 1 kHz
+    differences stop half a sample short of it, so a limit of 1x their peak was broken by the
+    original itself at its pinned start, and every back-end failed (an xArm7 sine segment). The
+    limit takes the exact value at a moving end: the original meets it on the s grid there, and
+    convex re-times the segment feasibly at 1 kHz."""
+    from pathlife.problems.path import JointPath
+    from pathlife.problems.problem import Problem
+    from pathlife.problems.s_grid import SGrid
+    from pathlife.problems.smoothness import moving_end_rates
+    T = 1.2
+    t = np.linspace(0.0, T, 241)
+    phase = 0.25 * np.pi * t / T   # q = c + A sin(phase): moving at both ends, the peak jerk at t = 0
+    q = np.column_stack([-0.6 + 0.8 * np.sin(phase), 1.2 - 0.7 * np.sin(phase)])
+    segment = Problem(planar.robot, JointPath.from_samples(t, q), name="planar2 segment")
+    assert not segment.path.starts_at_rest and not segment.path.ends_at_rest
+    differences = original_roughness(segment)
+    assert np.any(moving_end_rates(segment)[1] > differences.peak_torque_rate_nm_s)   # they miss it
+
+    def original_ratio(problem):
+        grid = SGrid(problem, 40, 3, "linear")
+        return grid.limit_ratios(grid.regular_points(), grid.original_b(), np.zeros(grid.n_nodes)).max()
+    from_differences = segment.with_limits(jerk_max_rad_s3=list(differences.peak_jerk_rad_s3),
+                                           torque_rate_max_nm_s=list(differences.peak_torque_rate_nm_s))
+    assert original_ratio(from_differences) > 1.0 + 1e-4
+    limited = limited_to_original(segment, jerk_factor=1.0, torque_rate_factor=1.0)
+    assert original_ratio(limited) <= 1.0 + 1e-6
+    solution = solve(limited, "convex", K=40)
+    assert solution.success and solution.evaluate().feasible, solution.message
+
+
 def test_the_original_torque_rate_is_the_difference_of_its_torques(planar):
     """Peak drive-torque rate without the Coulomb term (it steps by fc where a joint starts,
     whatever the timing), from RNEA at neighbouring instants, computed here directly."""
