@@ -9,9 +9,16 @@ def robot_line(robot) -> str:
     return f"robot: {robot.name} ({robot.source})"
 
 
+#: Lives from this many kh on are written in scientific notation (a nearly unloaded joint's
+#: life runs to 1e30 kh and more, which in digits broke the table's columns).
+LIFE_SCIENTIFIC_KH = 1e9
+
+
 def _life(value_kh: float | None) -> str:
     """A life for the terminal; None is an infinite life as JSON carries it."""
-    return "inf" if value_kh is None or value_kh == float("inf") else f"{value_kh:,.1f}"
+    if value_kh is None or value_kh == float("inf"):
+        return "inf"
+    return f"{value_kh:.3e}" if value_kh >= LIFE_SCIENTIFIC_KH else f"{value_kh:,.1f}"
 
 
 def _ratio(value: float | None, width: int) -> str:

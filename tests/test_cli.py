@@ -109,3 +109,10 @@ def test_pareto_writes_csv_and_png(tmp_path, capsys):
     assert main(["pareto", "--problem", "planar2-swing", "--K", "30", "--points", "4", "--out", str(tmp_path)]) == 0
     csv = (tmp_path / "pareto_planar2-swing.csv").read_text().splitlines()
     assert len(csv) == 1 + 4 and (tmp_path / "pareto_planar2-swing.png").stat().st_size > 0
+
+
+def test_a_huge_life_keeps_the_table_columns():
+    """A nearly unloaded joint's life (1.9e34 kh on a UR5's wrist) in digits overran its column."""
+    from pathlife.cli.verdict import _life
+    assert _life(1.886e34) == "1.886e+34" and _life(123.45) == "123.5" and _life(None) == "inf"
+    assert len(_life(999_999_999.9)) <= 14
