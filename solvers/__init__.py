@@ -121,19 +121,22 @@ def check_supported(solver: str, cls: type[Backend], problem: Problem) -> None:
 
 def below_minimum_cycle_time(problem: Problem) -> str:
     """Why no back-end can meet the problem's cycle time ('' if it may): checked with toppra's
-    time-optimal timing under the problem's limits and path-speed cap before any solve,
-    whenever the cycle time is shorter than the original's, or the original breaks a limit
-    in it (then only T_min can say whether any timing fits: the time-grid back-ends ran to
-    their iteration limits on such motions, and convex's restriction stayed empty, where
-    toppra proves in a second that none exists); the reason names T_min."""
+    time-optimal timing under the problem's limits and path-speed cap, whenever the cycle
+    time is shorter than the original's (a cycle asked for that no timing can meet: the
+    commands refuse it as input); the reason names T_min."""
     if problem.cycle_time_s >= problem.original_cycle_time_s:
-        from ..problems.evaluate import evaluate
-        if evaluate(problem, problem.original_retiming()).feasible:
-            return ""
+        return ""
+    return _no_timing_fits(problem)
+
+
+def _no_timing_fits(problem: Problem) -> str:
+    """Why toppra proves that no timing meets the problem's cycle time ('' if one may)."""
+    from ..problems.boundaries import boundary_note
     from .time_optimal import minimum_cycle_time, time_optimal
     fastest = time_optimal(problem)
     if fastest is None:
-        return "no timing of this path meets the limits (toppra found no feasible parametrisation)"
+        return ("no timing of this path meets the limits (toppra found no feasible parametrisation"
+                f"{boundary_note(problem)})")
     if problem.cycle_time_s < fastest.cycle_time_s:
         shortest = minimum_cycle_time(problem)
         return (f"cycle time {problem.cycle_time_s:.4f} s is below the minimum T_min = "
@@ -141,11 +144,25 @@ def below_minimum_cycle_time(problem: Problem) -> str:
     return ""
 
 
+def _original_too_fast(problem: Problem) -> str:
+    """Why no timing fits the cycle time where the original breaks a limit in a cycle at
+    least its own ('' if the original meets the limits, or some timing may): only T_min can
+    say whether any timing fits there, and toppra says so in a second, where the time-grid
+    back-ends ran to their iteration limits on such motions and convex's restriction stayed
+    empty. The original is judged over its own duration (a long cycle would only add rest)."""
+    from ..problems.evaluate import evaluate
+    own = problem.replace(cycle_time_s=problem.original_cycle_time_s)
+    if evaluate(own, own.original_retiming()).feasible:
+        return ""
+    return _no_timing_fits(problem)
+
+
 def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Retiming | None = None,
           **options) -> Solution:
     """Solve `problem` with back-end `solver` on a grid of size K.
 
-    A cycle time below toppra's T_min returns INFEASIBLE before any back-end is set up.
+    A cycle time below toppra's T_min returns INFEASIBLE before any back-end is set up (also
+    at a cycle time the original's own, where the original breaks a limit).
     Unknown options, values outside an option's rule (Backend.option_rules), and a problem the
     back-end cannot solve as posed (Backend.supports: its objective, jerk limits), raise
     SolverOptionError; a bad K raises
@@ -161,7 +178,8 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
         raise ProblemError(f"the grid size must be an integer K >= 2, got {K!r}")
     check_solve_size(solver, problem.robot.n_joints, int(K), {**cls.default_options, **options},
                      max(problem.cycle_time_s, problem.original_cycle_time_s))
-    too_fast = below_minimum_cycle_time(problem)
+    too_fast = below_minimum_cycle_time(problem) or (
+        problem.cycle_time_s >= problem.original_cycle_time_s and _original_too_fast(problem))
     if too_fast:
         return Solution(solver=solver, K=int(K), status=Status.INFEASIBLE, retiming=problem.original_retiming(),
                         objective=None, nit=0, setup_s=0.0, solve_s=0.0, solve_cpu_s=0.0, message=too_fast,
