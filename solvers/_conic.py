@@ -228,9 +228,10 @@ class ConicModel:
         a.add(np.concatenate([r3, r3 + 1, r3 + 2]), np.concatenate([i_beta + nodes, i_beta + nodes, i_root + nodes]),
               np.concatenate([-np.ones(N), -np.ones(N), np.full(N, -2.0)]), 3 * N, np.tile([1.0, -1.0, 0.0], N))
         # SOC(3) per interval: s = (y_i + z_i, y_i - z_i, 2 sqrt(2 ds)), z_i = root_i + root_{i+1}
-        r3 = 3 * np.arange(n_y)
+        chords = np.arange(n_y)
+        r3 = 3 * chords
         a.add(np.concatenate([r3, r3, r3, r3 + 1, r3 + 1, r3 + 1]),
-              np.tile(np.concatenate([i_y + r3 // 3, i_root + r3 // 3, i_root + r3 // 3 + 1]), 2),
+              np.tile(np.concatenate([i_y + chords, i_root + chords, i_root + chords + 1]), 2),
               np.concatenate([-np.ones(3 * n_y), -np.ones(n_y), np.ones(2 * n_y)]),
               3 * n_y, np.tile([0.0, 0.0, 2.0 * np.sqrt(2.0 * ds)], n_y))
         # SOC(3) per held interval: s = (u + w, u - w, 2 p) = (sigma (2 B - beta_i - beta_{i+1}),
