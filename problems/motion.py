@@ -44,6 +44,9 @@ def load_motion_csv(csv_path: str | Path, n_joints: int | None = None) -> JointP
     joints = [c for c in columns if c != "t"]
     expected = [f"q{i + 1}" for i in range(len(joints))]
     if columns[:1] != ["t"] or joints != expected:
+        if _numbers_only(columns):   # pandas took the first sample for the header (and mangled it)
+            raise ProblemError(f"{csv_path}: no header row; add 't,q1,...,q{len(columns) - 1}' as the first line "
+                               "(t in s, q in rad)")
         raise ProblemError(f"{csv_path}: the header must be t, q1, ..., qn (t in s, q in rad); got "
                            f"{', '.join(columns)}")
     if n_joints is not None and len(joints) != n_joints:
@@ -55,12 +58,29 @@ def load_motion_csv(csv_path: str | Path, n_joints: int | None = None) -> JointP
         path = JointPath.from_samples(t, q)      # NaN/inf, too few samples, non-monotone time
     except ProblemError as exc:
         raise ProblemError(f"{csv_path}: {exc} (sample 0 is line 2)") from None
-    largest_step = float(np.diff(t).max())
-    if largest_step > 1.0 / MIN_RATE_HZ + 1e-9:
-        line = int(np.diff(t).argmax()) + 3
-        raise ProblemError(f"{csv_path}: samples {1e3 * largest_step:.1f} ms apart at line {line}; "
-                           f"export at {MIN_RATE_HZ:.0f} Hz or faster{_milliseconds_hint(t)}")
+    steps = np.diff(t)
+    too_long = steps > 1.0 / MIN_RATE_HZ + 1e-9
+    if np.any(too_long):
+        # where every step is too long, no line is the one to name (argmax picked one by rounding)
+        first = int(np.flatnonzero(too_long)[0])
+        where = (f"samples {1e3 * float(steps.max()):.1f} ms apart throughout" if np.all(too_long) else
+                 f"samples {1e3 * float(steps[first]):.1f} ms apart at line {first + 3}")
+        raise ProblemError(f"{csv_path}: {where}; export at {MIN_RATE_HZ:.0f} Hz or faster{_milliseconds_hint(t)}")
     return path
+
+
+def _numbers_only(columns: list[str]) -> bool:
+    """Whether every column name reads as a number (pandas appends '.1', '.2' to repeats)."""
+    def number(name: str) -> bool:
+        try:
+            float(name)
+        except ValueError:
+            try:
+                float(name.rsplit(".", 1)[0])
+            except ValueError:
+                return False
+        return True
+    return bool(columns) and all(number(name) for name in columns)
 
 
 def _finite_numbers(csv_path: Path, frame: pd.DataFrame, columns: list[str]) -> np.ndarray:

@@ -67,7 +67,22 @@ def test_too_few_samples(tmp_path, capsys):
 
 
 def test_a_sample_rate_below_50_hz(tmp_path, capsys):
-    run_bad(capsys, tmp_path, _motion_case(tmp_path, motion_rows(n=29)), "ms apart", "50 Hz or faster")
+    """Evenly too slow: no line is named (the longest step was picked by rounding among equal
+    ones, an arbitrary line); one slow gap: its line."""
+    run_bad(capsys, tmp_path, _motion_case(tmp_path, motion_rows(n=29)), "50.0 ms apart throughout",
+            "50 Hz or faster")
+    rows = motion_rows()
+    gap = np.delete(rows, np.arange(40, 43), axis=0)   # 40 ms between samples 39 and 40
+    run_bad(capsys, tmp_path, _motion_case(tmp_path, gap), "40.0 ms apart at line 42", "50 Hz or faster")
+
+
+def test_a_motion_without_a_header_row_is_told_so(tmp_path, capsys):
+    """pandas took the first sample for the header and mangled repeats ('-1.57.1'): the message
+    said the header was wrong and quoted the mangled numbers."""
+    path = tmp_path / "m.csv"
+    np.savetxt(path, motion_rows(), delimiter=",", fmt="%.9g")
+    run_bad(capsys, tmp_path, ["solve", "--robot", str(PLANAR_TOML), "--motion", str(path)],
+            "no header row; add 't,q1,...,q2' as the first line")
 
 
 def test_a_joint_count_that_does_not_match_the_urdf(tmp_path, capsys):
