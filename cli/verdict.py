@@ -67,8 +67,9 @@ def _percent(gain: float | None) -> str:
 
 
 def gain_lines(record: dict) -> str:
-    """The worst-life gain of a solution_record, naming its baseline: an infeasible original is
-    said so, with the gain against the original slowed until feasible where there is one."""
+    """The worst-life gain of a solution_record (after the sum of lives' gain, where that was
+    the objective), naming its baseline: an infeasible original is said so, with the
+    worst-life gain against the original slowed until feasible where there is one."""
     gain = f"worst-case life gain: {_percent(record['worst_life_gain'])}"
     if record.get("objective") == "sum":
         gain = (f"sum-of-lives gain (the objective): {_percent(record['sum_life_gain'])}; {gain} "

@@ -64,7 +64,7 @@ def read_urdf(urdf_path: Path) -> pin.Model:
 
 #: Which frame a name means where a URDF gives several frames that name (a link and the fixed
 #: joint that carries it, e.g. a gripper's): the link first, then a frame of the user's, the
-#: fixed joint, the joint.
+#: fixed joint, the joint, a sensor.
 _FRAME_PREFERENCE = (pin.FrameType.BODY, pin.FrameType.OP_FRAME, pin.FrameType.FIXED_JOINT, pin.FrameType.JOINT,
                      pin.FrameType.SENSOR)
 

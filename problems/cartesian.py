@@ -60,8 +60,9 @@ class BlendedPolyline:
             turn = np.einsum("ij,ij->i", unit[:-1], unit[1:])   # cosine of the turn at each interior waypoint
             if blend_m == 0.0:
                 i = int(np.argmin(turn)) + 1
-                raise ProblemError(f"blend_m = 0 leaves a sharp corner at waypoint {i}, which the TCP cannot pass "
-                                   "without stopping; every interior waypoint needs a blend radius > 0 (m)")
+                raise ProblemError(f"blend_m = 0: every interior waypoint needs a blend radius > 0 (m), a corner "
+                                   f"without one stops the TCP (waypoint {i} turns the most; a waypoint on a "
+                                   "straight line can be removed)")
             if np.any(turn < REVERSAL_COSINE):
                 i = int(np.flatnonzero(turn < REVERSAL_COSINE)[0]) + 1
                 raise ProblemError(f"the path turns back on itself at waypoint {i}, where no blend can turn it; "

@@ -3,7 +3,8 @@
 Built from an original trajectory q_o(t), t in [0, T], as f(s) = q_o(s T) (the paper's choice,
 docs/design.md, notation): the timing s(t) = t / T reproduces the original motion exactly.
 f is a quintic interpolating B-spline through the samples (C4, so f', f'', f''' are
-continuous). An end that is at rest gets f' = f'' = 0 there exactly.
+continuous). An end that is at rest gets f' = 0 there exactly, and f'' = 0 too unless its
+samples leave rest accelerating (JointPath.from_samples).
 Chain rule: qd = f'(s) sd,  qdd = f''(s) sd^2 + f'(s) sdd.
 
 Joints the path does not move. Samples from inverse kinematics carry noise: a joint the
@@ -30,7 +31,8 @@ from ..models.errors import ProblemError
 SPLINE_DEGREE = 5
 MIN_SAMPLES = SPLINE_DEGREE + 1
 #: An end counts as "at rest" when its first interval's mean speed, or its speed from the cubic
-#: through its four end samples, is below this share of the peak sampled speed.
+#: through its four end samples, is below this share of the peak sampled speed (the latter only
+#: where the mean speed is the cubic's acceleration's from rest: JointPath.from_samples).
 REST_SPEED_SHARE = 1e-3
 #: A joint counts as not moved by the path where its motion is at most this share of the
 #: motion's scale (module doc): its samples' span against the largest joint span, and per
@@ -65,13 +67,17 @@ class JointPath:
         """f(s) = q_o(s T) through samples (t_k, q_k) of the original trajectory.
 
         ends: "rest" forces f' = f'' = 0 at both ends; "free" estimates them;
-        "auto" chooses "rest" at an end whose first interval's mean speed, or whose speed from
-        the cubic through its four end samples, is below REST_SPEED_SHARE of the peak sampled
-        speed, else "free"; a free end takes f' and f'' from that cubic. (The mean speed alone
-        counted a motion that leaves rest with a nonzero acceleration, a trapezoid or a clamped
-        spline, as moving, since it grows with the sample period, and whether a quintic did
-        depended on the sampling rate; the cubic is exact for such ends.) Joints the samples
-        barely move are set exactly constant first (module doc, STILL_SHARE).
+        "auto" chooses "rest" at an end whose first interval's mean speed is below
+        REST_SPEED_SHARE of the peak sampled speed (f' = f'' = 0 there), or where the cubic
+        through its four end samples has a speed below that share and the mean speed is the
+        cubic's acceleration's from rest, a h / 2, to that share (f' = 0, f'' the cubic's: the
+        end leaves rest accelerating), else "free" (f' and f'' from that cubic). The mean speed
+        alone counted a motion that leaves rest accelerating, a trapezoid or a clamped spline,
+        as moving, since it grows with the sample period, and whether a quintic did depended
+        on the sampling rate; the check of the mean speed keeps noise or a slow moving end
+        from passing for rest. An end where every joint turns back at once rests for an
+        instant and counts as at rest. Joints the samples barely move are set exactly constant
+        first (module doc, STILL_SHARE).
         """
         t = np.asarray(time_s, dtype=float)
         q = np.asarray(q_rad, dtype=float)
@@ -98,12 +104,24 @@ class JointPath:
         if not speed.max() > 0.0:
             raise ProblemError("motion samples: no joint moves, so there is nothing to re-time")
         peak = float(speed.max())
-        end_speed = [min(float(speed[end].max()), np.abs(_end_derivatives(s, q, end)[0]).max() / duration)
-                     for end in (0, -1)]
-        at_rest = [ends == "rest" or (ends == "auto" and speed_at_end < REST_SPEED_SHARE * peak)
-                   for speed_at_end in end_speed]
-        bc = tuple(_end_condition(s, q, end, rest) for end, rest in zip((0, -1), at_rest, strict=False))
-        spline = make_interp_spline(s, q, k=SPLINE_DEGREE, bc_type=bc, axis=0)
+        conditions, at_rest = [], []
+        for end in (0, -1):
+            first, second = _end_derivatives(s, q, end)   # f', f'' of the cubic through the end samples
+            tolerance = REST_SPEED_SHARE * peak
+            by_mean = float(speed[end].max()) < tolerance
+            # the cubic says the end rests, and the end interval's mean speed is what its
+            # acceleration alone gives it from rest (a h / 2): noise or a slow moving end is not
+            by_cubic = (float(np.abs(first).max()) / duration < tolerance
+                        and float(np.abs(speed[end] - np.abs(second) / duration ** 2 * steps[end] / 2).max())
+                        < tolerance)
+            rests = ends == "rest" or (ends == "auto" and (by_mean or by_cubic))
+            at_rest.append(rests)
+            zeros = np.zeros(q.shape[1])
+            # at rest f' = 0; f'' too, unless the end leaves rest accelerating (forcing it to 0
+            # there would make the quintic ring over the first knots)
+            conditions.append([(1, zeros), (2, zeros if ends == "rest" or by_mean else second)] if rests
+                              else [(1, first), (2, second)])
+        spline = make_interp_spline(s, q, k=SPLINE_DEGREE, bc_type=tuple(conditions), axis=0)
         return cls(spline, duration, s, q, at_rest[0], at_rest[1])
 
     def _derivative(self, order: int, s) -> np.ndarray:
@@ -168,11 +186,3 @@ def _end_derivatives(s: np.ndarray, q: np.ndarray, end: int) -> tuple[np.ndarray
     first, second = (np.array([fit.deriv(order)(s[end]) for fit in fits]) for order in (1, 2))
     return first, second
 
-
-def _end_condition(s: np.ndarray, q: np.ndarray, end: int, at_rest: bool) -> list:
-    """[(1, f'), (2, f'')] at one end: zero at rest, else _end_derivatives."""
-    if at_rest:
-        zeros = np.zeros(q.shape[1])
-        return [(1, zeros), (2, zeros)]
-    first, second = _end_derivatives(s, q, end)
-    return [(1, first), (2, second)]

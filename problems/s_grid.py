@@ -33,7 +33,7 @@ steps where a joint starts or reverses, whatever the timing) are both "rate chan
 with m_drv' = m' + Ir f'', c_drv' = c' + Ir f''' (ProjectedDynamics.torque_rate_terms). The
 time of an interval is no longer 2 ds / (sd_i + sd_{i+1}): SGrid.motion_time integrates
 ds / sqrt(b(s)) on the quadratic b, and SGrid.retiming builds s(t) from it.
-At a rest end f' = f'' = 0, so a free a_0 there moves no joint: the joints start smoothly.
+At a rest end f' = 0, so a free a_0 there moves no joint: the joints start smoothly.
 """
 
 from __future__ import annotations
@@ -111,7 +111,7 @@ class CheckPoints:
                              for f in CheckPoints.__dataclass_fields__))
 
 
-def _moving_throughout(b_q: np.ndarray, interval: np.ndarray) -> None:
+def _check_moving_throughout(b_q: np.ndarray, interval: np.ndarray) -> None:
     """ProblemError where a time quadrature's b at some point (rows of intervals `interval`)
     is not positive: the path speed reaches zero inside that interval, and its time is not
     finite."""
@@ -352,7 +352,7 @@ class SGrid:
         seconds = np.zeros(n_int * M)
         for th, coefficient in halves:
             b_q, _, _ = self.state_at(b, a, piece_interval, th)
-            _moving_throughout(b_q, piece_interval)
+            _check_moving_throughout(b_q, piece_interval)
             seconds += scale * (coefficient / np.sqrt(b_q)).sum(axis=1)
         keep = np.tile(np.r_[False, np.ones(M, bool)], n_int)   # each node once: an interval's
         keep[0] = True                                         # start is the previous one's end
@@ -408,7 +408,7 @@ class SGrid:
         interval, theta, weight = self.time_points(pieces, points)
         N, ds = self.n_nodes, self.ds
         b_q = self.state_at(b, a, interval, theta)[0]
-        _moving_throughout(b_q, interval)
+        _check_moving_throughout(b_q, interval)
         slope = -0.5 * weight / b_q ** 1.5
         d_a = (np.bincount(interval, slope * ds * (2.0 * theta - theta ** 2), N)
                + np.bincount(interval + 1, slope * ds * theta ** 2, N))

@@ -1,6 +1,6 @@
 """The time-grid NLP, shared by the time-grid back-ends (sqp-sparse, sqp-dense, slsqp, ipopt).
 
-NLP (problems/time_grid.py, scaled variables x; bounds 0 <= S <= 1, 0 <= V <= kappa):
+NLP (problems/time_grid.py, scaled variables x; bounds 0 <= S <= 1, 0 <= V <= kappa T0 / min(T0, T)):
     objective "worst", form "paper":    minimise d_i(x) = D_i(x) / d_ref, i = argmax_i D_i at the
                                          current iterate (eq. 12)
     objective "worst", form "epigraph": minimise t  s.t.  d_i(x) <= t  for every life joint

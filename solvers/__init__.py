@@ -138,7 +138,7 @@ def _no_timing_fits(problem: Problem) -> str:
         return ("no timing of this path meets the limits (toppra found no feasible parametrisation"
                 f"{boundary_note(problem)})")
     if problem.cycle_time_s < fastest.cycle_time_s:
-        shortest = minimum_cycle_time(problem)
+        shortest = minimum_cycle_time(problem) or fastest   # None only where toppra failed at the original's cap
         return (f"cycle time {problem.cycle_time_s:.4f} s is below the minimum T_min = "
                 f"{shortest.cycle_time_s:.4f} s under these limits (toppra); ask for T >= T_min")
     return ""
@@ -161,8 +161,8 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
           **options) -> Solution:
     """Solve `problem` with back-end `solver` on a grid of size K.
 
-    A cycle time below toppra's T_min returns INFEASIBLE before any back-end is set up (also
-    at a cycle time the original's own, where the original breaks a limit).
+    A cycle time below toppra's T_min returns INFEASIBLE before any back-end is set up (at a
+    cycle time the original's or longer too, where the original breaks a limit).
     Unknown options, values outside an option's rule (Backend.option_rules), and a problem the
     back-end cannot solve as posed (Backend.supports: its objective, jerk limits), raise
     SolverOptionError; a bad K raises

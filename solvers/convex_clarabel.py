@@ -229,7 +229,7 @@ class ConvexClarabel(Backend):
         self.checks = self._setup_checks = self.grid.regular_points()
         _ = self.grid.dense_points   # gathered in the set-up (cached): every SCP step checks on them
         self._held = self._held_intervals()   # the same in every model of this grid
-        self._time_points = self._model_time_points()   # likewise
+        self._model_time = self._model_time_points()   # likewise: (rows, weights)
         self._b_tangent, self._a_tangent = self.grid.original_b(), None
         self._time_offset, self._time_slope = 0.0, None   # the time correction (_correct_time)
         self.static_violation = self._static_violation()
@@ -391,7 +391,7 @@ class ConvexClarabel(Backend):
         return ConicModel(N, grid.ds, self._cycle - self._time_offset, sp.vstack(rows, format="csr"),
                           np.concatenate(bounds), self._damage, pinned, np.full(pinned.size, grid.pinned_b / b_ref),
                           grid.linear, accel_pins, stretchable, time_slope=self._time_slope,
-                          time_points=self._time_points[0], time_weights=self._time_points[1],
+                          time_points=self._model_time[0], time_weights=self._model_time[1],
                           held_intervals=held, held_bound=bound, held_side=side)
 
     def _rate_rows(self, x_point: np.ndarray, rows: list, bounds: list) -> tuple[list, list]:

@@ -16,6 +16,7 @@ constraint at both of its ends, as the s grid does.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import weakref
 from dataclasses import dataclass
@@ -119,9 +120,10 @@ def time_optimal(problem: Problem, n_grid: int = DEFAULT_GRID, max_iter: int = 2
     return per_path[key]
 
 
-#: minimum_cycle_time stops once a round shortens T_min by less than this share.
+#: minimum_cycle_time stops once a round shortens T_min by less than this share ...
 CAP_ROUND_TOL = 1e-4
-#: ... or after this many rounds (each shortens the part of T_min the cap sets by 1 / kappa).
+#: ... or after this many rounds (each multiplies the distance to the fixed point by at most
+#: 1 / kappa, the default kappa = 3 a third).
 CAP_ROUNDS_MAX = 20
 
 
@@ -131,21 +133,26 @@ def minimum_cycle_time(problem: Problem, n_grid: int = DEFAULT_GRID, max_iter: i
     cycle time of `problem` plays no part). The path-speed cap is kappa / T for a cycle T
     shorter than the original's, so T_min is the fixed point T = time_optimal at the cap
     kappa / T: from T_original, each round solves time_optimal at the last round's T. The
-    part of the time the cap sets shrinks by at least 1 / kappa a round (it is at most the
-    capped length over kappa / T), so the rounds converge, and a cycle below the fixed point
-    has no timing (docs/design.md). None if no timing meets the limits."""
+    part of the time the cap sets is at most the capped length over kappa / T, so each round
+    multiplies the distance to the fixed point by at most 1 / kappa, and a cycle below the
+    fixed point has no timing (docs/design.md). Every round's answer is a timing that meets
+    the limits, so where the rounds stop early (kappa near 1, where they barely converge) the
+    result is an upper bound of T_min. Its iterations and solve_s are those of all rounds.
+    None if no timing meets the limits."""
     cycle = problem.original_cycle_time_s
-    fastest, rounds = None, 0
-    for rounds in range(1, CAP_ROUNDS_MAX + 1):  # noqa: B007 (the count is reported)
+    fastest, iterations, seconds = None, 0, 0.0
+    for _ in range(CAP_ROUNDS_MAX):
         result = time_optimal(problem.replace(cycle_time_s=cycle), n_grid, max_iter, tol)
         if result is None:
-            return fastest
+            break
+        iterations, seconds = iterations + result.iterations, seconds + result.solve_s
         shorter = fastest is None or result.cycle_time_s < fastest.cycle_time_s * (1.0 - CAP_ROUND_TOL)
-        fastest = result if fastest is None or result.cycle_time_s < fastest.cycle_time_s else fastest
+        if fastest is None or result.cycle_time_s < fastest.cycle_time_s:
+            fastest = result
         if not shorter:
             break
         cycle = min(cycle, result.cycle_time_s)
-    return fastest
+    return None if fastest is None else dataclasses.replace(fastest, iterations=iterations, solve_s=seconds)
 
 
 def _solve_time_optimal(problem: Problem, n_grid: int, max_iter: int, tol: float) -> TimeOptimal | None:

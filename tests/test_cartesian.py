@@ -57,7 +57,7 @@ def test_blend_too_large_is_refused():
 
 
 @pytest.mark.parametrize("points, blend_m, message", [
-    ([[0, 0, 0], [0.5, 0, 0], [0.5, 0.5, 0]], 0.0, "sharp corner at waypoint 1"),
+    ([[0, 0, 0], [0.5, 0, 0], [0.5, 0.5, 0]], 0.0, "waypoint 1 turns the most"),
     ([[0, 0, 0], [0.5, 0, 0], [0.5, 0.5, 0]], float("nan"), "finite length >= 0"),
     ([[0, 0, 0], [0.5, 0, 0], [0.5, 0.5, 0]], -0.1, "finite length >= 0"),
     ([[0, 0, 0], [0.5, 0, 0], [0.1, 0, 0]], 0.05, "turns back on itself at waypoint 1"),

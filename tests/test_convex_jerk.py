@@ -16,7 +16,8 @@ from pathlife.problems.sampling import sample
 from pathlife.problems.smoothness import limited_to_original, roughness_factors
 from pathlife.problems.source import named_problem
 from pathlife.solvers import SolverOptionError, Status, convex_clarabel, solve
-from pathlife.solvers.convex_clarabel import ELASTIC_PRICE, SCREEN_TOL, ConvexClarabel
+from pathlife.solvers.convex_clarabel import (ELASTIC_PRICE, MODEL_TIME_PIECES, MODEL_TIME_POINTS, SCREEN_TOL,
+                                             ConvexClarabel)
 
 
 @pytest.fixture(scope="module")
@@ -203,7 +204,8 @@ def test_the_motion_time_gradient_is_its_finite_difference(planar):
     b = b + 0.3 / planar.cycle_time_s ** 2
     seconds, d_b, d_a = grid.quadrature_time(b, a)
     assert seconds == pytest.approx(grid.motion_time(b, a), rel=1e-12)
-    assert grid.quadrature_time(b, a, pieces=1, points=2)[0] == pytest.approx(seconds, rel=1e-3)
+    coarse = grid.quadrature_time(b, a, pieces=MODEL_TIME_PIECES, points=MODEL_TIME_POINTS)[0]
+    assert coarse == pytest.approx(seconds, rel=1e-3)   # the convex model's own quadrature
     for value, slope in ((b, d_b), (a, d_a)):
         h = 1e-6 * np.abs(value).max()
         for i in range(grid.n_nodes):
