@@ -4,7 +4,7 @@ A motion given to pathlife may be a whole program that starts and ends at rest, 
 cut out of a longer program whose neighbours stay as they are. A re-timed segment has to join
 them: the joints may not jump in speed or acceleration where it hands over. So, at each end
 of the path (s = 0 and s = 1), separately:
-  - where the original rests (JointPath.starts_at_rest / ends_at_rest: f' = 0 there),
+  - where the original rests (JointPath.starts_at_rest / ends_at_rest: f' = f'' = 0 there),
     the joints are at rest whatever the path speed, and the re-timing is free there
     (rest-to-rest: any sd and sdd at that end);
   - where the original moves, the re-timing keeps the original's path speed and acceleration

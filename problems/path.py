@@ -3,8 +3,7 @@
 Built from an original trajectory q_o(t), t in [0, T], as f(s) = q_o(s T) (the paper's choice,
 docs/design.md, notation): the timing s(t) = t / T reproduces the original motion exactly.
 f is a quintic interpolating B-spline through the samples (C4, so f', f'', f''' are
-continuous). An end that is at rest gets f' = 0 there exactly, and f'' = 0 too unless its
-samples leave rest accelerating (JointPath.from_samples).
+continuous). An end that is at rest gets f' = f'' = 0 there exactly.
 Chain rule: qd = f'(s) sd,  qdd = f''(s) sd^2 + f'(s) sdd.
 
 Joints the path does not move. Samples from inverse kinematics carry noise: a joint the
@@ -67,11 +66,11 @@ class JointPath:
         """f(s) = q_o(s T) through samples (t_k, q_k) of the original trajectory.
 
         ends: "rest" forces f' = f'' = 0 at both ends; "free" estimates them;
-        "auto" chooses "rest" at an end whose first interval's mean speed is below
-        REST_SPEED_SHARE of the peak sampled speed (f' = f'' = 0 there), or where the cubic
-        through its four end samples has a speed below that share and the mean speed is the
-        cubic's acceleration's from rest, a h / 2, to that share (f' = 0, f'' the cubic's: the
-        end leaves rest accelerating), else "free" (f' and f'' from that cubic). The mean speed
+        "auto" chooses "rest" (f' = f'' = 0 there) at an end whose first interval's mean speed
+        is below REST_SPEED_SHARE of the peak sampled speed, or where the cubic through its four
+        end samples has a speed below that share and the mean speed is the cubic's
+        acceleration's from rest, a h / 2, to that share; else "free" (f' and f'' from that
+        cubic). The mean speed
         alone counted a motion that leaves rest accelerating, a trapezoid or a clamped spline,
         as moving, since it grows with the sample period, and whether a quintic did depended
         on the sampling rate; the check of the mean speed keeps noise or a slow moving end
@@ -117,10 +116,9 @@ class JointPath:
             rests = ends == "rest" or (ends == "auto" and (by_mean or by_cubic))
             at_rest.append(rests)
             zeros = np.zeros(q.shape[1])
-            # at rest f' = 0; f'' too, unless the end leaves rest accelerating (forcing it to 0
-            # there would make the quintic ring over the first knots)
-            conditions.append([(1, zeros), (2, zeros if ends == "rest" or by_mean else second)] if rests
-                              else [(1, first), (2, second)])
+            # at rest f' = f'' = 0: the boundary rule leaves a rest end free, and the evaluator
+            # holds an end's acceleration to the original's where that is not zero
+            conditions.append([(1, zeros), (2, zeros)] if rests else [(1, first), (2, second)])
         spline = make_interp_spline(s, q, k=SPLINE_DEGREE, bc_type=tuple(conditions), axis=0)
         return cls(spline, duration, s, q, at_rest[0], at_rest[1])
 

@@ -33,7 +33,7 @@ steps where a joint starts or reverses, whatever the timing) are both "rate chan
 with m_drv' = m' + Ir f'', c_drv' = c' + Ir f''' (ProjectedDynamics.torque_rate_terms). The
 time of an interval is no longer 2 ds / (sd_i + sd_{i+1}): SGrid.motion_time integrates
 ds / sqrt(b(s)) on the quadratic b, and SGrid.retiming builds s(t) from it.
-At a rest end f' = 0, so a free a_0 there moves no joint: the joints start smoothly.
+At a rest end f' = f'' = 0, so a free a_0 there moves no joint: the joints start smoothly.
 """
 
 from __future__ import annotations

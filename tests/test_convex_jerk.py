@@ -16,8 +16,13 @@ from pathlife.problems.sampling import sample
 from pathlife.problems.smoothness import limited_to_original, roughness_factors
 from pathlife.problems.source import named_problem
 from pathlife.solvers import SolverOptionError, Status, convex_clarabel, solve
-from pathlife.solvers.convex_clarabel import (ELASTIC_PRICE, MODEL_TIME_PIECES, MODEL_TIME_POINTS, SCREEN_TOL,
-                                             ConvexClarabel)
+from pathlife.solvers.convex_clarabel import (
+    ELASTIC_PRICE,
+    MODEL_TIME_PIECES,
+    MODEL_TIME_POINTS,
+    SCREEN_TOL,
+    ConvexClarabel,
+)
 
 
 @pytest.fixture(scope="module")
