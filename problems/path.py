@@ -72,9 +72,10 @@ class JointPath:
         acceleration's from rest, a h / 2, to that share; else "free" (f' and f'' from that
         cubic). The mean speed
         alone counted a motion that leaves rest accelerating, a trapezoid or a clamped spline,
-        as moving, since it grows with the sample period, and whether a quintic did depended
-        on the sampling rate; the check of the mean speed keeps noise or a slow moving end
-        from passing for rest. An end where every joint turns back at once rests for an
+        as moving, since it grows with the sample period; the check of the mean speed keeps
+        noise or a slow moving end from passing for rest. (A quintic from rest has no end
+        acceleration, and its mean speed falls with the sample period: sampled at 100 Hz or
+        slower it still reads as moving.) An end where every joint turns back at once rests for an
         instant and counts as at rest. Joints the samples barely move are set exactly constant
         first (module doc, STILL_SHARE).
         """
