@@ -144,15 +144,13 @@ def _no_timing_fits(problem: Problem) -> str:
     return ""
 
 
-def _original_too_fast(problem: Problem) -> str:
-    """Why no timing fits the cycle time where the original breaks a limit in a cycle at
-    least its own ('' if the original meets the limits, or some timing may): only T_min can
-    say whether any timing fits there, and toppra says so in a second, where the time-grid
-    back-ends ran to their iteration limits on such motions and convex's restriction stayed
-    empty. The original is judged over its own duration (a long cycle would only add rest)."""
-    from ..problems.evaluate import evaluate
-    own = problem.replace(cycle_time_s=problem.original_cycle_time_s)
-    if evaluate(own, own.original_retiming()).feasible:
+def _original_too_fast(problem: Problem, original: Evaluation) -> str:
+    """Why no timing fits the cycle time where the original (its verdict `original`) breaks a
+    limit in a cycle at least its own ('' if the original meets the limits, or some timing
+    may): only T_min can say whether any timing fits there, and toppra says so in a second,
+    where the time-grid back-ends ran to their iteration limits on such motions and convex's
+    restriction stayed empty."""
+    if original.feasible:
         return ""
     return _no_timing_fits(problem)
 
@@ -178,12 +176,13 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
         raise ProblemError(f"the grid size must be an integer K >= 2, got {K!r}")
     check_solve_size(solver, problem.robot.n_joints, int(K), {**cls.default_options, **options},
                      max(problem.cycle_time_s, problem.original_cycle_time_s))
+    original = evaluate(problem, problem.original_retiming())   # the pre-check's and the baseline's
     too_fast = below_minimum_cycle_time(problem) or (
-        problem.cycle_time_s >= problem.original_cycle_time_s and _original_too_fast(problem))
+        problem.cycle_time_s >= problem.original_cycle_time_s and _original_too_fast(problem, original))
     if too_fast:
         return Solution(solver=solver, K=int(K), status=Status.INFEASIBLE, retiming=problem.original_retiming(),
                         objective=None, nit=0, setup_s=0.0, solve_s=0.0, solve_cpu_s=0.0, message=too_fast,
-                        history=(), extras={}, problem=problem)
+                        history=(), extras={}, problem=problem, original_evaluation=original)
     start = time.perf_counter()
     backend = cls(problem, K, **options)
     setup_s = time.perf_counter() - start
@@ -191,7 +190,6 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
     raw = backend.solve(x0)
     solve_s, solve_cpu_s = time.perf_counter() - start, time.process_time() - start_cpu
     status, message = raw.status, raw.message
-    original = evaluate(problem, problem.original_retiming())
     judged = evaluate(problem, raw.retiming) if status.success else original
     objection = _objection(problem, judged, original) if status.success else ""
     if objection:
