@@ -187,8 +187,8 @@ def test_a_continuous_joint_is_one_angle_without_position_limits(tmp_path, capsy
     assert main(["evaluate", "--robot", str(revolute), "--motion", str(past_the_old_limit)]) == 2
     assert "joint limits" in capsys.readouterr().err
     code = main(["evaluate", "--robot", str(continuous), "--motion", str(past_the_old_limit), "--json"])
-    verdict = json.loads(capsys.readouterr().out)   # judged, not refused (exit 1 if it breaks a limit)
-    assert code == (0 if verdict["feasible"] else 1)
+    verdict = json.loads(capsys.readouterr().out)   # judged, not refused for its joint limits
+    assert code == 1 and not verdict["feasible"] and any("speed" in v for v in verdict["violations"])
 
 
 @pytest.mark.parametrize("urdf_edit, toml_edit, fragments", [
