@@ -263,11 +263,19 @@ class SGrid:
         return np.where(below > 0.0, np.maximum(ratio, 1.0 + below), ratio)
 
     @staticmethod
-    def rates(points: CheckPoints, a: np.ndarray, da: np.ndarray, b_p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(sd R, V) of every rate channel at the rows (a, da, b_p per row, b_p >= 0)."""
+    def rate_parts(points: CheckPoints, a: np.ndarray, da: np.ndarray, b_p: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """(R, V) of every rate channel at the rows (a, da, b_p per row; CheckPoints)."""
         a, da, b_p = a[:, None], da[:, None], b_p[:, None]
         r = points.rate_da * da + points.rate_a * a + points.rate_b * b_p + points.rate_0
-        return np.sqrt(b_p) * r, points.rate_qa * a + points.rate_qb * b_p
+        return r, points.rate_qa * a + points.rate_qb * b_p
+
+    @classmethod
+    def rates(cls, points: CheckPoints, a: np.ndarray, da: np.ndarray, b_p: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """(sd R, V) of every rate channel at the rows (a, da, b_p per row, b_p >= 0)."""
+        r, v = cls.rate_parts(points, a, da, b_p)
+        return np.sqrt(b_p)[:, None] * r, v
 
     def state_at(self, b: np.ndarray, a: np.ndarray, interval, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(b, a, da/ds) at s = s_i + theta ds of the linear acceleration with node values b, a (N,)."""

@@ -30,6 +30,9 @@ per node (linear acceleration, n_accel = N; problems/s_grid.py).
                  is >= 0 on [0, 1] exactly when u, w >= 0 and m >= -sqrt(u w): with p_i, the
                  SOC(3) ||(u - w, 2 p_i)|| <= u + w (which also gives u, w >= 0) and m + p_i >= 0
                  (nonnegative).
+    product      rho_r^2 <= Q_r, rho_r and Q_r affine in the core variables (products): one
+                 SOC(3) (Q_r + 1, Q_r - 1, 2 rho_r) each (the rate restriction's AM-GM rows,
+                 solvers/convex_clarabel.py).
 Folding the quadrature weight w_r into the cone keeps one cone per damage point and no
 extra linear row per point.
 
@@ -99,6 +102,31 @@ class DamageRows:
 
 
 @dataclass(frozen=True)
+class ProductRows:
+    """Rows rho_r^2 <= Q_r with rho = rho_map core + rho_0 and Q = q_map core + q_0 affine over the
+    core variables (maps (rows, n_core)); in the elastic form Q_r gains stretch_r e. Each is one
+    SOC(3), (Q + 1, Q - 1, 2 rho): (Q + 1)^2 - (Q - 1)^2 = 4 Q >= 4 rho^2."""
+
+    rho_map: sp.csr_matrix
+    rho_0: np.ndarray
+    q_map: sp.csr_matrix
+    q_0: np.ndarray
+    stretch: np.ndarray
+
+    def __len__(self) -> int:
+        return self.rho_0.size
+
+    def subset(self, keep: np.ndarray) -> ProductRows:
+        return ProductRows(self.rho_map[keep], self.rho_0[keep], self.q_map[keep], self.q_0[keep],
+                           self.stretch[keep])
+
+    def excess(self, core: np.ndarray, stretch: float = 0.0) -> np.ndarray:
+        """rho^2 - Q at the core variables (<= 0 where a row holds)."""
+        rho = self.rho_map @ core + self.rho_0
+        return rho ** 2 - (self.q_map @ core + self.q_0 + self.stretch * stretch)
+
+
+@dataclass(frozen=True)
 class ConicModel:
     """The scaled convex program on n_nodes nodes: linear rows limit_rows core <= limit_bound,
     the cycle-time budget `cycle` and the damage rows of every life joint; `linear` for the
@@ -131,6 +159,8 @@ class ConicModel:
     held_intervals: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=int))
     held_bound: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
     held_side: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    #: Rows rho^2 <= Q over the core variables (module docstring, "product"); None: none.
+    products: ProductRows | None = None
 
     @property
     def elastic(self) -> bool:
@@ -158,6 +188,18 @@ class ConicModel:
     def limit_rows_start(self) -> int:
         """Index of the first limit row in Clarabel's A (after the zero cone and beta, root >= 0)."""
         return self.n_zero + 2 * self.n_nodes
+
+    @property
+    def n_products(self) -> int:
+        return 0 if self.products is None else len(self.products)
+
+    @property
+    def products_start(self) -> int:
+        """Index of the first product cone's row in Clarabel's A (after the other SOCs)."""
+        n_y = 0 if self.time_points is not None else self.n_nodes - 1
+        n_nonneg = (2 * self.n_nodes + self.limit_rows.shape[0] + 1 + max(len(self.damage), 1)
+                    + int(self.elastic) + len(self.held_intervals))
+        return self.n_zero + n_nonneg + 3 * (self.n_nodes + n_y + len(self.held_intervals))
 
     # --- Clarabel's standard form --------------------------------------------------------
     def clarabel_data(self):
@@ -241,6 +283,19 @@ class ConicModel:
               np.concatenate([i_beta + held, i_beta + held + 1, i_beta + held, i_beta + held + 1, i_p + held_rows]),
               np.concatenate([side, side, side, -side, np.full(n_held, -2.0)]),
               3 * n_held, np.column_stack([2.0 * side * bound, np.zeros(n_held), np.zeros(n_held)]).ravel())
+        # SOC(3) per product row: s = (Q + 1, Q - 1, 2 rho) (+ stretch e in the first two where elastic)
+        n_prod = self.n_products
+        if n_prod:
+            pr = self.products
+            q, rho = pr.q_map.tocoo(), pr.rho_map.tocoo()
+            r3 = 3 * np.arange(n_prod)
+            rows = [3 * q.row, 3 * q.row + 1, 3 * rho.row + 2]
+            cols, vals = [q.col, q.col, rho.col], [-q.data, -q.data, -2.0 * rho.data]
+            if self.elastic:
+                rows, cols = rows + [r3, r3 + 1], cols + [np.full(n_prod, i_e)] * 2
+                vals = vals + [-pr.stretch, -pr.stretch]
+            a.add(np.concatenate(rows), np.concatenate(cols), np.concatenate(vals), 3 * n_prod,
+                  np.column_stack([pr.q_0 + 1.0, pr.q_0 - 1.0, 2.0 * pr.rho_0]).ravel())
         # power cones per damage point: s = (v_r, 1, w_r^(1/c) tau_r)
         start, cones_pow = i_v, []
         for d in self.damage:
@@ -258,7 +313,7 @@ class ConicModel:
                   np.concatenate([-np.ones(n_u), -points.data]), 3 * n_u, np.tile([0.0, 0.0, 1.0], n_u))
         A, h = a.matrix(n_x)
         cones = ([clarabel.ZeroConeT(self.n_zero), clarabel.NonnegativeConeT(n_nonneg)]
-                 + [clarabel.SecondOrderConeT(3)] * (N + n_y + n_held) + cones_pow
+                 + [clarabel.SecondOrderConeT(3)] * (N + n_y + n_held + n_prod) + cones_pow
                  + [clarabel.PowerConeT(2.0 / 3.0)] * n_u)
         q = np.zeros(n_x)
         q[i_t] = 1.0
@@ -289,8 +344,10 @@ class ConicModel:
             seconds, iterations = seconds + solution.solve_time, iterations + solution.iterations
             start = self.limit_rows_start
             z, n_limits = np.asarray(solution.z), self.limit_rows.shape[0]
+            p0 = self.products_start
             answer = ConicSolution(self, str(solution.status), np.asarray(solution.x), seconds, iterations,
-                                   settings, z[start:start + n_limits], float(z[start + n_limits]))
+                                   settings, z[start:start + n_limits], float(z[start + n_limits]),
+                                   z[p0:p0 + 3 * self.n_products].reshape(-1, 3))
             if best is None or _RANK.index(answer.status) < _RANK.index(best.status):
                 best = answer
             if best.status in accept:
@@ -358,6 +415,10 @@ class ConicModel:
             cons.append(beta[self.pinned_nodes] == self.pinned_beta)
         if len(self.pinned_accel_nodes):
             cons.append(alpha[self.pinned_accel_nodes] == 0.0)
+        if self.n_products:   # the module docstring's "product" rows
+            pr = self.products
+            q = pr.q_map @ core + pr.q_0 + (pr.stretch * stretch if self.elastic else 0.0)
+            cons.append(cp.SOC(q + 1.0, cp.vstack([q - 1.0, 2.0 * (pr.rho_map @ core + pr.rho_0)]), axis=0))
         if len(self.held_intervals):   # the module docstring's "held" intervals
             i, bound = np.asarray(self.held_intervals, dtype=int), np.asarray(self.held_bound, dtype=float)
             side = np.asarray(self.held_side, dtype=float)
@@ -411,6 +472,9 @@ class ConicSolution:
     limit_duals: np.ndarray | None = dataclasses.field(default=None, repr=False, compare=False)
     #: The cycle-time row's multiplier (None: unknown, the cvxpy fallback or a solver error).
     time_dual: float | None = dataclasses.field(default=None, repr=False, compare=False)
+    #: Each product row's SOC multiplier (rows, 3): relaxing its Q by d lowers the optimum by
+    #: about (z_0 + z_1) d (None: unknown).
+    product_duals: np.ndarray | None = dataclasses.field(default=None, repr=False, compare=False)
 
     def time_alone_s(self) -> float:
         """Wall seconds of Clarabel alone on this answer's model with the settings that gave it,

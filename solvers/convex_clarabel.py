@@ -52,6 +52,17 @@ is linear and implies the limit (a conservative restriction, in the same SCP loo
 friction). The tangent point is floored at RATE_TANGENT_FLOOR b_ref: any tangent point keeps
 the bound below T' / sqrt(b), the floor only keeps the slope finite at a rest (b_k = 0). The
 restriction caps b at 3 b_k at a rate row, so each step can at most triple b there.
+The split freezes V at the iterate's where a side binds: a step cannot trade R against V
+along the limit, a side where both bind moved halfway to its optimum per step, and the SCP
+could settle where the limit's own tangent still had a better direction. A side of a channel
+with a V and driven by R (sign R_k > 0) takes the AM-GM bound instead: with rho = sign R
+sqrt(b_ref) / T and nu = sign V / T (affine in the core variables) and any c > 0,
+sqrt(beta) rho <= c rho^2 / 2 + beta / (2 c), so
+    c rho^2 / 2 + beta / (2 c) + nu <= 1
+implies the limit. It is one SOC (ProductRows, solvers/_conic.py), convex in (rho, beta, nu)
+together, and with c = sqrt(x) / rho_k it meets the limit at the iterate to first order in
+every direction (_product_tangent has the c and why it is floored). The jerk (V = 0) and the
+sides where R pulls away keep the split above.
 Each step solves the rate rows as a working set (_screened_solve): the rows where the
 iterate's rate comes near its limit, and any row a solve without it broke (then solved again);
 the answer meets every row, so it is the whole restriction's optimum.
@@ -88,7 +99,7 @@ from ..problems.boundaries import boundary_note, moving_ends
 from ..problems.problem import Problem
 from ..problems.retiming import Retiming
 from ..problems.s_grid import ACCELERATIONS, CheckPoints, SGrid
-from ._conic import ConicModel, ConicSolution, DamageRows, clarabel_settings
+from ._conic import ConicModel, ConicSolution, DamageRows, ProductRows, clarabel_settings
 from .base import Backend, IterationRecord, RawResult, Rule, SolverOptionError, Status
 from .time_optimal import time_optimal
 
@@ -104,6 +115,9 @@ RATE_TANGENT_FLOOR = 1e-2
 #: The rate restriction's split w stays this share below the limit T, so that T - w > 0 (the
 #: tangent of T' / sqrt(b) is below it only for T' > 0) with a slope that stays finite.
 RATE_SPLIT_MARGIN = 1e-3
+#: The AM-GM rows' tangent (_product_tangent): exact at the iterate's R where that is at least this
+#: share of the R at which the row would bind there, else at that share of it.
+PRODUCT_TANGENT_SHARE = 0.5
 #: The elastic form's price of a unit stretch of the (scaled) limit rows, against the scaled
 #: worst damage (1 at the original timing). It only shapes the steps where the restriction
 #: itself is empty; at 1e4 Clarabel stalled (InsufficientProgress) on such a step.
@@ -164,6 +178,26 @@ def _rate_split(limit, sign, sd_r, v):
     (_rate_relaxation), which must agree."""
     slack = np.maximum(limit - sign * (sd_r + v), 0.0)
     return np.minimum(sign * v + 0.5 * slack, (1.0 - RATE_SPLIT_MARGIN) * limit)
+
+
+def _product_tangent(rho, nu, x):
+    """The AM-GM row's c (module docstring) of a rate side at its scaled parts rho = sign R
+    sqrt(b_ref) / T and nu = sign V / T and tangent point x (b / b_ref, floored): sqrt(x) /
+    max(rho, PRODUCT_TANGENT_SHARE rho*), rho* = (1 - nu) / sqrt(x) the rho at which the side
+    would bind at x with V as it is (a tangent at the iterate's own rho = sqrt(x) / c alone caps
+    b at about 2 x (1 - nu) / (sqrt(x) rho) on a side far from its limit). NaN where the side
+    has no such row: rho <= 0 (sqrt(b) rho is then not below its AM-GM bound near the iterate)
+    or V alone within RATE_SPLIT_MARGIN of the limit; those sides keep the split. One formula
+    for the rows (_rate_rows) and what rebuilding them relaxes (_product_relaxation)."""
+    room = 1.0 - nu
+    usable = (rho > 0.0) & (room > RATE_SPLIT_MARGIN)
+    rho_c = np.maximum(rho, PRODUCT_TANGENT_SHARE * room / np.sqrt(x))
+    return np.where(usable, np.sqrt(x) / np.where(usable, rho_c, 1.0), np.nan)
+
+
+def _product_value(c, rho, nu, beta):
+    """The AM-GM row's left side less 1 (<= 0 where it holds): c rho^2 / 2 + beta / (2 c) + nu - 1."""
+    return 0.5 * c * rho ** 2 + 0.5 * beta / c + nu - 1.0
 
 
 class _Rows:
@@ -392,7 +426,7 @@ class ConvexClarabel(Backend):
                           np.concatenate(bounds), self._damage, pinned, np.full(pinned.size, grid.pinned_b / b_ref),
                           grid.linear, accel_pins, stretchable, time_slope=self._time_slope,
                           time_points=self._model_time[0], time_weights=self._model_time[1],
-                          held_intervals=held, held_bound=bound, held_side=side)
+                          held_intervals=held, held_bound=bound, held_side=side, products=self._products)
 
     def _rate_rows(self, x_point: np.ndarray, rows: list, bounds: list) -> tuple[list, list]:
         """rows, bounds with the rate restriction appended (module docstring): for each rate
@@ -403,40 +437,82 @@ class ConvexClarabel(Backend):
         RATE_SPLIT_MARGIN (T' > 0); only an iterate whose V alone, of the other sign than the
         rate, exceeds that is left out of its restriction."""
         grid, ch, b_ref = self.grid, self.checks, self.b_ref
-        points, slots, rows_of = [], [], []
+        points, slots, rows_of, products, products_of = [], [], [], [], []
+        self._products = None
         if grid.rate_limits.size == 0:
             self._rate_point, self._rate_slot = np.zeros(0, int), np.zeros(0, int)
-            self._rate_meta = ()
+            self._product_point, self._product_slot = np.zeros(0, int), np.zeros(0, int)
+            self._rate_meta = self._product_meta = ()
             return rows, bounds
         x = np.maximum(x_point, RATE_TANGENT_FLOOR)
-        every = _Rows(grid, ch.interval, ch.theta)
-        sd_r, v = self._iterate_rates()
+        r_it, v, b_p = self._iterate_rates()
+        sd_r = np.sqrt(b_p)[:, None] * r_it
         self._start_working_set((sd_r + v) / grid.rate_limits)
         cap = 0.5 / x ** 1.5
         for k, limit in enumerate(grid.rate_limits):
             has_v = bool(np.any(ch.rate_qa[:, k]) or np.any(ch.rate_qb[:, k]))
             qa, qb = ch.rate_qa[:, k] * b_ref / limit, ch.rate_qb[:, k] * b_ref / limit
             for side, sign in enumerate((1.0, -1.0)):
-                w = _rate_split(limit, sign, sd_r[:, k], v[:, k]) if has_v else np.zeros(len(ch))
-                scale = sign * np.sqrt(b_ref) / (limit - w)
-                da, a, b = (getattr(ch, f"rate_{n}")[:, k] * b_ref * scale for n in ("da", "a", "b"))
-                rows.append(every.core(b=b + cap, a=a, da=da))
-                bounds.append(1.5 / np.sqrt(x) - ch.rate_0[:, k] * scale)
-                if has_v:
-                    rows.append(sign * every.core(b=qb, a=qa))
-                    bounds.append(w / limit)
-                points += [np.arange(len(ch))] * (1 + has_v)
-                slots += [np.full(len(ch), 2 * k + side)] * (1 + has_v)
-                n = len(ch)
-                rows_of += [(np.full(n, is_r), x, w, np.full(n, limit), np.full(n, sign), np.full(n, has_v))
-                            for is_r in (True, False)[:1 + has_v]]
-        self._rate_point, self._rate_slot = np.concatenate(points), np.concatenate(slots)
+                c = (_product_tangent(sign * r_it[:, k] * np.sqrt(b_ref) / limit, sign * v[:, k] / limit, x)
+                     if has_v else np.full(len(ch), np.nan))
+                split = np.flatnonzero(~np.isfinite(c))
+                if split.size:
+                    rows, bounds = self._split_rows(k, sign, split, x, sd_r, v, cap, has_v, rows, bounds)
+                    points += [split] * (1 + has_v)
+                    slots += [np.full(split.size, 2 * k + side)] * (1 + has_v)
+                    w = _rate_split(limit, sign, sd_r[split, k], v[split, k]) if has_v else np.zeros(split.size)
+                    n = split.size
+                    rows_of += [(np.full(n, is_r), x[split], w, np.full(n, limit), np.full(n, sign),
+                                 np.full(n, has_v)) for is_r in (True, False)[:1 + has_v]]
+                product = np.flatnonzero(np.isfinite(c))
+                if product.size:
+                    products.append(self._product_rows(k, sign, product, c[product], qa, qb))
+                    products_of.append((product, np.full(product.size, 2 * k + side), c[product]))
+        self._rate_point, self._rate_slot = (np.concatenate(points), np.concatenate(slots)) if points else (
+            np.zeros(0, int), np.zeros(0, int))
         #: per rate row (is it an R row, tangent point x, split w, limit T, sign, has the channel a V)
         self._rate_meta = tuple(np.concatenate(column) for column in zip(*rows_of, strict=True))
+        if products:
+            self._products = ProductRows(*(sp.vstack(m, format="csr") if i in (0, 2) else np.concatenate(m)
+                                           for i, m in enumerate(zip(*products, strict=True))))
+        #: per product row: its check point, slot 2 k + side and c
+        self._product_point, self._product_slot, self._product_c = (
+            tuple(np.concatenate(column) for column in zip(*products_of, strict=True)) if products_of
+            else (np.zeros(0, int), np.zeros(0, int), np.zeros(0)))
         return rows, bounds
 
-    def _iterate_rates(self) -> tuple[np.ndarray, np.ndarray]:
-        """(sd R, V) of every rate channel at the check points for the SCP iterate (SGrid.rates;
+    def _split_rows(self, k, sign, at, x, sd_r, v, cap, has_v, rows, bounds) -> tuple[list, list]:
+        """The split restriction of rate channel k's side `sign` at the check points `at`
+        (module docstring): the R row and, where the channel has a V, the V row."""
+        grid, ch, b_ref = self.grid, self.checks, self.b_ref
+        limit = grid.rate_limits[k]
+        sub = _Rows(grid, ch.interval[at], ch.theta[at])
+        w = _rate_split(limit, sign, sd_r[at, k], v[at, k]) if has_v else np.zeros(at.size)
+        scale = sign * np.sqrt(b_ref) / (limit - w)
+        da, a, b = (getattr(ch, f"rate_{n}")[at, k] * b_ref * scale for n in ("da", "a", "b"))
+        rows.append(sub.core(b=b + cap[at], a=a, da=da))
+        bounds.append(1.5 / np.sqrt(x[at]) - ch.rate_0[at, k] * scale)
+        if has_v:
+            qa, qb = ch.rate_qa[at, k] * b_ref / limit, ch.rate_qb[at, k] * b_ref / limit
+            rows.append(sign * sub.core(b=qb, a=qa))
+            bounds.append(w / limit)
+        return rows, bounds
+
+    def _product_rows(self, k, sign, at, c, qa, qb) -> tuple:
+        """ProductRows' fields for rate channel k's side `sign` at the check points `at` (module
+        docstring, the AM-GM rows): rho = sign R sqrt(b_ref) / T, nu = sign V / T, and
+        c rho^2 / 2 + beta / (2 c) + nu <= 1 as rho^2 <= Q = (2 / c) (1 - nu) - beta / c^2."""
+        grid, ch, b_ref = self.grid, self.checks, self.b_ref
+        sub = _Rows(grid, ch.interval[at], ch.theta[at])
+        scale = sign * np.sqrt(b_ref) / grid.rate_limits[k]
+        da, a, b = (getattr(ch, f"rate_{n}")[at, k] * b_ref * scale for n in ("da", "a", "b"))
+        rho = sub.core(b=b, a=a, da=da)
+        nu = sign * sub.core(b=qb[at], a=qa[at])
+        q = -sp.diags(2.0 / c) @ nu - sp.diags(1.0 / c ** 2) @ sub.core(b=1.0)
+        return rho, ch.rate_0[at, k] * scale, q.tocsr(), 2.0 / c, 2.0 / c
+
+    def _iterate_rates(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(R, V, b_p) of every rate channel at the check points for the SCP iterate (SGrid.rate_parts;
         the start point, without node accelerations, as the constant acceleration's chord)."""
         grid, ch, b = self.grid, self.checks, self._b_tangent
         if self._a_tangent is None:
@@ -444,7 +520,8 @@ class ConvexClarabel(Backend):
             a, da = ((b[1:] - b[:-1]) / (2.0 * grid.ds))[ch.interval], np.zeros(len(ch))
         else:
             b_p, a, da = grid.state_at(b, self._a_tangent, ch.interval, ch.theta)
-        return grid.rates(ch, a, da, np.maximum(b_p, 0.0))
+        b_p = np.maximum(b_p, 0.0)
+        return (*grid.rate_parts(ch, a, da, b_p), b_p)
 
     def _set_cycle(self, cycle_time_s: float) -> None:
         margin = 1.0 - self.options["time_margin"]
@@ -654,24 +731,31 @@ class ConvexClarabel(Backend):
         empty. Rows of the other limits are always kept (_kept_rows: which of model's rows the
         solved model has). `accept`: as ConicModel.solve's."""
         n_other = model.limit_rows.shape[0] - self._rate_point.size
-        self._kept_rows = None
-        if self._rate_point.size == 0:
+        self._kept_rows = self._kept_products = None
+        if self._rate_point.size == 0 and self._product_point.size == 0:
             return self._conic_solve(model, accept)
         rate_rows, rate_bound = model.limit_rows[n_other:], model.limit_bound[n_other:]
         while True:
             kept = self._rate_working[self._rate_point, self._rate_slot]
+            kept_products = self._rate_working[self._product_point, self._product_slot]
             keep = np.concatenate([np.ones(n_other, bool), kept])
-            self._kept_rows = keep
+            self._kept_rows, self._kept_products = keep, kept_products
             solution = self._conic_solve(dataclasses.replace(
                 model, limit_rows=model.limit_rows[keep], limit_bound=model.limit_bound[keep],
-                stretchable=None if model.stretchable is None else model.stretchable[keep]), accept)
+                stretchable=None if model.stretchable is None else model.stretchable[keep],
+                products=model.products.subset(kept_products) if kept_products.any() else None), accept)
             if not solution.status.success:
                 return solution
-            excess = rate_rows @ solution.x[:model.n_core] - rate_bound - solution.stretch
-            broken = ~kept & (excess > SCREEN_TOL)
-            if not broken.any():
+            core = solution.x[:model.n_core]
+            broken = ~kept & (rate_rows @ core - rate_bound - solution.stretch > SCREEN_TOL)
+            # a product row's rho^2 - Q in the scale of the others (its value less 1): times c / 2
+            broken_products = ~kept_products & (
+                0.5 * self._product_c * model.products.excess(core, solution.stretch) > SCREEN_TOL
+                if model.products is not None else False)
+            if not (broken.any() or np.any(broken_products)):
                 return solution
             self._rate_working[self._rate_point[broken], self._rate_slot[broken]] = True
+            self._rate_working[self._product_point[broken_products], self._product_slot[broken_products]] = True
             self._screen_resolves += 1
 
     def _relaxation(self, model: ConicModel) -> ConicModel:
@@ -687,7 +771,7 @@ class ConvexClarabel(Backend):
         cycle = np.inf if self.grid.linear else self.problem.cycle_time_s / self.problem.original_cycle_time_s
         return dataclasses.replace(model, limit_rows=model.limit_rows[:n], limit_bound=model.limit_bound[:n],
                                    stretchable=None, cycle=cycle, time_slope=None, time_points=None,
-                                   time_weights=None, damage=())
+                                   time_weights=None, damage=(), products=None)
 
     def _conic_solve(self, model: ConicModel, accept: tuple[Status, ...] = (Status.OPTIMAL,)) -> ConicSolution:
         """Clarabel on `model` with the back-end's tries, within the deadline. A try that solved
@@ -743,6 +827,13 @@ class ConvexClarabel(Backend):
             relaxation[-self._rate_point.size:] = np.maximum(self._rate_relaxation(b, a), 0.0)
         kept = slice(None) if self._kept_rows is None else self._kept_rows
         gap = float(np.dot(np.maximum(solution.limit_duals, 0.0), relaxation[kept]))
+        if self._kept_products is not None and self._kept_products.any():
+            if solution.product_duals is None:
+                return np.inf
+            kept_products = self._kept_products
+            # relaxing a row's value by d relaxes its Q by 2 d / c: the gain (z_0 + z_1) 2 d / c
+            price = 2.0 / self._product_c[kept_products] * (solution.product_duals[:, 0] + solution.product_duals[:, 1])
+            gap += float(np.dot(np.maximum(price, 0.0), np.maximum(self._product_relaxation(b, a)[kept_products], 0.0)))
         if self.grid.linear:
             if solution.time_dual is None:
                 return np.inf
@@ -768,6 +859,26 @@ class ConvexClarabel(Backend):
         tangent_next = 1.5 / np.sqrt(x_next) - y / (2.0 * x_next ** 1.5)
         tangent = 1.5 / np.sqrt(x) - y / (2.0 * x ** 1.5)
         return np.where(is_r, (limit - w_next) / (limit - w) * tangent_next - tangent, (w_next - w) / limit)
+
+    def _product_relaxation(self, b: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """How much each AM-GM row of the last model relaxes at the solution (b, a) when built
+        again there (_product_tangent at the solution), in the row's own scale: its value with
+        the last model's c less its value with the next one's (the exact sqrt(beta) rho + nu - 1
+        where the next would be a split)."""
+        grid, ch, b_ref = self.grid, self.checks, self.b_ref
+        b_p, a_p, da_p = grid.state_at(b, a, ch.interval, ch.theta)
+        b_p = np.maximum(b_p, 0.0)
+        r, v = grid.rate_parts(ch, a_p, da_p, b_p)
+        point, channel = self._product_point, self._product_slot // 2
+        sign = np.where(self._product_slot % 2 == 0, 1.0, -1.0)
+        limit = grid.rate_limits[channel]
+        rho, nu = sign * r[point, channel] * np.sqrt(b_ref) / limit, sign * v[point, channel] / limit
+        beta = b_p[point] / b_ref
+        c_next = _product_tangent(rho, nu, np.maximum(beta, RATE_TANGENT_FLOOR))
+        usable = np.isfinite(c_next)
+        value_next = np.where(usable, _product_value(np.where(usable, c_next, 1.0), rho, nu, beta),
+                              np.sqrt(beta) * rho + nu - 1.0)
+        return _product_value(self._product_c, rho, nu, beta) - value_next
 
     def _time_excess(self, b: np.ndarray, a: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
         """(e, de/db, de/da) at node values (b, a): the excess e of the motion time (SGrid's

@@ -294,6 +294,47 @@ def test_the_rate_restriction_keeps_a_start_whose_rates_cancel(ur10_moving_ends)
     assert np.max(model.limit_rows @ x - model.limit_bound) <= 1e-9
 
 
+def test_the_am_gm_row_implies_the_rate_limit_and_is_exact_at_its_tangent():
+    """The product row c rho^2 / 2 + beta / (2 c) + nu <= 1 (convex_clarabel._product_tangent's
+    c) implies sqrt(beta) rho + nu <= 1 wherever it holds, whatever the point, and at the
+    iterate's own beta = x it is exact where rho is at least PRODUCT_TANGENT_SHARE of the rho
+    that binds there: the restriction admits every trade of R against V and b along the limit
+    to first order, where the split froze V at the iterate's (docs/solvers.md)."""
+    rng = np.random.default_rng(7)
+    rho_k, nu_k, x = rng.uniform(0.01, 2.0, 400), rng.uniform(-1.0, 0.9, 400), rng.uniform(0.05, 3.0, 400)
+    c = convex_clarabel._product_tangent(rho_k, nu_k, x)
+    assert np.all(np.isfinite(c)) and np.all(c > 0.0)
+    value = convex_clarabel._product_value
+    # anywhere: the row holding implies the limit (AM-GM: sqrt(beta) rho <= c rho^2 / 2 + beta / (2 c))
+    for _ in range(5):   # points around each row's own iterate, some holding the row and some not
+        rho, nu, beta = rho_k * rng.uniform(-2.0, 2.0, 400), rng.uniform(-1.0, 1.0, 400), x * rng.uniform(0.0, 3.0, 400)
+        holds = value(c, rho, nu, beta) <= 0.0
+        assert 50 < holds.sum() < 400
+        assert np.all(np.sqrt(beta[holds]) * rho[holds] + nu[holds] <= 1.0 + 1e-12)
+    # at the iterate: the row holds where it meets the limit, exactly where rho_k is the tangent's
+    exact = np.sqrt(x) * rho_k + nu_k
+    assert np.all(value(c, rho_k, nu_k, x)[exact <= 1.0] <= 1e-12)
+    tangent = rho_k >= convex_clarabel.PRODUCT_TANGENT_SHARE * (1.0 - nu_k) / np.sqrt(x)
+    assert tangent.sum() > 50
+    assert value(c, rho_k, nu_k, x)[tangent] == pytest.approx(exact[tangent] - 1.0, abs=1e-12)
+    # no row where R pulls away from this side: sqrt(beta) rho is not below a bound of that form there
+    assert np.all(np.isnan(convex_clarabel._product_tangent(-rho_k, nu_k, x)))
+
+
+def test_the_am_gm_rows_reach_cvxpys_optimum(planar):
+    """A model with product rows (the drive-torque rate's sides near their limit at the original
+    timing) assembled for Clarabel and stated in cvxpy has the same optimum, plainly and in the
+    elastic form, where the product rows stretch with the others."""
+    backend = ConvexClarabel(limited_to_original(planar, jerk_factor=1.0, torque_rate_factor=1.0), 20)
+    assert backend.conic_model().n_products > 0
+    assert_direct_model_meets_cvxpy(backend)
+    elastic = dataclasses.replace(backend.conic_model(), elastic_price=ELASTIC_PRICE)
+    direct = elastic.solve(backend._settings)
+    statement, _, _, _, _ = elastic.as_cvxpy()
+    assert direct.status is Status.OPTIMAL and solve_statement(statement) == "optimal"
+    assert direct.objective + ELASTIC_PRICE * direct.stretch == pytest.approx(statement.value, rel=1e-6)
+
+
 @pytest.mark.parametrize("share", [convex_clarabel.RATE_SCREEN_SHARE, 2.0])
 def test_the_screened_step_solves_the_whole_restriction(planar, share, monkeypatch):
     """A step solved on the rate rows' working set reaches the optimum of the whole
@@ -310,7 +351,10 @@ def test_the_screened_step_solves_the_whole_restriction(planar, share, monkeypat
     assert whole.status is Status.OPTIMAL and screened.status is Status.OPTIMAL
     assert backend._kept_rows.sum() < model.limit_rows.shape[0]
     assert screened.objective == pytest.approx(whole.objective, rel=1e-6)
-    assert (model.limit_rows @ screened.x[:model.n_core] - model.limit_bound).max() <= SCREEN_TOL
+    core = screened.x[:model.n_core]
+    assert (model.limit_rows @ core - model.limit_bound).max() <= SCREEN_TOL
+    assert model.n_products > 0
+    assert (0.5 * backend._product_c * model.products.excess(core)).max() <= SCREEN_TOL
     if share > 1.0:
         assert backend._screen_resolves >= 1
 
