@@ -501,16 +501,15 @@ class ConvexClarabel(Backend):
     def _product_rows(self, k, sign, at, c, qa, qb) -> tuple:
         """ProductRows' fields for rate channel k's side `sign` at the check points `at` (module
         docstring, the AM-GM rows): rho = sign R sqrt(b_ref) / T, nu = sign V / T, and
-        c rho^2 / 2 + beta / (2 c) + nu <= 1 as (sqrt(c / 2) rho)^2 <= 1 - nu - beta / (2 c), so
-        that rho^2 - Q is the row's value less 1, in the scale of the other limit rows (a form
-        rho^2 <= (2 / c) (1 - nu) - beta / c^2 had rows of 1 / c^2, far from 1 where c is large)."""
+        c rho^2 / 2 + beta / (2 c) + nu <= 1 as rho^2 <= Q = (2 / c) (1 - nu) - beta / c^2."""
         grid, ch, b_ref = self.grid, self.checks, self.b_ref
         sub = _Rows(grid, ch.interval[at], ch.theta[at])
-        scale = sign * np.sqrt(b_ref) / grid.rate_limits[k] * np.sqrt(0.5 * c)
+        scale = sign * np.sqrt(b_ref) / grid.rate_limits[k]
         da, a, b = (getattr(ch, f"rate_{n}")[at, k] * b_ref * scale for n in ("da", "a", "b"))
         rho = sub.core(b=b, a=a, da=da)
-        q = -sign * sub.core(b=qb[at], a=qa[at]) - sub.core(b=0.5 / c)
-        return rho, ch.rate_0[at, k] * scale, q, np.ones(at.size), np.ones(at.size)
+        nu = sign * sub.core(b=qb[at], a=qa[at])
+        q = -sp.diags(2.0 / c) @ nu - sp.diags(1.0 / c ** 2) @ sub.core(b=1.0)
+        return rho, ch.rate_0[at, k] * scale, q.tocsr(), 2.0 / c, 2.0 / c
 
     def _iterate_rates(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(R, V, b_p) of every rate channel at the check points for the SCP iterate (SGrid.rate_parts;
@@ -749,8 +748,10 @@ class ConvexClarabel(Backend):
                 return solution
             core = solution.x[:model.n_core]
             broken = ~kept & (rate_rows @ core - rate_bound - solution.stretch > SCREEN_TOL)
-            broken_products = ~kept_products & (   # a product row's rho^2 - Q is its value less 1
-                model.products.excess(core, solution.stretch) > SCREEN_TOL if model.products is not None else False)
+            # a product row's rho^2 - Q in the scale of the others (its value less 1): times c / 2
+            broken_products = ~kept_products & (
+                0.5 * self._product_c * model.products.excess(core, solution.stretch) > SCREEN_TOL
+                if model.products is not None else False)
             if not (broken.any() or np.any(broken_products)):
                 return solution
             self._rate_working[self._rate_point[broken], self._rate_slot[broken]] = True
@@ -830,8 +831,8 @@ class ConvexClarabel(Backend):
             if solution.product_duals is None:
                 return np.inf
             kept_products = self._kept_products
-            # relaxing a row's value by d relaxes its Q by d: the gain (z_0 + z_1) d
-            price = solution.product_duals[:, 0] + solution.product_duals[:, 1]
+            # relaxing a row's value by d relaxes its Q by 2 d / c: the gain (z_0 + z_1) 2 d / c
+            price = 2.0 / self._product_c[kept_products] * (solution.product_duals[:, 0] + solution.product_duals[:, 1])
             gap += float(np.dot(np.maximum(price, 0.0), np.maximum(self._product_relaxation(b, a)[kept_products], 0.0)))
         if self.grid.linear:
             if solution.time_dual is None:

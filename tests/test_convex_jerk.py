@@ -354,7 +354,7 @@ def test_the_screened_step_solves_the_whole_restriction(planar, share, monkeypat
     core = screened.x[:model.n_core]
     assert (model.limit_rows @ core - model.limit_bound).max() <= SCREEN_TOL
     assert model.n_products > 0
-    assert model.products.excess(core).max() <= SCREEN_TOL
+    assert (0.5 * backend._product_c * model.products.excess(core)).max() <= SCREEN_TOL
     if share > 1.0:
         assert backend._screen_resolves >= 1
 
