@@ -192,20 +192,21 @@ class RobotModel:
                  source: str = "", locked: dict[str, tuple[float, str]] | None = None):
         """`source` says where the robot came from (its TOML's path, or "embedded ..."): every
         verdict names it. `locked`: the URDF joints held still, {name: (position, unit)}."""
+        where = source or name or "robot"   # errors name the file the user can fix
         if model.nq != model.nv:
-            raise ModelError(f"{name or 'robot'}: the model has {model.nq} position coordinates for {model.nv} "
+            raise ModelError(f"{where}: the model has {model.nq} position coordinates for {model.nv} "
                              f"joint speeds (a continuous joint read by pinocchio as cos, sin?); load the URDF "
                              f"with RobotModel.from_toml, which reads continuous joints as one angle")
         if len(drives) != model.nq:
-            raise ModelError(f"{name or 'robot'}: the model has {model.nq} joints but the drive data "
+            raise ModelError(f"{where}: the model has {model.nq} joints but the drive data "
                              f"lists {len(drives)}; give one [[joint]] table per driven joint")
         urdf_names = [model.names[i] for i in range(1, model.njoints)]
         for drive, urdf_name in zip(drives, urdf_names, strict=True):
             if drive.name != urdf_name:
-                raise ModelError(f"{name or 'robot'}: joint '{drive.name}' does not match the URDF's "
+                raise ModelError(f"{where}: joint '{drive.name}' does not match the URDF's "
                                  f"joint '{urdf_name}' in that position (order must follow the URDF)")
         if not model.existFrame(tool_frame):
-            raise ModelError(f"{name or 'robot'}: tool frame '{tool_frame}' is not a frame of the URDF")
+            raise ModelError(f"{where}: tool frame '{tool_frame}' is not a frame of the URDF")
         model.armature[:] = 0.0  # tau_out is link-side: reflected inertia is added in tau_drv only
         self.model = model
         self.data = model.createData()

@@ -59,13 +59,15 @@ def test_ik_round_trip(m16ib, rng):
         assert np.linalg.norm(pin.log3(m16ib.tool_pose(q).rotation.T @ target.rotation)) < 1e-6
 
 
-def _write_robot(tmp_path, joint_edit=None, n_joints=6):
-    """A user's robot folder: the M-16iB URDF and a TOML written out from the embedded one."""
+def _write_robot(tmp_path, joint_edit=None, n_joints=6, order=None):
+    """A user's robot folder: the M-16iB URDF and a TOML written out from the embedded one
+    (order: the [[joint]] tables' order, as indices; None: the URDF's)."""
     base = resources.files("pathlife.models") / "m16ib"
     shutil.copy(base / "m16ib.urdf", tmp_path / "m16ib.urdf")
     spec = tomllib.loads((base / "m16ib.toml").read_text())
     lines = ['[robot]\nurdf = "m16ib.urdf"\ntool_frame = "tool0"\n']
-    for i, joint in enumerate(spec["joint"][:n_joints]):
+    joints = spec["joint"][:n_joints]
+    for i, joint in enumerate(joints if order is None else [joints[k] for k in order]):
         joint = dict(joint)
         if joint_edit and i == 0:
             joint_edit(joint)
@@ -102,6 +104,15 @@ def test_a_joint_on_the_tool_chain_without_drive_data_is_named(tmp_path):
     default; the error names it."""
     with pytest.raises(ModelError, match=r"joint_6 move the tool frame 'tool0' but have no \[\[joint\]\] table"):
         RobotModel.from_toml(_write_robot(tmp_path, n_joints=5))
+
+
+def test_joint_tables_out_of_the_urdfs_order_are_named_with_the_file(tmp_path):
+    """Two [[joint]] tables swapped: the error names the TOML the user has to fix (it named
+    the robot), both joints, and the rule."""
+    path = _write_robot(tmp_path, order=[1, 0, 2, 3, 4, 5])
+    with pytest.raises(ModelError, match=r"robot\.toml: joint 'joint_2' does not match the URDF's joint 'joint_1'.*"
+                                         r"order must follow the URDF"):
+        RobotModel.from_toml(path)
 
 
 def test_missing_robot_file(tmp_path):
