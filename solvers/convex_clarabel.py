@@ -442,7 +442,7 @@ class ConvexClarabel(Backend):
         if grid.rate_limits.size == 0:
             self._rate_point, self._rate_slot = np.zeros(0, int), np.zeros(0, int)
             self._product_point, self._product_slot = np.zeros(0, int), np.zeros(0, int)
-            self._rate_meta = self._product_meta = ()
+            self._rate_meta = ()
             return rows, bounds
         x = np.maximum(x_point, RATE_TANGENT_FLOOR)
         r_it, v, b_p = self._iterate_rates()

@@ -335,6 +335,23 @@ def test_the_am_gm_rows_reach_cvxpys_optimum(planar):
     assert direct.objective + ELASTIC_PRICE * direct.stretch == pytest.approx(statement.value, rel=1e-6)
 
 
+def test_the_am_gm_rows_multipliers_price_their_relaxation(planar):
+    """Each product row's SOC multiplier z prices a relaxation of its Q (what the priced gap
+    takes, ConvexClarabel._tangent_gap): loosening every row's Q by d_r lowers the optimum by
+    sum (z_0 + z_1) d_r to first order."""
+    backend = ConvexClarabel(limited_to_original(planar, jerk_factor=1.0, torque_rate_factor=1.0), 20)
+    model = backend.conic_model()
+    base = model.solve(backend._settings)
+    assert base.status is Status.OPTIMAL and base.product_duals.shape == (model.n_products, 3)
+    price = base.product_duals[:, 0] + base.product_duals[:, 1]
+    assert price.max() > 0.0, "some product row must bind"
+    d = 1e-4 * np.abs(model.products.q_0)
+    looser = dataclasses.replace(model, products=dataclasses.replace(model.products, q_0=model.products.q_0 + d))
+    relaxed = looser.solve(backend._settings)
+    assert relaxed.status is Status.OPTIMAL
+    assert base.objective - relaxed.objective == pytest.approx(float(price @ d), rel=0.05)
+
+
 @pytest.mark.parametrize("share", [convex_clarabel.RATE_SCREEN_SHARE, 2.0])
 def test_the_screened_step_solves_the_whole_restriction(planar, share, monkeypatch):
     """A step solved on the rate rows' working set reaches the optimum of the whole
