@@ -51,7 +51,7 @@ the iterate's b_k is below it everywhere on b > 0:
 is linear and implies the limit (a conservative restriction, in the same SCP loop as viscous
 friction). The tangent point is floored at RATE_TANGENT_FLOOR b_ref: any tangent point keeps
 the bound below T' / sqrt(b), the floor only keeps the slope finite at a rest (b_k = 0). The
-restriction caps b at 3 b_k at a rate row, so each step can at most triple b there.
+split caps b at 3 b_k at a rate row, so each step can at most triple b there.
 The split freezes V at the iterate's where a side binds: a step cannot trade R against V
 along the limit, a side where both bind moved halfway to its optimum per step, and the SCP
 could settle where the limit's own tangent still had a better direction. A side of a channel
@@ -184,11 +184,14 @@ def _product_tangent(rho, nu, x):
     """The AM-GM row's c (module docstring) of a rate side at its scaled parts rho = sign R
     sqrt(b_ref) / T and nu = sign V / T and tangent point x (b / b_ref, floored): sqrt(x) /
     max(rho, PRODUCT_TANGENT_SHARE rho*), rho* = (1 - nu) / sqrt(x) the rho at which the side
-    would bind at x with V as it is (a tangent at the iterate's own rho = sqrt(x) / c alone caps
-    b at about 2 x (1 - nu) / (sqrt(x) rho) on a side far from its limit). NaN where the side
-    has no such row: rho <= 0 (sqrt(b) rho is then not below its AM-GM bound near the iterate)
-    or V alone within RATE_SPLIT_MARGIN of the limit; those sides keep the split. One formula
-    for the rows (_rate_rows) and what rebuilding them relaxes (_product_relaxation)."""
+    would bind at x with V as it is. The floor leaves R room to grow on a side far below its
+    limit: with the tangent at the iterate's own rho_k alone, a step at the same b could raise
+    rho only to about sqrt(2 rho_k rho*); with it, to sqrt(s (2 - s)) rho* (s the share), while
+    b stays below 2 x / s where rho = 0. The iterate meets the row either way. NaN where the
+    side keeps the split: rho <= 0, where no c > 0 makes the bound tangent and the row, which
+    bounds |rho|, would also cut away the R that pulls away from this side; or V alone within
+    RATE_SPLIT_MARGIN of the limit. One formula for the rows (_rate_rows), what rebuilding them
+    relaxes (_product_relaxation) and whether a split side becomes one (_rate_relaxation)."""
     room = 1.0 - nu
     usable = (rho > 0.0) & (room > RATE_SPLIT_MARGIN)
     rho_c = np.maximum(rho, PRODUCT_TANGENT_SHARE * room / np.sqrt(x))
@@ -435,7 +438,9 @@ class ConvexClarabel(Backend):
             sign R / U + beta_p / (2 x^1.5) <= 1.5 / sqrt(x),  U = (T - w_sign) / sqrt(b_ref),
         and, for a channel with a V, sign V <= w_sign. w_sign is capped below T by
         RATE_SPLIT_MARGIN (T' > 0); only an iterate whose V alone, of the other sign than the
-        rate, exceeds that is left out of its restriction."""
+        rate, exceeds that is left out of its restriction. Those are the split sides; a side of a
+        channel with a V that _product_tangent admits takes its AM-GM row instead (self._products,
+        _product_rows; its check point and slot in _product_point, _product_slot)."""
         grid, ch, b_ref = self.grid, self.checks, self.b_ref
         points, slots, rows_of, products, products_of = [], [], [], [], []
         self._products = None
@@ -813,7 +818,8 @@ class ConvexClarabel(Backend):
         d_r >= 0 how much the next step's restriction (built at the solution) relaxes row r
         there. The viscous rows: d_r = |fv f'| sqrt(b_ref) / limit * (sqrt x - sqrt x_bar)^2 /
         (2 sqrt x_bar), the tangent's excess over sqrt at x = b_p / b_ref, the tangent at x_bar;
-        the rate rows: _rate_relaxation; the linear acceleration's time row: _time_relaxation.
+        the rate rows: _rate_relaxation, and the AM-GM rows _product_relaxation priced by their
+        SOC multipliers; the linear acceleration's time row: _time_relaxation.
         Relaxing row r by d lowers the optimum by about z_r d; a row that does not bind (z_r =
         0) gains nothing however loose its restriction, so a start far from the optimum where
         no limit binds costs no step. Infinite where the duals are unknown."""
@@ -824,9 +830,22 @@ class ConvexClarabel(Backend):
         excess = (np.sqrt(np.maximum(self._at_checks(b, a), 0.0)) - np.sqrt(x_bar)) ** 2 / (2.0 * np.sqrt(x_bar))
         relaxation = self._row_shares * excess[self._row_points]
         if self._rate_point.size:
-            relaxation[-self._rate_point.size:] = np.maximum(self._rate_relaxation(b, a), 0.0)
+            rate_relaxation, to_product = self._rate_relaxation(b, a)
+            relaxation[-self._rate_point.size:] = np.maximum(rate_relaxation, 0.0)
         kept = slice(None) if self._kept_rows is None else self._kept_rows
-        gap = float(np.dot(np.maximum(solution.limit_duals, 0.0), relaxation[kept]))
+        duals = np.maximum(solution.limit_duals, 0.0)
+        if self._rate_point.size:
+            # a binding split row whose side the next step makes an AM-GM row: the split's own
+            # relaxation does not price that change (at a fixed point of the split it is about 0
+            # where the AM-GM row still moves), so the gap is unknown. Binding: a multiplier that
+            # a relaxation of the row's whole scale (its bound is of order 1) would make count
+            kept_rate = (np.ones(self._rate_point.size, bool) if self._kept_rows is None
+                         else self._kept_rows[-self._rate_point.size:])
+            priced = self.options["scp_tol"] * abs(solution.objective)
+            binding = duals[duals.size - int(kept_rate.sum()):] > priced   # the kept rate rows come last
+            if np.any(binding & to_product[kept_rate]):
+                return np.inf
+        gap = float(np.dot(duals, relaxation[kept]))
         if self._kept_products is not None and self._kept_products.any():
             if solution.product_duals is None:
                 return np.inf
@@ -846,19 +865,23 @@ class ConvexClarabel(Backend):
         x its tangent point, w its split and w' the split the solution gives (as _rate_rows sets
         it), an R row's bound goes from the tangent at x, 1.5 / sqrt(x) - y / (2 x^1.5), to
         (T - w') / (T - w) times the tangent at max(y, RATE_TANGENT_FLOOR) (1 / sqrt(y) above
-        the floor), and a V row's from w / T to w' / T."""
+        the floor), and a V row's from w / T to w' / T. Also, per row, whether its side becomes
+        an AM-GM row there (_product_tangent finite at the solution), which this does not price."""
         is_r, x, w, limit, sign, has_v = self._rate_meta
         grid, ch = self.grid, self.checks
         b_p, a_p, da_p = grid.state_at(b, a, ch.interval, ch.theta)
         b_p = np.maximum(b_p, 0.0)
-        sd_r, v = grid.rates(ch, a_p, da_p, b_p)
+        r, v = grid.rate_parts(ch, a_p, da_p, b_p)
         point, channel = self._rate_point, self._rate_slot // 2
-        sd_r, v, y = sd_r[point, channel], v[point, channel], b_p[point] / self.b_ref
+        r, v, y = r[point, channel], v[point, channel], b_p[point] / self.b_ref
+        sd_r = np.sqrt(b_p[point]) * r
         w_next = np.where(has_v, _rate_split(limit, sign, sd_r, v), 0.0)
         x_next = np.maximum(y, RATE_TANGENT_FLOOR)
         tangent_next = 1.5 / np.sqrt(x_next) - y / (2.0 * x_next ** 1.5)
         tangent = 1.5 / np.sqrt(x) - y / (2.0 * x ** 1.5)
-        return np.where(is_r, (limit - w_next) / (limit - w) * tangent_next - tangent, (w_next - w) / limit)
+        to_product = has_v & np.isfinite(_product_tangent(sign * r * np.sqrt(self.b_ref) / limit, sign * v / limit,
+                                                          x_next))
+        return np.where(is_r, (limit - w_next) / (limit - w) * tangent_next - tangent, (w_next - w) / limit), to_product
 
     def _product_relaxation(self, b: np.ndarray, a: np.ndarray) -> np.ndarray:
         """How much each AM-GM row of the last model relaxes at the solution (b, a) when built
