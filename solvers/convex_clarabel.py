@@ -450,7 +450,7 @@ class ConvexClarabel(Backend):
             self._rate_meta = ()
             return rows, bounds
         x = np.maximum(x_point, RATE_TANGENT_FLOOR)
-        r_it, v, b_p = self._iterate_rates()
+        r_it, v, b_p = self._rates_at(self._b_tangent, self._a_tangent)
         sd_r = np.sqrt(b_p)[:, None] * r_it
         self._start_working_set((sd_r + v) / grid.rate_limits)
         cap = 0.5 / x ** 1.5
@@ -458,14 +458,14 @@ class ConvexClarabel(Backend):
             has_v = bool(np.any(ch.rate_qa[:, k]) or np.any(ch.rate_qb[:, k]))
             qa, qb = ch.rate_qa[:, k] * b_ref / limit, ch.rate_qb[:, k] * b_ref / limit
             for side, sign in enumerate((1.0, -1.0)):
-                c = (_product_tangent(sign * r_it[:, k] * np.sqrt(b_ref) / limit, sign * v[:, k] / limit, x)
+                c = (_product_tangent(*self._scaled_parts(sign, r_it[:, k], v[:, k], limit), x)
                      if has_v else np.full(len(ch), np.nan))
                 split = np.flatnonzero(~np.isfinite(c))
                 if split.size:
-                    rows, bounds = self._split_rows(k, sign, split, x, sd_r, v, cap, has_v, rows, bounds)
+                    split_rows, split_bounds, w = self._split_rows(k, sign, split, x, sd_r, v, cap, has_v)
+                    rows, bounds = rows + split_rows, bounds + split_bounds
                     points += [split] * (1 + has_v)
                     slots += [np.full(split.size, 2 * k + side)] * (1 + has_v)
-                    w = _rate_split(limit, sign, sd_r[split, k], v[split, k]) if has_v else np.zeros(split.size)
                     n = split.size
                     rows_of += [(np.full(n, is_r), x[split], w, np.full(n, limit), np.full(n, sign),
                                  np.full(n, has_v)) for is_r in (True, False)[:1 + has_v]]
@@ -486,22 +486,22 @@ class ConvexClarabel(Backend):
             else (np.zeros(0, int), np.zeros(0, int), np.zeros(0)))
         return rows, bounds
 
-    def _split_rows(self, k, sign, at, x, sd_r, v, cap, has_v, rows, bounds) -> tuple[list, list]:
+    def _split_rows(self, k, sign, at, x, sd_r, v, cap, has_v) -> tuple[list, list, np.ndarray]:
         """The split restriction of rate channel k's side `sign` at the check points `at`
-        (module docstring): the R row and, where the channel has a V, the V row."""
+        (module docstring): ([R rows, V rows where the channel has a V], their bounds, the
+        split w at each point)."""
         grid, ch, b_ref = self.grid, self.checks, self.b_ref
         limit = grid.rate_limits[k]
         sub = _Rows(grid, ch.interval[at], ch.theta[at])
         w = _rate_split(limit, sign, sd_r[at, k], v[at, k]) if has_v else np.zeros(at.size)
         scale = sign * np.sqrt(b_ref) / (limit - w)
         da, a, b = (getattr(ch, f"rate_{n}")[at, k] * b_ref * scale for n in ("da", "a", "b"))
-        rows.append(sub.core(b=b + cap[at], a=a, da=da))
-        bounds.append(1.5 / np.sqrt(x[at]) - ch.rate_0[at, k] * scale)
+        rows, bounds = [sub.core(b=b + cap[at], a=a, da=da)], [1.5 / np.sqrt(x[at]) - ch.rate_0[at, k] * scale]
         if has_v:
             qa, qb = ch.rate_qa[at, k] * b_ref / limit, ch.rate_qb[at, k] * b_ref / limit
             rows.append(sign * sub.core(b=qb, a=qa))
             bounds.append(w / limit)
-        return rows, bounds
+        return rows, bounds, w
 
     def _product_rows(self, k, sign, at, c, qa, qb) -> tuple:
         """ProductRows' fields for rate channel k's side `sign` at the check points `at` (module
@@ -516,17 +516,22 @@ class ConvexClarabel(Backend):
         q = -sp.diags(2.0 / c) @ nu - sp.diags(1.0 / c ** 2) @ sub.core(b=1.0)
         return rho, ch.rate_0[at, k] * scale, q.tocsr(), 2.0 / c, 2.0 / c
 
-    def _iterate_rates(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(R, V, b_p) of every rate channel at the check points for the SCP iterate (SGrid.rate_parts;
-        the start point, without node accelerations, as the constant acceleration's chord)."""
-        grid, ch, b = self.grid, self.checks, self._b_tangent
-        if self._a_tangent is None:
+    def _rates_at(self, b: np.ndarray, a: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(R, V, b_p) of every rate channel at the check points for node values (b, a)
+        (SGrid.rate_parts; a None, the SCP's start point without node accelerations: the
+        constant acceleration's chord), b_p floored at 0."""
+        grid, ch = self.grid, self.checks
+        if a is None:
             b_p = (1.0 - ch.theta) * b[ch.interval] + ch.theta * b[ch.interval + 1]
             a, da = ((b[1:] - b[:-1]) / (2.0 * grid.ds))[ch.interval], np.zeros(len(ch))
         else:
-            b_p, a, da = grid.state_at(b, self._a_tangent, ch.interval, ch.theta)
+            b_p, a, da = grid.state_at(b, a, ch.interval, ch.theta)
         b_p = np.maximum(b_p, 0.0)
         return (*grid.rate_parts(ch, a, da, b_p), b_p)
+
+    def _scaled_parts(self, sign, r, v, limit) -> tuple[np.ndarray, np.ndarray]:
+        """The AM-GM rows' (rho, nu) = (sign R sqrt(b_ref) / T, sign V / T) of a rate side."""
+        return sign * r * np.sqrt(self.b_ref) / limit, sign * v / limit
 
     def _set_cycle(self, cycle_time_s: float) -> None:
         margin = 1.0 - self.options["time_margin"]
@@ -829,8 +834,9 @@ class ConvexClarabel(Backend):
         x_bar = np.maximum(self._tangent_b(), VISCOUS_TANGENT_FLOOR)   # as conic_model's
         excess = (np.sqrt(np.maximum(self._at_checks(b, a), 0.0)) - np.sqrt(x_bar)) ** 2 / (2.0 * np.sqrt(x_bar))
         relaxation = self._row_shares * excess[self._row_points]
+        parts = self._rates_at(b, a) if self.grid.rate_limits.size else None   # (R, V, b_p) at the solution
         if self._rate_point.size:
-            rate_relaxation, to_product = self._rate_relaxation(b, a)
+            rate_relaxation, to_product = self._rate_relaxation(parts)
             relaxation[-self._rate_point.size:] = np.maximum(rate_relaxation, 0.0)
         kept = slice(None) if self._kept_rows is None else self._kept_rows
         duals = np.maximum(solution.limit_duals, 0.0)
@@ -852,26 +858,25 @@ class ConvexClarabel(Backend):
             kept_products = self._kept_products
             # relaxing a row's value by d relaxes its Q by 2 d / c: the gain (z_0 + z_1) 2 d / c
             price = 2.0 / self._product_c[kept_products] * (solution.product_duals[:, 0] + solution.product_duals[:, 1])
-            gap += float(np.dot(np.maximum(price, 0.0), np.maximum(self._product_relaxation(b, a)[kept_products], 0.0)))
+            relaxed = np.maximum(self._product_relaxation(parts)[kept_products], 0.0)
+            gap += float(np.dot(np.maximum(price, 0.0), relaxed))
         if self.grid.linear:
             if solution.time_dual is None:
                 return np.inf
             gap += max(solution.time_dual, 0.0) * max(self._time_relaxation(b, a), 0.0)
         return gap
 
-    def _rate_relaxation(self, b: np.ndarray, a: np.ndarray) -> np.ndarray:
-        """How much each rate row of the last model (_rate_rows) relaxes at the solution (b, a)
-        when built again there, in the row's own scale. With y = b_p / b_ref at its check point,
-        x its tangent point, w its split and w' the split the solution gives (as _rate_rows sets
-        it), an R row's bound goes from the tangent at x, 1.5 / sqrt(x) - y / (2 x^1.5), to
-        (T - w') / (T - w) times the tangent at max(y, RATE_TANGENT_FLOOR) (1 / sqrt(y) above
-        the floor), and a V row's from w / T to w' / T. Also, per row, whether its side becomes
-        an AM-GM row there (_product_tangent finite at the solution), which this does not price."""
+    def _rate_relaxation(self, parts: tuple) -> tuple[np.ndarray, np.ndarray]:
+        """How much each split rate row of the last model (_rate_rows) relaxes at the solution,
+        whose rates `parts` (_rates_at) are, when built again there, in the row's own scale.
+        With y = b_p / b_ref at its check point, x its tangent point, w its split and w' the
+        split the solution gives (as _rate_rows sets it), an R row's bound goes from the tangent
+        at x, 1.5 / sqrt(x) - y / (2 x^1.5), to (T - w') / (T - w) times the tangent at
+        max(y, RATE_TANGENT_FLOOR) (1 / sqrt(y) above the floor), and a V row's from w / T to
+        w' / T. Also, per row, whether its side becomes an AM-GM row there (_product_tangent
+        finite at the solution), which this does not price."""
         is_r, x, w, limit, sign, has_v = self._rate_meta
-        grid, ch = self.grid, self.checks
-        b_p, a_p, da_p = grid.state_at(b, a, ch.interval, ch.theta)
-        b_p = np.maximum(b_p, 0.0)
-        r, v = grid.rate_parts(ch, a_p, da_p, b_p)
+        r, v, b_p = parts
         point, channel = self._rate_point, self._rate_slot // 2
         r, v, y = r[point, channel], v[point, channel], b_p[point] / self.b_ref
         sd_r = np.sqrt(b_p[point]) * r
@@ -879,24 +884,19 @@ class ConvexClarabel(Backend):
         x_next = np.maximum(y, RATE_TANGENT_FLOOR)
         tangent_next = 1.5 / np.sqrt(x_next) - y / (2.0 * x_next ** 1.5)
         tangent = 1.5 / np.sqrt(x) - y / (2.0 * x ** 1.5)
-        to_product = has_v & np.isfinite(_product_tangent(sign * r * np.sqrt(self.b_ref) / limit, sign * v / limit,
-                                                          x_next))
+        to_product = has_v & np.isfinite(_product_tangent(*self._scaled_parts(sign, r, v, limit), x_next))
         return np.where(is_r, (limit - w_next) / (limit - w) * tangent_next - tangent, (w_next - w) / limit), to_product
 
-    def _product_relaxation(self, b: np.ndarray, a: np.ndarray) -> np.ndarray:
-        """How much each AM-GM row of the last model relaxes at the solution (b, a) when built
-        again there (_product_tangent at the solution), in the row's own scale: its value with
-        the last model's c less its value with the next one's (the exact sqrt(beta) rho + nu - 1
-        where the next would be a split)."""
-        grid, ch, b_ref = self.grid, self.checks, self.b_ref
-        b_p, a_p, da_p = grid.state_at(b, a, ch.interval, ch.theta)
-        b_p = np.maximum(b_p, 0.0)
-        r, v = grid.rate_parts(ch, a_p, da_p, b_p)
+    def _product_relaxation(self, parts: tuple) -> np.ndarray:
+        """How much each AM-GM row of the last model relaxes at the solution, whose rates `parts`
+        (_rates_at) are, when built again there (_product_tangent at the solution), in the row's
+        own scale: its value with the last model's c less its value with the next one's (the
+        exact sqrt(beta) rho + nu - 1 where the next would be a split)."""
+        r, v, b_p = parts
         point, channel = self._product_point, self._product_slot // 2
         sign = np.where(self._product_slot % 2 == 0, 1.0, -1.0)
-        limit = grid.rate_limits[channel]
-        rho, nu = sign * r[point, channel] * np.sqrt(b_ref) / limit, sign * v[point, channel] / limit
-        beta = b_p[point] / b_ref
+        rho, nu = self._scaled_parts(sign, r[point, channel], v[point, channel], self.grid.rate_limits[channel])
+        beta = b_p[point] / self.b_ref
         c_next = _product_tangent(rho, nu, np.maximum(beta, RATE_TANGENT_FLOOR))
         usable = np.isfinite(c_next)
         value_next = np.where(usable, _product_value(np.where(usable, c_next, 1.0), rho, nu, beta),
