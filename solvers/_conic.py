@@ -185,26 +185,19 @@ class ConicModel:
         return self.n_nodes - 1 + len(self.pinned_nodes) + len(self.pinned_accel_nodes)
 
     @property
-    def limit_rows_start(self) -> int:
-        """Index of the first limit row in Clarabel's A (after the zero cone and beta, root >= 0)."""
-        return self.n_zero + 2 * self.n_nodes
-
-    @property
     def n_products(self) -> int:
         return 0 if self.products is None else len(self.products)
-
-    @property
-    def products_start(self) -> int:
-        """Index of the first product cone's row in Clarabel's A (after the other SOCs)."""
-        n_y = 0 if self.time_points is not None else self.n_nodes - 1
-        n_nonneg = (2 * self.n_nodes + self.limit_rows.shape[0] + 1 + max(len(self.damage), 1)
-                    + int(self.elastic) + len(self.held_intervals))
-        return self.n_zero + n_nonneg + 3 * (self.n_nodes + n_y + len(self.held_intervals))
 
     # --- Clarabel's standard form --------------------------------------------------------
     def clarabel_data(self):
         """(P, q, A, h, cones) of Clarabel's DefaultSolver for this model. A is gathered as one
-        list of triplets, each block's rows after the last (_Rows), and converted once."""
+        list of triplets, each block's rows after the last (_Triplets), and converted once."""
+        return self._assembled()[0]
+
+    def _assembled(self):
+        """(clarabel_data, rows): rows["limits"] and rows["products"] are the first rows in A
+        of the limit rows and of the product cones, counted as A is gathered, so reading their
+        multipliers out of Clarabel's z cannot drift from the assembly."""
         N, ds = self.n_nodes, self.ds
         n_v = sum(d.offset.size for d in self.damage)
         i_beta, i_alpha, i_root = 0, N, N + self.n_accel
@@ -238,6 +231,7 @@ class ConicModel:
         a.add(nodes, i_root + nodes, -np.ones(N), N, 0.0)
         limits = self.limit_rows.tocoo()
         n_limits = limits.shape[0]
+        first_rows = {"limits": a.n_rows}
         rows, cols, vals = [limits.row], [limits.col], [limits.data]
         if self.elastic:
             stretched = np.flatnonzero(self._stretchable)
@@ -285,6 +279,7 @@ class ConicModel:
               3 * n_held, np.column_stack([2.0 * side * bound, np.zeros(n_held), np.zeros(n_held)]).ravel())
         # SOC(3) per product row: s = (Q + 1, Q - 1, 2 rho) (+ stretch e in the first two where elastic)
         n_prod = self.n_products
+        first_rows["products"] = a.n_rows
         if n_prod:
             pr = self.products
             q, rho = pr.q_map.tocoo(), pr.rho_map.tocoo()
@@ -319,7 +314,7 @@ class ConicModel:
         q[i_t] = 1.0
         if self.elastic:
             q[i_e] = self.elastic_price
-        return sp.csc_matrix((n_x, n_x)), q, A, h, cones
+        return (sp.csc_matrix((n_x, n_x)), q, A, h, cones), first_rows
 
     def solve(self, tries: tuple[clarabel.DefaultSettings, ...], deadline: Deadline | None = None,
               accept: tuple[Status, ...] = (Status.OPTIMAL,)) -> ConicSolution:
@@ -331,7 +326,7 @@ class ConicModel:
         INFEASIBLE): every further try is a whole solve for accuracy it does not use. Each try
         gets at most the time the deadline leaves (Clarabel's time_limit; its status is then
         MaxTime)."""
-        P, q, A, h, cones = self.clarabel_data()
+        (P, q, A, h, cones), first_rows = self._assembled()
         best, seconds, iterations = None, 0.0, 0
         for settings in tries:
             own_limit = settings.time_limit
@@ -342,9 +337,8 @@ class ConicModel:
             finally:
                 settings.time_limit = own_limit
             seconds, iterations = seconds + solution.solve_time, iterations + solution.iterations
-            start = self.limit_rows_start
+            start, p0 = first_rows["limits"], first_rows["products"]
             z, n_limits = np.asarray(solution.z), self.limit_rows.shape[0]
-            p0 = self.products_start
             answer = ConicSolution(self, str(solution.status), np.asarray(solution.x), seconds, iterations,
                                    settings, z[start:start + n_limits], float(z[start + n_limits]),
                                    z[p0:p0 + 3 * self.n_products].reshape(-1, 3))
@@ -439,6 +433,11 @@ class _Triplets:
 
     def __init__(self):
         self._rows, self._cols, self._vals, self._h, self._n_rows = [], [], [], [], 0
+
+    @property
+    def n_rows(self) -> int:
+        """Rows gathered so far: the first row of the next block."""
+        return self._n_rows
 
     def add(self, rows, cols, vals, n_rows: int, h) -> None:
         self._rows.append(np.asarray(rows, dtype=np.int64) + self._n_rows)
