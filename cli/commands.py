@@ -24,6 +24,11 @@ def _progress(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
+def _solve_progress(elapsed_s: float, iterations: int, note: str) -> None:
+    """A long solve's heartbeat (solvers/base.py, Deadline): time, iterations, where it is."""
+    _progress(f"  ... {elapsed_s:.0f} s, {iterations} iterations" + (f": {note}" if note else ""))
+
+
 def _problem(args) -> Problem:
     """The problem the arguments name (problems/source.py)."""
     from ..problems.sampling import DEFAULT_RATE_HZ
@@ -157,7 +162,7 @@ def _cmd_solve(args) -> int:
     if args.export_rate_hz != DEFAULT_RATE_HZ:
         check_evaluation_size(problem.robot.n_joints, max(problem.cycle_time_s, problem.original_cycle_time_s),
                               args.export_rate_hz, flag="--export-rate-hz")
-    solution = solve(problem, args.solver, K=args.K, **options)
+    solution = solve(problem, args.solver, K=args.K, progress=_solve_progress, **options)
     original, optimised = solution.evaluate_original(args.export_rate_hz), solution.evaluate(args.export_rate_hz)
     result = solution_record(problem, solution, original, optimised)
     written = []

@@ -24,6 +24,7 @@ from ..problems.retiming import Retiming
 from .base import (
     Backend,
     IterationRecord,
+    Progress,
     RawResult,
     Solution,
     SolverNotFound,
@@ -156,7 +157,7 @@ def _original_too_fast(problem: Problem, original: Evaluation) -> str:
 
 
 def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Retiming | None = None,
-          **options) -> Solution:
+          progress: Progress | None = None, **options) -> Solution:
     """Solve `problem` with back-end `solver` on a grid of size K.
 
     A cycle time below toppra's T_min returns INFEASIBLE before any back-end is set up (at a
@@ -169,6 +170,8 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
     canonicalisation, JIT) is timed apart from the solve. A success the common evaluator
     objects to (a limit broken at 1 kHz, or a worse life than the original timing's at a cycle
     time it fits) becomes ERROR. On any non-success status the retiming is the original timing.
+    progress(elapsed solve s, iterations, where the loop is) hears a long solve every
+    PROGRESS_INTERVAL_S (solvers/base.py, Deadline).
     """
     cls = check_options(solver, options)
     check_supported(solver, cls, problem)
@@ -187,7 +190,7 @@ def solve(problem: Problem, solver: str = DEFAULT_SOLVER, K: int = 100, x0: Reti
     backend = cls(problem, K, **options)
     setup_s = time.perf_counter() - start
     start, start_cpu = time.perf_counter(), time.process_time()
-    raw = backend.solve(x0)
+    raw = backend.solve(x0, progress=progress)
     solve_s, solve_cpu_s = time.perf_counter() - start, time.process_time() - start_cpu
     status, message = raw.status, raw.message
     judged = evaluate(problem, raw.retiming) if status.success else original

@@ -291,7 +291,8 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
     start_f, start_violation = start_reference(nlp, state.y) if reference is None else reference
     state.history.append(IterationRecord(state.f, nlp.violation(state.y, state.c)))
     for it in range(1, options.maxiter + 1):
-        deadline.check()
+        deadline.check(f"SQP iteration {it}, objective {state.f:.6g}, limit breach "
+                       f"{state.history[-1].max_violation:.1e}")
         H = hessian(state.y, state.mu, state.worst)
         qp = _qp_step(nlp, state, H, options)
         if qp is None:

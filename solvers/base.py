@@ -15,6 +15,7 @@ import math
 import re
 import time
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Protocol
 
@@ -116,13 +117,26 @@ class TimeLimitReached(Exception):
     a TIME_LIMIT result (so every loop can stop where it is, e.g. from SLSQP's callback)."""
 
 
+#: Seconds of solve between two progress reports (Deadline's `progress`).
+PROGRESS_INTERVAL_S = 10.0
+
+#: progress(elapsed solve seconds, iterations so far, what the loop is at) of a long solve.
+Progress = Callable[[float, int, str], None]
+
+
 class Deadline:
     """The wall-clock end of one solve under option time_limit_s (None: no limit), counted from
-    the start of Backend.solve (setup is timed apart and not included)."""
+    the start of Backend.solve (setup is timed apart and not included). The back-ends' loops
+    check it once per iteration, with a note of where they are (`check`, `report`): a
+    TIME_LIMIT result says how many iterations ran and where the last one was, which tells a
+    stall (a breach that stays) from a solve still gaining, and `progress`, if given, hears
+    the same at most every PROGRESS_INTERVAL_S, so a long solve is not silent."""
 
-    def __init__(self, time_limit_s: float | None):
+    def __init__(self, time_limit_s: float | None, progress: Progress | None = None):
         self.time_limit_s = time_limit_s
         self._start = time.perf_counter()
+        self.iterations, self.note = 0, ""
+        self._progress, self._reported = progress, self._start
 
     def remaining_s(self) -> float:
         """Seconds left (inf without a limit; 0 once passed)."""
@@ -133,15 +147,29 @@ class Deadline:
     def expired(self) -> bool:
         return self.remaining_s() <= 0.0
 
-    def check(self) -> None:
-        """Raise TimeLimitReached once the limit has passed; back-ends call this between iterations."""
+    def check(self, note: str = "") -> None:
+        """One iteration of a back-end's loop, at `note` (report); raise TimeLimitReached once the
+        limit has passed. Back-ends call this between iterations."""
+        self.iterations += 1
+        self.report(note)
         if self.expired():
             raise TimeLimitReached
 
+    def report(self, note: str) -> None:
+        """Where the solve is (kept for the messages; '' keeps the last), passed on to `progress`
+        when PROGRESS_INTERVAL_S have gone by since its last report."""
+        self.note = note or self.note
+        now = time.perf_counter()
+        if self._progress is not None and now - self._reported >= PROGRESS_INTERVAL_S:
+            self._reported = now
+            self._progress(now - self._start, self.iterations, self.note)
+
     def message(self) -> str:
+        last = f"; last: {self.note}" if self.note else ""
         return (f"stopped at the time limit time_limit_s = {self.time_limit_s:g} s after "
-                f"{time.perf_counter() - self._start:.2f} s of solve, before convergence; the original "
-                f"timing is kept (raise time_limit_s)")
+                f"{time.perf_counter() - self._start:.2f} s of solve and {self.iterations} iterations{last}, "
+                f"before convergence; the original timing is kept (raise time_limit_s if the iterations "
+                f"were still gaining)")
 
 
 #: Options every back-end takes, added to each one's default_options and option_rules:
@@ -318,17 +346,19 @@ class Backend(ABC):
         self.problem, self.K, self.options = problem, K, {**self.default_options, **options}
         self.deadline = Deadline(None)
 
-    def solve(self, x0: Retiming | None = None, deadline: Deadline | None = None) -> RawResult:
+    def solve(self, x0: Retiming | None = None, deadline: Deadline | None = None,
+              progress: Progress | None = None) -> RawResult:
         """Solve from x0 (None: the back-end's default start). Each call starts from the set-up
         state (what a solve adds for itself, e.g. refinement points, it drops again): the same
         back-end solved twice gives the same result. Past time_limit_s the solve stops with
-        TIME_LIMIT and no retiming (self.deadline, checked by the back-end's loops); `deadline`
-        instead shares an outer solve's (the time-grid back-ends' DP start)."""
-        self.deadline = deadline or Deadline(self.options["time_limit_s"])
+        TIME_LIMIT and no retiming (self.deadline, checked by the back-end's loops), its nit
+        the iterations its loops ran; `deadline` instead shares an outer solve's (the
+        time-grid back-ends' DP start). `progress` hears a long solve (Deadline)."""
+        self.deadline = deadline or Deadline(self.options["time_limit_s"], progress)
         try:
             return self._solve(x0)
         except TimeLimitReached:
-            return RawResult(Status.TIME_LIMIT, None, message=self.deadline.message())
+            return RawResult(Status.TIME_LIMIT, None, nit=self.deadline.iterations, message=self.deadline.message())
 
     @abstractmethod
     def _solve(self, x0: Retiming | None) -> RawResult:

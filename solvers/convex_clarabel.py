@@ -600,6 +600,7 @@ class ConvexClarabel(Backend):
         max_steps = self.options["scp_max_iter"] * (self.options["refine_rounds"] + 1)
         for nit in itertools.count(1):
             steps += 1
+            self.deadline.report(f"SCP step {nit}, {len(self.checks)} check points")
             # a step with no yardstick on these check points cannot end the SCP unless its
             # answer is fully solved (_converged): it may stop at an AlmostSolved one, unless the
             # step before did (that objective is no yardstick either, and the SCP must not go on

@@ -7,7 +7,7 @@ import pytest
 from pathlife.cli.entry import main
 from pathlife.models import ProblemError
 from pathlife.problems import load_problem
-from pathlife.solvers import SOLVERS, SolverNotFound, SolverOptionError, Status, available_solvers, solve
+from pathlife.solvers import SOLVERS, SolverNotFound, SolverOptionError, Status, available_solvers, base, solve
 
 
 def test_registry_lists_the_convex_reference():
@@ -87,6 +87,26 @@ def test_every_back_end_stops_at_its_time_limit(solver):
     assert solution.solve_s >= TINY_LIMIT_S
     t = np.linspace(0.0, problem.cycle_time_s, 50)
     assert np.array_equal(solution.retiming.sample(t)[0], problem.original_retiming().sample(t)[0])
+
+
+def test_a_long_solve_reports_its_progress_and_a_stopped_one_where_it_was(monkeypatch):
+    """Deadline: the SQP's iterations reach `progress` with where they are (every report, with
+    the interval at 0), and a solve stopped at its limit counts the iterations it ran and names
+    the last one, instead of 0 iterations and no clue whether it was still gaining."""
+    monkeypatch.setattr(base, "PROGRESS_INTERVAL_S", 0.0)
+    problem = load_problem("planar2-swing")
+    heard = []
+    solution = solve(problem, "sqp-sparse", K=20, progress=lambda *report: heard.append(report))
+    assert solution.status is Status.OPTIMAL
+    notes = [note for _, _, note in heard if note.startswith("SQP iteration")]
+    assert notes and all("objective" in note and "limit breach" in note for note in notes)
+    elapsed, counts = [t for t, _, _ in heard], [n for _, n, _ in heard]
+    assert elapsed == sorted(elapsed) and counts == sorted(counts) and counts[-1] >= solution.nit
+    # the limit passes as the third SQP iteration begins, whatever the machine's speed
+    monkeypatch.setattr(base.Deadline, "expired", lambda self: self.note.startswith("SQP iteration 3,"))
+    stopped = solve(problem, "sqp-sparse", K=20, time_limit_s=3600.0)
+    assert stopped.status is Status.TIME_LIMIT and stopped.nit >= 3
+    assert f"and {stopped.nit} iterations; last: SQP iteration 3, objective" in stopped.message
 
 
 @pytest.mark.parametrize("value", [0, -1.0, float("nan"), "10", True])
