@@ -148,8 +148,8 @@ def parse_factor(text, option: str, allow_none: bool = False) -> float | None:
         if value > 0 and math.isfinite(value):
             return value
     forms = "'original', 'none'" if allow_none else "'original'"
-    raise ProblemError(f"{option}: give {forms} or a factor of the original's peak such as '2x' or '0.5x', "
-                       f"got {text!r}")
+    raise ProblemError(f"{option}: give {forms} or a factor > 0 of the original's peak such as '2x' or "
+                       f"'0.5x', got {text!r}")
 
 
 def roughness_factors(jerk_limit: str | None, torque_rate_limit: str | None) -> tuple[float | None, float | None]:

@@ -139,7 +139,7 @@ def test_factors_read_as_written(text, factor):
 
 @pytest.mark.parametrize("text", ["2", "x", "-1x", "0x", "twice", "infx", "", None, 2.0])
 def test_a_bad_factor_names_the_option(text):
-    with pytest.raises(ProblemError, match=r"^--jerk-limit: give 'original' or a factor"):
+    with pytest.raises(ProblemError, match=r"^--jerk-limit: give 'original' or a factor > 0 "):
         parse_factor(text, "--jerk-limit")
 
 
@@ -226,7 +226,7 @@ def test_a_jerk_limit_caps_the_torque_rate_at_the_same_multiple_unless_told(plan
 
 def test_none_is_a_torque_rate_setting_only():
     assert roughness_factors(None, "none") == (None, None)
-    with pytest.raises(ProblemError, match=r"^--jerk-limit: give 'original' or a factor"):
+    with pytest.raises(ProblemError, match=r"^--jerk-limit: give 'original' or a factor > 0 "):
         roughness_factors("none", None)
 
 
