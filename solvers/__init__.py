@@ -1,6 +1,6 @@
 """Interchangeable back-ends behind one signature (docs/design.md, the solver interface).
 
-    solve(problem, solver="convex", K=100, x0=None, **options) -> Solution
+    solve(problem, solver="convex", K=100, x0=None, progress=None, **options) -> Solution
 
 SOLVERS maps registry names to back-end classes, each imported on first use (its module and
 the library it wraps: casadi, numba, clarabel, toppra), so importing this package, listing

@@ -291,8 +291,7 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
     start_f, start_violation = start_reference(nlp, state.y) if reference is None else reference
     state.history.append(IterationRecord(state.f, nlp.violation(state.y, state.c)))
     for it in range(1, options.maxiter + 1):
-        deadline.check(f"SQP iteration {it}, objective {state.f:.6g}, limit breach "
-                       f"{state.history[-1].max_violation:.1e}")
+        deadline.check()
         H = hessian(state.y, state.mu, state.worst)
         qp = _qp_step(nlp, state, H, options)
         if qp is None:
@@ -308,6 +307,7 @@ def sqp_loop(nlp: TimeGridNLP, y0: np.ndarray, hessian, options: LoopOptions,
         penalty = max(10.0, 10.0 * state.rho)     # for the correction and the probe QPs
         point, d, alpha = _line_search(nlp, state, H, qp.step, penalty, options)
         radius_used, violation = _accept(nlp, state, point, d, alpha, mu_qp, options)
+        deadline.tick(f"SQP iteration {it}: objective {state.f:.6g}, limit breach {violation:.1e}")
         status = _converged(nlp, state, hessian, d, radius_used, violation, penalty, options, it)
         if status is not None:
             return _finish(nlp, state, status, it, start_f, start_violation, state.note)

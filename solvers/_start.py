@@ -122,7 +122,7 @@ def solved_from_start(nlp: TimeGridNLP, start_backend: Backend | None, start: st
     why = f"the original timing breaks the limits by {breach:.2g}; " if broken else ""
     nit, failures, backend = 0, [], start_backend
     while backend is not None:
-        found = backend.solve(deadline=deadline)
+        found = backend.solve(deadline=None if deadline is None else deadline.child(f"the {backend.name} start"))
         if not found.status.success:
             failures.append(f"the {backend.name} start ended {found.status.value}")
         else:

@@ -126,17 +126,27 @@ Progress = Callable[[float, int, str], None]
 
 class Deadline:
     """The wall-clock end of one solve under option time_limit_s (None: no limit), counted from
-    the start of Backend.solve (setup is timed apart and not included). The back-ends' loops
-    check it once per iteration, with a note of where they are (`check`, `report`): a
-    TIME_LIMIT result says how many iterations ran and where the last one was, which tells a
-    stall (a breach that stays) from a solve still gaining, and `progress`, if given, hears
-    the same at most every PROGRESS_INTERVAL_S, so a long solve is not silent."""
+    the start of Backend.solve (setup is timed apart and not included). The back-end's loop
+    `check`s it between its steps and `tick`s it after each iteration with a note of where it
+    is: a TIME_LIMIT result says how many iterations ran and where the last one ended, which
+    tells a stall (a breach that stays) from a solve still gaining, and `progress`, if given,
+    hears the same at most every PROGRESS_INTERVAL_S (at a tick), so a long solve is not
+    silent. A solve inside the solve (a time-grid back-end's start, convex's coarse grid)
+    runs under a `child`: the same clock, its own count, its notes passed up labelled."""
 
     def __init__(self, time_limit_s: float | None, progress: Progress | None = None):
         self.time_limit_s = time_limit_s
         self._start = time.perf_counter()
         self.iterations, self.note = 0, ""
         self._progress, self._reported = progress, self._start
+        self._parent: Deadline | None = None
+        self._label = ""
+
+    def child(self, label: str) -> Deadline:
+        """The deadline of a solve run inside this one, named `label` in the notes."""
+        inner = Deadline(self.time_limit_s)
+        inner._start, inner._parent, inner._label = self._start, self, label
+        return inner
 
     def remaining_s(self) -> float:
         """Seconds left (inf without a limit; 0 once passed)."""
@@ -147,27 +157,31 @@ class Deadline:
     def expired(self) -> bool:
         return self.remaining_s() <= 0.0
 
-    def check(self, note: str = "") -> None:
-        """One iteration of a back-end's loop, at `note` (report); raise TimeLimitReached once the
-        limit has passed. Back-ends call this between iterations."""
-        self.iterations += 1
-        self.report(note)
+    def check(self) -> None:
+        """Raise TimeLimitReached once the limit has passed; back-ends call this between steps."""
         if self.expired():
             raise TimeLimitReached
 
-    def report(self, note: str) -> None:
-        """Where the solve is (kept for the messages; '' keeps the last), passed on to `progress`
-        when PROGRESS_INTERVAL_S have gone by since its last report."""
-        self.note = note or self.note
+    def tick(self, note: str) -> None:
+        """One iteration of the back-end's loop done, ending at `note` (its objective, breach)."""
+        self.iterations += 1
+        self._noted(note)
+
+    def _noted(self, note: str) -> None:
+        self.note = note
+        if self._parent is not None:
+            self._parent._noted(f"{self._label}: {note}")
+            return
         now = time.perf_counter()
         if self._progress is not None and now - self._reported >= PROGRESS_INTERVAL_S:
             self._reported = now
-            self._progress(now - self._start, self.iterations, self.note)
+            self._progress(now - self._start, self.iterations, note)
 
     def message(self) -> str:
-        last = f"; last: {self.note}" if self.note else ""
+        last = f"; the last ended at {self.note}" if self.note else ""
         return (f"stopped at the time limit time_limit_s = {self.time_limit_s:g} s after "
-                f"{time.perf_counter() - self._start:.2f} s of solve and {self.iterations} iterations{last}, "
+                f"{time.perf_counter() - self._start:.2f} s of solve and {self.iterations} "
+                f"iteration{'' if self.iterations == 1 else 's'}{last}, "
                 f"before convergence; the original timing is kept (raise time_limit_s if the iterations "
                 f"were still gaining)")
 
@@ -352,8 +366,9 @@ class Backend(ABC):
         state (what a solve adds for itself, e.g. refinement points, it drops again): the same
         back-end solved twice gives the same result. Past time_limit_s the solve stops with
         TIME_LIMIT and no retiming (self.deadline, checked by the back-end's loops), its nit
-        the iterations its loops ran; `deadline` instead shares an outer solve's (the
-        time-grid back-ends' DP start). `progress` hears a long solve (Deadline)."""
+        the iterations its loop ran; `deadline` instead is an outer solve's child (the
+        time-grid back-ends' start). `progress` hears a long solve (Deadline; with `deadline`
+        given, the outer solve's progress hears it)."""
         self.deadline = deadline or Deadline(self.options["time_limit_s"], progress)
         try:
             return self._solve(x0)

@@ -560,7 +560,7 @@ class ConvexClarabel(Backend):
             s, sd, _ = x0.sample(t)
             return np.interp(grid.s, s, sd ** 2)
         if self._coarse is not None:
-            coarse = self._coarse.solve(deadline=self.deadline)
+            coarse = self._coarse.solve(deadline=self.deadline.child("the coarse grid"))
             self._clarabel_s += coarse.extras.get("clarabel_solve_s", 0.0)
             if coarse.status.success:
                 self._start_note = (f"; started at the optimum on {self._coarse.grid.n_nodes} nodes "
@@ -600,7 +600,6 @@ class ConvexClarabel(Backend):
         max_steps = self.options["scp_max_iter"] * (self.options["refine_rounds"] + 1)
         for nit in itertools.count(1):
             steps += 1
-            self.deadline.report(f"SCP step {nit}, {len(self.checks)} check points")
             # a step with no yardstick on these check points cannot end the SCP unless its
             # answer is fully solved (_converged): it may stop at an AlmostSolved one, unless the
             # step before did (that objective is no yardstick either, and the SCP must not go on
@@ -618,6 +617,7 @@ class ConvexClarabel(Backend):
             b, a = b_next, a_next
             bad, theta, worst_ratio = self.grid.worst_violations(b, a=a)
             history.append(IterationRecord(value, max(worst_ratio - 1.0, 0.0)))
+            self.deadline.tick(f"SCP step {nit}: objective {value:.6g}, worst dense limit ratio {worst_ratio:.5f}")
             if bad.size == 0 and converged:
                 break
             if bad.size and converged:   # a refinement round: the SCP settled on too few points

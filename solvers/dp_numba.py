@@ -368,6 +368,7 @@ class GriddedDP(Backend):
             step = first_step / np.sqrt(it + 1.0)
             weights = weights * np.exp(step * (d / max(worst, 1e-300) - 1.0))
             weights /= weights.sum()
+            self.deadline.tick(f"DP weight update {it + 1}: worst damage between {lower:.6g} and {upper:.6g}")
         return best_path, upper, lower, passes, mu, weights
 
     def _least_feasible_price(self, sweep, cycle_s: float, mu: float):

@@ -125,8 +125,10 @@ def ipopt_version() -> str:
 
 class _DeadlineCallback(ca.Callback):
     """IPOPT's iteration callback under time_limit_s: it asks IPOPT to stop (a nonzero return,
-    IPOPT's User_Requested_Stop) once the back-end's deadline has passed. It reads the deadline
-    of the solve under way, so the solvers built in setup need not be rebuilt for each solve."""
+    IPOPT's User_Requested_Stop) once the back-end's deadline has passed, and counts each
+    iteration on it (Deadline.tick, IPOPT's objective the note). It reads the deadline of the
+    solve under way, so the solvers built in setup need not be rebuilt for each solve. Built
+    only under a time limit: the peer's timed solves carry no callback."""
 
     def __init__(self, backend: IpoptCasadi, n_z: int, n_g: int, n_p: int):
         ca.Callback.__init__(self)
@@ -151,7 +153,9 @@ class _DeadlineCallback(ca.Callback):
         return ca.Sparsity.dense(size) if size else ca.Sparsity(0, 0)
 
     def eval(self, arg):
-        return [1 if self.backend.deadline.expired() else 0]
+        deadline = self.backend.deadline
+        deadline.tick(f"IPOPT iteration: objective {float(arg[ca.nlpsol_out().index('f')]):.6g}")
+        return [1 if deadline.expired() else 0]
 
 
 def _dm(matrix: sp.spmatrix) -> ca.DM:

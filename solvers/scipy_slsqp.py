@@ -50,7 +50,10 @@ class ScipySLSQP(StartedBackend):
     def _record(self, history: list, y: np.ndarray) -> None:
         """SLSQP's callback: the iterate's history row, then the time limit (SLSQP has none of its
         own; TimeLimitReached leaves minimize and Backend.solve reports TIME_LIMIT)."""
-        history.append(IterationRecord(self._objective(y)[0], self.nlp.violation(y)))
+        record = IterationRecord(self._objective(y)[0], self.nlp.violation(y))
+        history.append(record)
+        self.deadline.tick(f"SLSQP iteration {len(history)}: objective {record.objective:.6g}, "
+                           f"limit breach {record.max_violation:.1e}")
         self.deadline.check()
 
     def _run(self, y0: np.ndarray, reference: tuple[float, float]) -> RawResult:

@@ -89,24 +89,49 @@ def test_every_back_end_stops_at_its_time_limit(solver):
     assert np.array_equal(solution.retiming.sample(t)[0], problem.original_retiming().sample(t)[0])
 
 
-def test_a_long_solve_reports_its_progress_and_a_stopped_one_where_it_was(monkeypatch):
-    """Deadline: the SQP's iterations reach `progress` with where they are (every report, with
-    the interval at 0), and a solve stopped at its limit counts the iterations it ran and names
-    the last one, instead of 0 iterations and no clue whether it was still gaining."""
+#: How each back-end's loop names its iterations (Deadline.tick).
+LOOP_NOTES = {"convex": "SCP step 1: objective", "dp": "DP weight update 1: worst damage",
+              "sqp-sparse": "SQP iteration 1: objective", "sqp-dense": "SQP iteration 1: objective",
+              "slsqp": "SLSQP iteration 1: objective", "ipopt": "IPOPT iteration: objective"}
+
+
+@pytest.mark.parametrize("solver", available_solvers())
+def test_a_stopped_solve_counts_its_iterations_and_says_where_the_last_ended(solver, monkeypatch):
+    """A TIME_LIMIT result's nit is the iterations its own loop ran (a start's are its own) and
+    its message names where the last one ended, instead of 0 iterations and no clue whether the
+    solve was still gaining. The limit is made to pass after the loop's first iteration,
+    whatever the machine's speed; m16ib-xz at K = 20 takes more than one of each loop."""
+    monkeypatch.setattr(base.Deadline, "expired", lambda self: self._parent is None and self.iterations >= 1)
+    stopped = solve(load_problem("m16ib-xz"), solver, K=20, time_limit_s=3600.0)
+    assert stopped.status is Status.TIME_LIMIT and stopped.nit == 1
+    assert f"and 1 iteration; the last ended at {LOOP_NOTES[solver]}" in stopped.message
+
+
+def test_a_long_solve_reports_its_progress_with_its_start_labelled(monkeypatch):
+    """`progress` hears every tick with the interval at 0: the DP start's weight updates
+    labelled as the start's and not counted as the SQP's, then the SQP's iterations, counted
+    from 1 and each once."""
     monkeypatch.setattr(base, "PROGRESS_INTERVAL_S", 0.0)
-    problem = load_problem("planar2-swing")
     heard = []
-    solution = solve(problem, "sqp-sparse", K=20, progress=lambda *report: heard.append(report))
+    solution = solve(load_problem("planar2-swing"), "sqp-sparse", K=20, progress=lambda *report: heard.append(report))
     assert solution.status is Status.OPTIMAL
-    notes = [note for _, _, note in heard if note.startswith("SQP iteration")]
-    assert notes and all("objective" in note and "limit breach" in note for note in notes)
-    elapsed, counts = [t for t, _, _ in heard], [n for _, n, _ in heard]
-    assert elapsed == sorted(elapsed) and counts == sorted(counts) and counts[-1] >= solution.nit
-    # the limit passes as the third SQP iteration begins, whatever the machine's speed
-    monkeypatch.setattr(base.Deadline, "expired", lambda self: self.note.startswith("SQP iteration 3,"))
-    stopped = solve(problem, "sqp-sparse", K=20, time_limit_s=3600.0)
-    assert stopped.status is Status.TIME_LIMIT and stopped.nit >= 3
-    assert f"and {stopped.nit} iterations; last: SQP iteration 3, objective" in stopped.message
+    start = [k for k, (_, _, note) in enumerate(heard) if note.startswith("the dp start: DP weight update")]
+    sqp = [k for k, (_, _, note) in enumerate(heard) if note.startswith("SQP iteration")]
+    assert start and sqp and max(start) < min(sqp)
+    assert all(heard[k][1] == 0 for k in start)
+    assert [heard[k][1] for k in sqp] == list(range(1, len(sqp) + 1)) and len(sqp) >= solution.nit
+
+
+def test_progress_is_heard_at_most_every_interval(monkeypatch):
+    """Ticks 3 s apart on a fake clock reach `progress` only once PROGRESS_INTERVAL_S (10 s)
+    have passed since the last report, with the count and note of that tick."""
+    clock = iter(np.arange(0.0, 100.0, 3.0))
+    monkeypatch.setattr(base.time, "perf_counter", lambda: float(next(clock)))
+    heard = []
+    deadline = base.Deadline(None, progress=lambda *report: heard.append(report))   # starts at 0
+    for k in range(1, 9):
+        deadline.tick(f"step {k}")   # at 3, 6, ..., 24 s
+    assert heard == [(12.0, 4, "step 4"), (24.0, 8, "step 8")]
 
 
 @pytest.mark.parametrize("value", [0, -1.0, float("nan"), "10", True])
