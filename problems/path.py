@@ -163,6 +163,22 @@ class JointPath:
         """Fifth derivative of f [rad per unit s^5] (piecewise constant)."""
         return self._derivative(5, s)
 
+    def jerk_jitter(self) -> np.ndarray:
+        """Per joint, how much the third derivative zigzags between the samples: the median over
+        the sample intervals [s_k, s_k+1] of |f3(middle) - (f3(s_k) + f3(s_k+1)) / 2|, f3 = f''',
+        over the joint's peak |f3| at those points (0 for a joint without jerk). Across one
+        interval the third derivative of smooth samples is nearly linear (the middle's deviation
+        is about h^2 f^(5) / 8); rounding in the samples' last digit enters it amplified by about
+        1 / h^3 and makes it zigzag from each sample to the next (docs/inputs.md). The median,
+        because a genuine jerk step (a via point joining two quintics) is one interval and noise
+        is every one."""
+        s = self.s_knots
+        middle = 0.5 * (s[:-1] + s[1:])
+        at_samples, at_middles = self.d3q_ds3(s), self.d3q_ds3(middle)
+        deviation = np.median(np.abs(at_middles - 0.5 * (at_samples[:-1] + at_samples[1:])), axis=0)
+        peak = np.maximum(np.abs(at_samples).max(axis=0), np.abs(at_middles).max(axis=0))
+        return np.divide(deviation, peak, out=np.zeros_like(deviation), where=peak > 0.0)
+
 
 def _still_joints_snapped(q: np.ndarray) -> np.ndarray:
     """q with every joint whose samples span at most STILL_SHARE of the largest joint span set to

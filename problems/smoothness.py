@@ -124,6 +124,31 @@ def moving_end_rates(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     return jerk.max(axis=0), rate.max(axis=0)
 
 
+#: A joint's jerk_jitter (problems/path.py) above this share of its peak jerk is its samples'
+#: rounding, not its motion: the samples tried whose jerk is smooth stay below it (the
+#: embedded cases; the test arms' moves, 9 decimals at 100 Hz; quintics with all their digits,
+#: far below), quintics written with 9 decimals at 500 Hz are above it (docs/inputs.md).
+JERK_JITTER_NOTE_SHARE = 0.01
+
+
+def jerk_jitter_note(problem: Problem) -> str:
+    """'' or why the problem's jerk and torque-rate limits would follow its samples' rounding:
+    the joint whose jerk zigzags most between the samples (JointPath.jerk_jitter), where that
+    is above JERK_JITTER_NOTE_SHARE of its peak and the robot has jerk or torque-rate limits
+    (the rows that see the path's third derivative)."""
+    robot = problem.robot
+    if not (robot.has_jerk_limits or robot.has_torque_rate_limits):
+        return ""
+    jitter = problem.path.jerk_jitter()
+    worst = int(np.argmax(jitter))
+    if jitter[worst] <= JERK_JITTER_NOTE_SHARE:
+        return ""
+    return (f"{robot.joint_names[worst]}'s jerk zigzags between the motion's samples by {jitter[worst]:.1%} of its "
+            f"peak (median over the samples), the mark of samples written with too few digits: the jerk and "
+            f"torque-rate limits follow that noise and the time-grid back-ends may stall on it; write the "
+            f"samples with all their digits (docs/inputs.md)")
+
+
 def check_factor(factor, what: str) -> float:
     """factor as a float if it is a finite number > 0, else a ProblemError naming `what`."""
     if isinstance(factor, bool) or not isinstance(factor, (int, float)) or not (math.isfinite(factor)

@@ -265,3 +265,34 @@ def test_the_smoothness_report_on_a_tiny_sweep(tmp_path):
     unlimited = rows[rows["jerk_limit"] == "none"]
     assert unlimited["feasible"].all() and (unlimited["gain"] > 0).all()
     assert run_smoothness(["planar2-swing"], ["dp"]) is None and write_smoothness(tmp_path, None) == []
+
+
+# --- the samples' digits ----------------------------------------------------------------------
+def _quintic_motion_csv(folder: Path, digits_format: str) -> Path:
+    """A rest-to-rest quintic spline through three waypoints of planar2's joints, over 2 s at
+    500 Hz, written with `digits_format` (a new user's planner output)."""
+    from scipy.interpolate import make_interp_spline
+    zero = np.zeros(2)
+    spline = make_interp_spline([0.0, 0.9, 2.0], [[0.0, 0.0], [0.25, -0.2], [0.4, 0.1]], k=5,
+                                bc_type=([(1, zero), (2, zero)], [(1, zero), (2, zero)]))
+    t = np.linspace(0.0, 2.0, 1001)
+    path = folder / f"quintic_{digits_format.strip('%.')}.csv"
+    np.savetxt(path, np.column_stack([t, spline(t)]), delimiter=",", header="t,q1,q2", comments="",
+               fmt=digits_format)
+    return path
+
+
+def test_rounded_samples_are_told_apart_by_their_jerk_jitter(tmp_path):
+    """The same quintics written with all their digits and with 9 decimals (5e-10 rad): the
+    first's jerk is smooth across every sample interval, the second's zigzags by more than
+    JERK_JITTER_NOTE_SHARE of its peak, and only with jerk limits does the solve hear of it."""
+    from pathlife.problems.smoothness import JERK_JITTER_NOTE_SHARE, jerk_jitter_note
+    from pathlife.problems.source import named_problem
+    full, rounded = (named_problem(robot=str(PLANAR_TOML), motion=str(_quintic_motion_csv(tmp_path, fmt)))
+                     for fmt in ("%.17g", "%.9f"))
+    assert full.path.jerk_jitter().max() < 0.1 * JERK_JITTER_NOTE_SHARE
+    assert rounded.path.jerk_jitter().max() > JERK_JITTER_NOTE_SHARE
+    assert jerk_jitter_note(rounded) == "" == jerk_jitter_note(limited_to_original(full, jerk_factor=1.0))
+    note = jerk_jitter_note(limited_to_original(rounded, jerk_factor=1.0))
+    assert note.startswith(full.robot.joint_names[int(np.argmax(rounded.path.jerk_jitter()))])
+    assert "too few digits" in note
