@@ -146,7 +146,7 @@ def _cmd_solve(args) -> int:
     from ..models.errors import PathlifeError
     from ..models.sizes import check_evaluation_size
     from ..problems.sampling import DEFAULT_RATE_HZ
-    from ..problems.smoothness import jerk_jitter_note
+    from ..problems.smoothness import jerk_jitter_note, rounding_fit_note
     from ..runs.outputs import check_output_folder, solution_record, write_solution_outputs
     from ..solvers import below_minimum_cycle_time, solve
     from .verdict import evaluation_table, gain_lines, robot_line
@@ -159,9 +159,9 @@ def _cmd_solve(args) -> int:
     too_fast = below_minimum_cycle_time(problem)
     if too_fast:
         raise PathlifeError(too_fast)
-    jitter = jerk_jitter_note(problem)
-    if jitter:
-        _progress(f"note: {jitter}")
+    for note in (rounding_fit_note(problem), jerk_jitter_note(problem)):
+        if note:
+            _progress(f"note: {note}")
     _progress(f"solving {problem.name} with {args.solver} at K = {args.K} ...")
     if args.export_rate_hz != DEFAULT_RATE_HZ:
         check_evaluation_size(problem.robot.n_joints, max(problem.cycle_time_s, problem.original_cycle_time_s),

@@ -4,6 +4,17 @@ Built from an original trajectory q_o(t), t in [0, T], as f(s) = q_o(s T) (the p
 docs/design.md, notation): the timing s(t) = t / T reproduces the original motion exactly.
 f is a quintic interpolating B-spline through the samples (C4, so f', f'', f''' are
 continuous). An end that is at rest gets f' = f'' = 0 there exactly.
+
+Samples written with few decimals. The interpolant's third derivative amplifies the samples'
+rounding by about 1 / h^3 (h the sample spacing): 9 decimals at 500 Hz made a quintic's jerk
+zigzag from each sample to the next (JointPath.jerk_jitter), and jerk limits, which follow it,
+stalled the time-grid back-ends (docs/inputs.md). Where the samples are whole numbers of their
+last decimal and the interpolant's jerk zigzags by more than JERK_JITTER_SHARE, f is instead
+the quintic least-squares spline with the fewest knots (a knot every m-th sample) within one
+unit of that decimal of every sample, with the same end conditions (_rounding_fit): the same
+path to the file's own precision. Where no such fit exists (a genuine jump of the jerk, at a
+via point joining two quintics, needs the samples' own knots) or the noise is not rounding,
+the interpolant stays.
 Chain rule: qd = f'(s) sd,  qdd = f''(s) sd^2 + f'(s) sdd.
 
 Joints the path does not move. Samples from inverse kinematics carry noise: a joint the
@@ -23,6 +34,8 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 from scipy.interpolate import BSpline, make_interp_spline
 
 from ..models.errors import ProblemError
@@ -55,6 +68,8 @@ class JointPath:
         self.q_knots = q_knots
         self.starts_at_rest = starts_at_rest
         self.ends_at_rest = ends_at_rest
+        #: The unit of the samples' last decimal where the path is the rounding fit (from_samples), else None.
+        self.rounding_unit_rad: float | None = None
         # joints with constant samples: their derivatives are exactly 0 (a spline through constant
         # data has f' of 1e-14, with a sign)
         self._constant = np.ptp(q_knots, axis=0) == 0.0
@@ -121,7 +136,16 @@ class JointPath:
             # holds an end's acceleration to the original's where that is not zero
             conditions.append([(1, zeros), (2, zeros)] if rests else [(1, first), (2, second)])
         spline = make_interp_spline(s, q, k=SPLINE_DEGREE, bc_type=tuple(conditions), axis=0)
-        return cls(spline, duration, s, q, at_rest[0], at_rest[1])
+        path = cls(spline, duration, s, q, at_rest[0], at_rest[1])
+        unit = _decimal_unit(q)
+        if unit is None or path.jerk_jitter().max() <= JERK_JITTER_SHARE:
+            return path
+        smooth = _rounding_fit(s, q, conditions, unit)
+        if smooth is None:
+            return path
+        path = cls(smooth, duration, s, q, at_rest[0], at_rest[1])
+        path.rounding_unit_rad = unit
+        return path
 
     def _derivative(self, order: int, s) -> np.ndarray:
         """d^order f / ds^order at s (clipped to [0, 1]), exactly 0 for the joints with constant samples."""
@@ -201,3 +225,62 @@ def _end_derivatives(s: np.ndarray, q: np.ndarray, end: int) -> tuple[np.ndarray
     first, second = (np.array([fit.deriv(order)(s[end]) for fit in fits]) for order in (1, 2))
     return first, second
 
+
+#: A joint's jerk_jitter above this share of its peak is its samples' rounding, not its motion:
+#: the samples tried whose jerk is smooth stay below it (the embedded cases; the test arms'
+#: moves, 9 decimals at 100 Hz; quintics with all their digits, far below), quintics written
+#: with 9 decimals at 500 Hz are above it (docs/inputs.md).
+JERK_JITTER_SHARE = 0.01
+#: Samples per knot interval the smoothing fit tries (_rounding_fit), fewest knots last.
+SMOOTHING_SPANS = (2, 4, 8, 16, 32)
+#: The decimals looked for in the samples (_decimal_unit): beyond 10 the float64 spacing of a
+#: few radians is no longer far below one unit.
+MAX_DECIMALS = 10
+
+
+def _decimal_unit(q: np.ndarray) -> float | None:
+    """The unit of the samples' last written decimal, 10^-d for the least d <= MAX_DECIMALS at
+    which every sample is a whole number of units (to 1e-3 of one); None for samples with more
+    digits (written in full, or noise that is not rounding)."""
+    for decimals in range(1, MAX_DECIMALS + 1):
+        scaled = q * 10.0 ** decimals
+        if np.all(np.abs(scaled - np.round(scaled)) <= 1e-3):
+            return 10.0 ** -decimals
+    return None
+
+
+def _rounding_fit(s: np.ndarray, q: np.ndarray, conditions, unit: float) -> BSpline | None:
+    """The quintic least-squares spline through samples rounded to `unit`, with a knot every
+    m-th sample for the largest m of SMOOTHING_SPANS whose fit stays within one unit of every
+    sample (the rounding moved them by half a unit at most), meeting the same end conditions
+    (f', f'' per end) as the interpolant; None if no span does. Least squares on the basis
+    B (c columns per joint) under the four end conditions C c = d, solved as one sparse KKT
+    system for every joint."""
+    k, n = SPLINE_DEGREE, s.size
+    best = None
+    for span in SMOOTHING_SPANS:
+        if n // span < 2 * k:
+            break
+        inner = s[np.arange(span, n - span, span)]   # the last interval spans span to 2 span samples
+        knots = np.concatenate([np.zeros(k + 1), inner, np.ones(k + 1)])
+        n_coef = knots.size - k - 1
+        basis = BSpline.design_matrix(s, knots, k).tocsc()
+        rows, values = [], []
+        for end, (first, second) in zip((0.0, 1.0), conditions, strict=True):
+            near = np.arange(3) if end == 0.0 else np.arange(n_coef - 3, n_coef)
+            for (order, value) in (first, second):
+                row = np.zeros(n_coef)
+                for i in near:
+                    unit_coef = np.zeros(n_coef)
+                    unit_coef[i] = 1.0
+                    row[i] = BSpline(knots, unit_coef, k).derivative(order)(end)
+                rows.append(row)
+                values.append(value)
+        C = sp.csr_matrix(np.array(rows))
+        kkt = sp.bmat([[basis.T @ basis, C.T], [C, None]], format="csc")
+        rhs = np.vstack([basis.T @ q, np.array(values)])
+        coefficients = spla.splu(kkt).solve(rhs)[:n_coef]
+        if np.abs(basis @ coefficients - q).max() > unit:
+            break
+        best = BSpline(knots, coefficients, k)
+    return best

@@ -25,6 +25,7 @@ import numpy as np
 
 from ..models.errors import ProblemError
 from .boundaries import moving_ends
+from .path import JERK_JITTER_SHARE
 from .problem import Problem
 from .sampling import DEFAULT_RATE_HZ, Trace, check_rate, sample
 
@@ -124,29 +125,32 @@ def moving_end_rates(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     return jerk.max(axis=0), rate.max(axis=0)
 
 
-#: A joint's jerk_jitter (problems/path.py) above this share of its peak jerk is its samples'
-#: rounding, not its motion: the samples tried whose jerk is smooth stay below it (the
-#: embedded cases; the test arms' moves, 9 decimals at 100 Hz; quintics with all their digits,
-#: far below), quintics written with 9 decimals at 500 Hz are above it (docs/inputs.md).
-JERK_JITTER_NOTE_SHARE = 0.01
-
-
 def jerk_jitter_note(problem: Problem) -> str:
-    """'' or why the problem's jerk and torque-rate limits would follow its samples' rounding:
-    the joint whose jerk zigzags most between the samples (JointPath.jerk_jitter), where that
-    is above JERK_JITTER_NOTE_SHARE of its peak and the robot has jerk or torque-rate limits
-    (the rows that see the path's third derivative)."""
+    """'' or why the problem's jerk and torque-rate limits would follow its samples' noise: the
+    joint whose jerk zigzags most between the samples (JointPath.jerk_jitter), where that is
+    above JERK_JITTER_SHARE of its peak even after the rounding fit (problems/path.py: samples
+    whose noise is not decimal rounding) and the robot has jerk or torque-rate limits (the
+    rows that see the path's third derivative)."""
     robot = problem.robot
     if not (robot.has_jerk_limits or robot.has_torque_rate_limits):
         return ""
     jitter = problem.path.jerk_jitter()
     worst = int(np.argmax(jitter))
-    if jitter[worst] <= JERK_JITTER_NOTE_SHARE:
+    if jitter[worst] <= JERK_JITTER_SHARE:
         return ""
     return (f"{robot.joint_names[worst]}'s jerk zigzags between the motion's samples by {jitter[worst]:.1%} of its "
-            f"peak (median over the samples), the mark of samples written with too few digits: the jerk and "
-            f"torque-rate limits follow that noise and the time-grid back-ends may stall on it; write the "
-            f"samples with all their digits (docs/inputs.md)")
+            f"peak (median over the samples), the mark of noisy samples: the jerk and torque-rate limits follow "
+            f"that noise and the time-grid back-ends may stall on it (docs/inputs.md)")
+
+
+def rounding_fit_note(problem: Problem) -> str:
+    """'' or, where the path is the rounding fit (problems/path.py), what that did."""
+    unit = problem.path.rounding_unit_rad
+    if unit is None:
+        return ""
+    return (f"the motion's samples are rounded to {unit:g} rad, which made the spline's jerk zigzag from "
+            f"sample to sample; the path is the quintic spline with the fewest knots within {unit:g} rad of "
+            f"every sample (docs/inputs.md)")
 
 
 def check_factor(factor, what: str) -> float:

@@ -268,31 +268,56 @@ def test_the_smoothness_report_on_a_tiny_sweep(tmp_path):
 
 
 # --- the samples' digits ----------------------------------------------------------------------
-def _quintic_motion_csv(folder: Path, digits_format: str) -> Path:
+def _quintic_motion_csv(folder: Path, digits_format: str, noise_rad: float = 0.0) -> Path:
     """A rest-to-rest quintic spline through three waypoints of planar2's joints, over 2 s at
-    500 Hz, written with `digits_format` (a new user's planner output)."""
+    500 Hz, with Gaussian noise of noise_rad, written with `digits_format` (a new user's
+    planner output)."""
     from scipy.interpolate import make_interp_spline
     zero = np.zeros(2)
     spline = make_interp_spline([0.0, 0.9, 2.0], [[0.0, 0.0], [0.25, -0.2], [0.4, 0.1]], k=5,
                                 bc_type=([(1, zero), (2, zero)], [(1, zero), (2, zero)]))
     t = np.linspace(0.0, 2.0, 1001)
-    path = folder / f"quintic_{digits_format.strip('%.')}.csv"
-    np.savetxt(path, np.column_stack([t, spline(t)]), delimiter=",", header="t,q1,q2", comments="",
-               fmt=digits_format)
+    q = spline(t) + noise_rad * np.random.default_rng(7).standard_normal((t.size, 2))
+    path = folder / f"quintic_{digits_format.strip('%.')}_{noise_rad:g}.csv"
+    np.savetxt(path, np.column_stack([t, q]), delimiter=",", header="t,q1,q2", comments="", fmt=digits_format)
     return path
 
 
-def test_rounded_samples_are_told_apart_by_their_jerk_jitter(tmp_path):
-    """The same quintics written with all their digits and with 9 decimals (5e-10 rad): the
-    first's jerk is smooth across every sample interval, the second's zigzags by more than
-    JERK_JITTER_NOTE_SHARE of its peak, and only with jerk limits does the solve hear of it."""
-    from pathlife.problems.smoothness import JERK_JITTER_NOTE_SHARE, jerk_jitter_note
+def _quintic_problem(folder: Path, digits_format: str, noise_rad: float = 0.0):
     from pathlife.problems.source import named_problem
-    full, rounded = (named_problem(robot=str(PLANAR_TOML), motion=str(_quintic_motion_csv(tmp_path, fmt)))
-                     for fmt in ("%.17g", "%.9f"))
-    assert full.path.jerk_jitter().max() < 0.1 * JERK_JITTER_NOTE_SHARE
-    assert rounded.path.jerk_jitter().max() > JERK_JITTER_NOTE_SHARE
-    assert jerk_jitter_note(rounded) == "" == jerk_jitter_note(limited_to_original(full, jerk_factor=1.0))
-    note = jerk_jitter_note(limited_to_original(rounded, jerk_factor=1.0))
-    assert note.startswith(full.robot.joint_names[int(np.argmax(rounded.path.jerk_jitter()))])
-    assert "too few digits" in note
+    return named_problem(robot=str(PLANAR_TOML), motion=str(_quintic_motion_csv(folder, digits_format, noise_rad)))
+
+
+def test_rounded_samples_get_the_smoothest_path_within_their_last_digit(tmp_path):
+    """The same quintics written with all their digits and with 9 decimals (5e-10 rad): the
+    first's spline is the interpolant, with a jerk smooth across every sample interval; the
+    second's interpolant zigzags (JointPath.jerk_jitter above JERK_JITTER_SHARE), so its path
+    is the rounding fit: within one unit of every sample, rest ends kept, its jerk smooth and
+    within a thousandth of the full-precision path's."""
+    from pathlife.problems.path import JERK_JITTER_SHARE
+    from pathlife.problems.smoothness import jerk_jitter_note, rounding_fit_note
+    full, rounded = _quintic_problem(tmp_path, "%.17g"), _quintic_problem(tmp_path, "%.9f")
+    assert full.path.rounding_unit_rad is None and full.path.jerk_jitter().max() < 0.1 * JERK_JITTER_SHARE
+    assert rounded.path.rounding_unit_rad == pytest.approx(1e-9)
+    assert np.abs(rounded.path.q(rounded.path.s_knots) - rounded.path.q_knots).max() <= 1e-9
+    assert rounded.path.jerk_jitter().max() < 0.1 * JERK_JITTER_SHARE
+    for end in (0.0, 1.0):
+        assert np.abs(rounded.path.dq_ds(end)).max() <= 1e-9 and np.abs(rounded.path.d2q_ds2(end)).max() <= 1e-6
+    s = np.linspace(0.0, 1.0, 4001)
+    jerk_full, jerk_rounded = full.path.d3q_ds3(s), rounded.path.d3q_ds3(s)
+    assert np.abs(jerk_rounded - jerk_full).max() <= 1e-3 * np.abs(jerk_full).max()
+    assert "rounded to 1e-09 rad" in rounding_fit_note(rounded) and rounding_fit_note(full) == ""
+    assert jerk_jitter_note(limited_to_original(rounded, jerk_factor=1.0)) == ""
+
+
+def test_noise_that_is_not_rounding_is_named_where_jerk_is_limited(tmp_path):
+    """Noise of 1e-9 rad written with all its digits has no last decimal to fit within: the
+    path stays the interpolant, and a solve with jerk limits hears which joint's jerk zigzags;
+    without them it does not."""
+    from pathlife.problems.smoothness import jerk_jitter_note
+    noisy = _quintic_problem(tmp_path, "%.17g", noise_rad=1e-9)
+    assert noisy.path.rounding_unit_rad is None
+    assert jerk_jitter_note(noisy) == ""
+    note = jerk_jitter_note(limited_to_original(noisy, jerk_factor=1.0))
+    worst = noisy.robot.joint_names[int(np.argmax(noisy.path.jerk_jitter()))]
+    assert note.startswith(f"{worst}'s jerk zigzags") and "noisy samples" in note
