@@ -1,16 +1,18 @@
 """JointPath: the fixed joint-space path q = f(s), s in [0, 1] (rad).
 
 Built from an original trajectory q_o(t), t in [0, T], as f(s) = q_o(s T) (the paper's choice,
-docs/design.md, notation): the timing s(t) = t / T reproduces the original motion exactly.
+docs/design.md, notation): the timing s(t) = t / T reproduces the original motion (exactly,
+or to the samples' last written decimal where f is the rounding fit below).
 f is a quintic interpolating B-spline through the samples (C4, so f', f'', f''' are
 continuous). An end that is at rest gets f' = f'' = 0 there exactly.
 
 Samples written with few decimals. The interpolant's third derivative amplifies the samples'
 rounding by about 1 / h^3 (h the sample spacing): 9 decimals at 500 Hz made a quintic's jerk
 zigzag from each sample to the next (JointPath.jerk_jitter), and jerk limits, which follow it,
-stalled the time-grid back-ends (docs/inputs.md). Where the samples are whole numbers of their
-last decimal and the interpolant's jerk zigzags by more than JERK_JITTER_SHARE, f is instead
-the quintic least-squares spline with the fewest knots (a knot every m-th sample) within one
+stalled the time-grid back-ends (docs/inputs.md). Where every joint's samples are whole
+numbers of their last decimal (fixed decimals per joint, as %.9f writes them) and the
+interpolant's jerk zigzags by more than JERK_JITTER_SHARE, f is instead the quintic
+least-squares spline with a knot every m-th sample, the largest m whose fit stays within one
 unit of that decimal of every sample, with the same end conditions (_rounding_fit): the same
 path to the file's own precision. Where no such fit exists (a genuine jump of the jerk, at a
 via point joining two quintics, needs the samples' own knots) or the noise is not rounding,
@@ -57,7 +59,7 @@ Ends = Literal["auto", "rest", "free"]
 
 
 class JointPath:
-    """q = f(s) for s in [0, 1]; the samples it interpolates are kept (s_knots, q_knots)."""
+    """q = f(s) for s in [0, 1]; the samples it is built from are kept (s_knots, q_knots)."""
 
     def __init__(self, spline: BSpline, original_duration_s: float, s_knots: np.ndarray,
                  q_knots: np.ndarray, starts_at_rest: bool, ends_at_rest: bool):
@@ -68,8 +70,11 @@ class JointPath:
         self.q_knots = q_knots
         self.starts_at_rest = starts_at_rest
         self.ends_at_rest = ends_at_rest
-        #: The unit of the samples' last decimal where the path is the rounding fit (from_samples), else None.
-        self.rounding_unit_rad: float | None = None
+        #: Per joint, the unit of the samples' last written decimal (None: written with more
+        #: digits), and whether f is the rounding fit within it instead of the interpolant
+        #: (from_samples, module doc).
+        self.sample_units_rad: np.ndarray | None = None
+        self.rounding_fit = False
         # joints with constant samples: their derivatives are exactly 0 (a spline through constant
         # data has f' of 1e-14, with a sign)
         self._constant = np.ptp(q_knots, axis=0) == 0.0
@@ -112,6 +117,7 @@ class JointPath:
                                f"(t = {t[bad - 1]} then {t[bad]}); sort the rows or drop duplicates")
         if ends not in ("auto", "rest", "free"):
             raise ProblemError(f"ends must be 'auto', 'rest' or 'free', got {ends!r}")
+        units = _decimal_units(q)   # of the samples as written (a still joint's mean is not)
         q = _still_joints_snapped(q)
         duration = t[-1] - t[0]
         s = (t - t[0]) / duration
@@ -137,15 +143,15 @@ class JointPath:
             conditions.append([(1, zeros), (2, zeros)] if rests else [(1, first), (2, second)])
         spline = make_interp_spline(s, q, k=SPLINE_DEGREE, bc_type=tuple(conditions), axis=0)
         path = cls(spline, duration, s, q, at_rest[0], at_rest[1])
-        unit = _decimal_unit(q)
-        if unit is None or path.jerk_jitter().max() <= JERK_JITTER_SHARE:
+        path.sample_units_rad = units
+        if units is None or path.jerk_jitter().max() <= JERK_JITTER_SHARE:
             return path
-        smooth = _rounding_fit(s, q, conditions, unit)
+        smooth = _rounding_fit(s, q, conditions, at_rest, units)
         if smooth is None:
             return path
-        path = cls(smooth, duration, s, q, at_rest[0], at_rest[1])
-        path.rounding_unit_rad = unit
-        return path
+        fitted = cls(smooth, duration, s, q, at_rest[0], at_rest[1])
+        fitted.sample_units_rad, fitted.rounding_fit = units, True
+        return fitted
 
     def _derivative(self, order: int, s) -> np.ndarray:
         """d^order f / ds^order at s (clipped to [0, 1]), exactly 0 for the joints with constant samples."""
@@ -231,44 +237,58 @@ def _end_derivatives(s: np.ndarray, q: np.ndarray, end: int) -> tuple[np.ndarray
 #: moves, 9 decimals at 100 Hz; quintics with all their digits, far below), quintics written
 #: with 9 decimals at 500 Hz are above it (docs/inputs.md).
 JERK_JITTER_SHARE = 0.01
-#: Samples per knot interval the smoothing fit tries (_rounding_fit), fewest knots last.
+#: Samples per knot interval the rounding fit tries (_rounding_fit); the largest that fits wins.
 SMOOTHING_SPANS = (2, 4, 8, 16, 32)
-#: The decimals looked for in the samples (_decimal_unit): beyond 10 the float64 spacing of a
+#: The decimals looked for in the samples (_decimal_units): beyond 10 the float64 spacing of a
 #: few radians is no longer far below one unit.
 MAX_DECIMALS = 10
 
 
-def _decimal_unit(q: np.ndarray) -> float | None:
-    """The unit of the samples' last written decimal, 10^-d for the least d <= MAX_DECIMALS at
-    which every sample is a whole number of units (to 1e-3 of one); None for samples with more
-    digits (written in full, or noise that is not rounding)."""
-    for decimals in range(1, MAX_DECIMALS + 1):
-        scaled = q * 10.0 ** decimals
-        if np.all(np.abs(scaled - np.round(scaled)) <= 1e-3):
-            return 10.0 ** -decimals
-    return None
+def _decimal_units(q: np.ndarray) -> np.ndarray | None:
+    """Per joint, the unit of its samples' last written decimal, 10^-d for the least
+    d <= MAX_DECIMALS at which every sample of the joint is a whole number of units (to 1e-3 of
+    one); None if some joint has more digits (written in full, or noise that is not rounding).
+    Read from the samples as given, before a still joint is snapped to its mean."""
+    units = np.zeros(q.shape[1])
+    for j in range(q.shape[1]):
+        for decimals in range(1, MAX_DECIMALS + 1):
+            scaled = q[:, j] * 10.0 ** decimals
+            if np.all(np.abs(scaled - np.round(scaled)) <= 1e-3):
+                units[j] = 10.0 ** -decimals
+                break
+        else:
+            return None
+    return units
 
 
-def _rounding_fit(s: np.ndarray, q: np.ndarray, conditions, unit: float) -> BSpline | None:
-    """The quintic least-squares spline through samples rounded to `unit`, with a knot every
-    m-th sample for the largest m of SMOOTHING_SPANS whose fit stays within one unit of every
-    sample (the rounding moved them by half a unit at most), meeting the same end conditions
-    (f', f'' per end) as the interpolant; None if no span does. Least squares on the basis
-    B (c columns per joint) under the four end conditions C c = d, solved as one sparse KKT
-    system for every joint."""
+def _rounding_fit(s: np.ndarray, q: np.ndarray, conditions, at_rest, units: np.ndarray) -> BSpline | None:
+    """The quintic least-squares spline through samples rounded to `units` (per joint), with a
+    knot every m-th sample for the largest m of SMOOTHING_SPANS whose fit stays within one unit
+    of every sample (the rounding moved them by half a unit at most), meeting the same end
+    conditions as the interpolant; None if no span does.
+    Coefficients c = R x: at an end at rest the three outermost are one (R merges their
+    columns), so f' = f'' = 0 there exactly (at a clamped end f' depends on the two outermost
+    coefficients, f'' on three); a moving end's f', f'' are the rows C c = d. The least squares
+    on the basis B under them is one sparse KKT system, every joint a right-hand side."""
     k, n = SPLINE_DEGREE, s.size
     best = None
     for span in SMOOTHING_SPANS:
         if n // span < 2 * k:
             break
-        inner = s[np.arange(span, n - span, span)]   # the last interval spans span to 2 span samples
-        knots = np.concatenate([np.zeros(k + 1), inner, np.ones(k + 1)])
+        knots = np.concatenate([np.zeros(k + 1), s[np.arange(span, n - span, span)], np.ones(k + 1)])
         n_coef = knots.size - k - 1
-        basis = BSpline.design_matrix(s, knots, k).tocsc()
+        merged = np.arange(n_coef)
+        if at_rest[0]:
+            merged = np.maximum(merged - 2, 0)
+        if at_rest[1]:
+            merged = np.minimum(merged, merged[-1] - 2)
+        R = sp.csc_matrix((np.ones(n_coef), (np.arange(n_coef), merged)), shape=(n_coef, merged[-1] + 1))
         rows, values = [], []
-        for end, (first, second) in zip((0.0, 1.0), conditions, strict=True):
+        for end, rests, pair in zip((0.0, 1.0), at_rest, conditions, strict=True):
+            if rests:
+                continue
             near = np.arange(3) if end == 0.0 else np.arange(n_coef - 3, n_coef)
-            for (order, value) in (first, second):
+            for order, value in pair:
                 row = np.zeros(n_coef)
                 for i in near:
                     unit_coef = np.zeros(n_coef)
@@ -276,11 +296,12 @@ def _rounding_fit(s: np.ndarray, q: np.ndarray, conditions, unit: float) -> BSpl
                     row[i] = BSpline(knots, unit_coef, k).derivative(order)(end)
                 rows.append(row)
                 values.append(value)
-        C = sp.csr_matrix(np.array(rows))
-        kkt = sp.bmat([[basis.T @ basis, C.T], [C, None]], format="csc")
-        rhs = np.vstack([basis.T @ q, np.array(values)])
-        coefficients = spla.splu(kkt).solve(rhs)[:n_coef]
-        if np.abs(basis @ coefficients - q).max() > unit:
-            break
-        best = BSpline(knots, coefficients, k)
+        basis = BSpline.design_matrix(s, knots, k).tocsc() @ R
+        kkt, rhs = (basis.T @ basis).tocsc(), basis.T @ q
+        if rows:
+            C = sp.csr_matrix(np.array(rows)) @ R
+            kkt, rhs = sp.bmat([[kkt, C.T], [C, None]], format="csc"), np.vstack([rhs, np.array(values)])
+        x = spla.splu(kkt).solve(rhs)[:R.shape[1]]
+        if np.all(np.abs(basis @ x - q) <= units):
+            best = BSpline(knots, R @ x, k)
     return best

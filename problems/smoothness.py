@@ -128,29 +128,32 @@ def moving_end_rates(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
 def jerk_jitter_note(problem: Problem) -> str:
     """'' or why the problem's jerk and torque-rate limits would follow its samples' noise: the
     joint whose jerk zigzags most between the samples (JointPath.jerk_jitter), where that is
-    above JERK_JITTER_SHARE of its peak even after the rounding fit (problems/path.py: samples
-    whose noise is not decimal rounding) and the robot has jerk or torque-rate limits (the
-    rows that see the path's third derivative)."""
-    robot = problem.robot
+    above JERK_JITTER_SHARE of its peak even so (no rounding fit: problems/path.py) and the
+    robot has jerk or torque-rate limits (the rows that see the path's third derivative)."""
+    robot, path = problem.robot, problem.path
     if not (robot.has_jerk_limits or robot.has_torque_rate_limits):
         return ""
-    jitter = problem.path.jerk_jitter()
+    jitter = path.jerk_jitter()
     worst = int(np.argmax(jitter))
     if jitter[worst] <= JERK_JITTER_SHARE:
         return ""
+    advice = ("the samples are rounded and no spline within their last decimal fits them (a jump of the "
+              "jerk?): write them with all their digits" if path.sample_units_rad is not None
+              else "smooth the samples or give them from their source")
     return (f"{robot.joint_names[worst]}'s jerk zigzags between the motion's samples by {jitter[worst]:.1%} of its "
-            f"peak (median over the samples), the mark of noisy samples: the jerk and torque-rate limits follow "
-            f"that noise and the time-grid back-ends may stall on it (docs/inputs.md)")
+            f"peak (median over the samples): the jerk and torque-rate limits follow that noise and the time-grid "
+            f"back-ends may stall on it; {advice} (docs/inputs.md)")
 
 
 def rounding_fit_note(problem: Problem) -> str:
     """'' or, where the path is the rounding fit (problems/path.py), what that did."""
-    unit = problem.path.rounding_unit_rad
-    if unit is None:
+    path = problem.path
+    if not path.rounding_fit:
         return ""
-    return (f"the motion's samples are rounded to {unit:g} rad, which made the spline's jerk zigzag from "
-            f"sample to sample; the path is the quintic spline with the fewest knots within {unit:g} rad of "
-            f"every sample (docs/inputs.md)")
+    unit = float(path.sample_units_rad.max())
+    return (f"the motion's samples are rounded (to {unit:g} rad at the coarsest), which made the spline's jerk "
+            f"zigzag from sample to sample; the path is the quintic spline with the fewest knots tried that "
+            f"stays within that rounding of every sample (docs/inputs.md)")
 
 
 def check_factor(factor, what: str) -> float:

@@ -268,56 +268,90 @@ def test_the_smoothness_report_on_a_tiny_sweep(tmp_path):
 
 
 # --- the samples' digits ----------------------------------------------------------------------
-def _quintic_motion_csv(folder: Path, digits_format: str, noise_rad: float = 0.0) -> Path:
+def _motion_csv(folder: Path, name: str, t: np.ndarray, q: np.ndarray, digits_format: str) -> Path:
+    path = folder / f"{name}_{digits_format.strip('%.')}.csv"
+    np.savetxt(path, np.column_stack([t, q]), delimiter=",", header="t,q1,q2", comments="", fmt=digits_format)
+    return path
+
+
+def _quintic_samples(noise_rad: float = 0.0, still_second: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """A rest-to-rest quintic spline through three waypoints of planar2's joints, over 2 s at
-    500 Hz, with Gaussian noise of noise_rad, written with `digits_format` (a new user's
-    planner output)."""
+    500 Hz (a new user's planner output), with Gaussian noise of noise_rad; with still_second
+    the second joint only wanders by a few 1e-9 rad, as IK noise does."""
     from scipy.interpolate import make_interp_spline
     zero = np.zeros(2)
     spline = make_interp_spline([0.0, 0.9, 2.0], [[0.0, 0.0], [0.25, -0.2], [0.4, 0.1]], k=5,
                                 bc_type=([(1, zero), (2, zero)], [(1, zero), (2, zero)]))
     t = np.linspace(0.0, 2.0, 1001)
-    q = spline(t) + noise_rad * np.random.default_rng(7).standard_normal((t.size, 2))
-    path = folder / f"quintic_{digits_format.strip('%.')}_{noise_rad:g}.csv"
-    np.savetxt(path, np.column_stack([t, q]), delimiter=",", header="t,q1,q2", comments="", fmt=digits_format)
-    return path
+    rng = np.random.default_rng(7)
+    q = spline(t) + noise_rad * rng.standard_normal((t.size, 2))
+    if still_second:
+        q[:, 1] = 0.1 + 4e-9 * rng.standard_normal(t.size)
+    return t, q
 
 
-def _quintic_problem(folder: Path, digits_format: str, noise_rad: float = 0.0):
+def _via_samples() -> tuple[np.ndarray, np.ndarray]:
+    """Two quintics joined at a via point passed at speed with no acceleration, where the
+    jerk jumps (planar2's joints, 2 s at 500 Hz)."""
+    def quintic(qa, va, qb, vb, T, tau):
+        A = np.array([[1, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0], [0, 0, 2, 0, 0, 0],
+                      [1, T, T ** 2, T ** 3, T ** 4, T ** 5], [0, 1, 2 * T, 3 * T ** 2, 4 * T ** 3, 5 * T ** 4],
+                      [0, 0, 2, 6 * T, 12 * T ** 2, 20 * T ** 3]])
+        return np.column_stack([np.polyval(np.linalg.solve(A, [qa[j], va[j], 0, qb[j], vb[j], 0])[::-1], tau)
+                                for j in range(len(qa))])
+    t = np.linspace(0.0, 2.0, 1001)
+    q0, qv, q1, zero = np.array([0.0, 0.0]), np.array([0.2, -0.1]), np.array([0.4, 0.1]), np.zeros(2)
+    v = (q1 - q0) / 2.0
+    first = quintic(q0, zero, qv, v, 1.0, np.minimum(t, 1.0))
+    return t, np.where((t <= 1.0)[:, None], first, quintic(qv, v, q1, zero, 1.0, np.maximum(t - 1.0, 0.0)))
+
+
+def _planar_problem(folder: Path, name: str, samples, digits_format: str):
     from pathlife.problems.source import named_problem
-    return named_problem(robot=str(PLANAR_TOML), motion=str(_quintic_motion_csv(folder, digits_format, noise_rad)))
+    return named_problem(robot=str(PLANAR_TOML), motion=str(_motion_csv(folder, name, *samples, digits_format)))
 
 
-def test_rounded_samples_get_the_smoothest_path_within_their_last_digit(tmp_path):
+def test_rounded_samples_get_a_path_within_their_last_digit(tmp_path):
     """The same quintics written with all their digits and with 9 decimals (5e-10 rad): the
     first's spline is the interpolant, with a jerk smooth across every sample interval; the
     second's interpolant zigzags (JointPath.jerk_jitter above JERK_JITTER_SHARE), so its path
-    is the rounding fit: within one unit of every sample, rest ends kept, its jerk smooth and
-    within a thousandth of the full-precision path's."""
+    is the rounding fit: within one unit of every sample, exactly at rest at its ends, its jerk
+    smooth and within a thousandth of the full-precision path's."""
     from pathlife.problems.path import JERK_JITTER_SHARE
     from pathlife.problems.smoothness import jerk_jitter_note, rounding_fit_note
-    full, rounded = _quintic_problem(tmp_path, "%.17g"), _quintic_problem(tmp_path, "%.9f")
-    assert full.path.rounding_unit_rad is None and full.path.jerk_jitter().max() < 0.1 * JERK_JITTER_SHARE
-    assert rounded.path.rounding_unit_rad == pytest.approx(1e-9)
+    full, rounded = (_planar_problem(tmp_path, "quintic", _quintic_samples(), fmt) for fmt in ("%.17g", "%.9f"))
+    assert not full.path.rounding_fit and full.path.jerk_jitter().max() < 0.1 * JERK_JITTER_SHARE
+    assert rounded.path.rounding_fit and np.allclose(rounded.path.sample_units_rad, 1e-9)
     assert np.abs(rounded.path.q(rounded.path.s_knots) - rounded.path.q_knots).max() <= 1e-9
     assert rounded.path.jerk_jitter().max() < 0.1 * JERK_JITTER_SHARE
     for end in (0.0, 1.0):
-        assert np.abs(rounded.path.dq_ds(end)).max() <= 1e-9 and np.abs(rounded.path.d2q_ds2(end)).max() <= 1e-6
+        assert not np.any(rounded.path.dq_ds(end)) and not np.any(rounded.path.d2q_ds2(end))
     s = np.linspace(0.0, 1.0, 4001)
     jerk_full, jerk_rounded = full.path.d3q_ds3(s), rounded.path.d3q_ds3(s)
     assert np.abs(jerk_rounded - jerk_full).max() <= 1e-3 * np.abs(jerk_full).max()
-    assert "rounded to 1e-09 rad" in rounding_fit_note(rounded) and rounding_fit_note(full) == ""
+    assert "rounded (to 1e-09 rad" in rounding_fit_note(rounded) and rounding_fit_note(full) == ""
     assert jerk_jitter_note(limited_to_original(rounded, jerk_factor=1.0)) == ""
 
 
-def test_noise_that_is_not_rounding_is_named_where_jerk_is_limited(tmp_path):
-    """Noise of 1e-9 rad written with all its digits has no last decimal to fit within: the
-    path stays the interpolant, and a solve with jerk limits hears which joint's jerk zigzags;
-    without them it does not."""
+def test_a_still_joint_does_not_keep_the_rounding_fit_away(tmp_path):
+    """A joint that only wanders by IK noise is held at its mean, which is no whole number of the
+    samples' last decimal; the decimals are read from the samples as written, so the fit still
+    comes, and holds that joint still."""
+    rounded = _planar_problem(tmp_path, "still", _quintic_samples(still_second=True), "%.9f")
+    assert rounded.path.rounding_fit
+    assert not np.any(rounded.path.dq_ds(np.linspace(0.0, 1.0, 101))[:, 1])
+
+
+def test_where_no_fit_exists_the_jitter_is_named_where_jerk_is_limited(tmp_path):
+    """Two cases keep the interpolant: a via point where the jerk jumps (no coarser spline stays
+    within the last decimal there) and noise written with all its digits (no last decimal). A
+    solve with jerk limits hears which joint's jerk zigzags, with advice for each; without them
+    it hears nothing."""
     from pathlife.problems.smoothness import jerk_jitter_note
-    noisy = _quintic_problem(tmp_path, "%.17g", noise_rad=1e-9)
-    assert noisy.path.rounding_unit_rad is None
-    assert jerk_jitter_note(noisy) == ""
-    note = jerk_jitter_note(limited_to_original(noisy, jerk_factor=1.0))
-    worst = noisy.robot.joint_names[int(np.argmax(noisy.path.jerk_jitter()))]
-    assert note.startswith(f"{worst}'s jerk zigzags") and "noisy samples" in note
+    via = _planar_problem(tmp_path, "via", _via_samples(), "%.9f")
+    noisy = _planar_problem(tmp_path, "noisy", _quintic_samples(noise_rad=1e-9), "%.17g")
+    for problem, advice in ((via, "write them with all their digits"), (noisy, "smooth the samples")):
+        assert not problem.path.rounding_fit and jerk_jitter_note(problem) == ""
+        note = jerk_jitter_note(limited_to_original(problem, jerk_factor=1.0))
+        worst = problem.robot.joint_names[int(np.argmax(problem.path.jerk_jitter()))]
+        assert note.startswith(f"{worst}'s jerk zigzags") and advice in note
