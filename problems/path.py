@@ -62,7 +62,8 @@ class JointPath:
     """q = f(s) for s in [0, 1]; the samples it is built from are kept (s_knots, q_knots)."""
 
     def __init__(self, spline: BSpline, original_duration_s: float, s_knots: np.ndarray,
-                 q_knots: np.ndarray, starts_at_rest: bool, ends_at_rest: bool):
+                 q_knots: np.ndarray, starts_at_rest: bool, ends_at_rest: bool, *,
+                 sample_units_rad: np.ndarray | None = None, rounding_fit: bool = False):
         self._f = spline
         self._derivatives = [spline.derivative(k) for k in (1, 2, 3, 4, 5)]
         self.original_duration_s = float(original_duration_s)
@@ -73,8 +74,8 @@ class JointPath:
         #: Per joint, the unit of the samples' last written decimal (None: written with more
         #: digits), and whether f is the rounding fit within it instead of the interpolant
         #: (from_samples, module doc).
-        self.sample_units_rad: np.ndarray | None = None
-        self.rounding_fit = False
+        self.sample_units_rad = sample_units_rad
+        self.rounding_fit = rounding_fit
         # joints with constant samples: their derivatives are exactly 0 (a spline through constant
         # data has f' of 1e-14, with a sign)
         self._constant = np.ptp(q_knots, axis=0) == 0.0
@@ -142,16 +143,13 @@ class JointPath:
             # holds an end's acceleration to the original's where that is not zero
             conditions.append([(1, zeros), (2, zeros)] if rests else [(1, first), (2, second)])
         spline = make_interp_spline(s, q, k=SPLINE_DEGREE, bc_type=tuple(conditions), axis=0)
-        path = cls(spline, duration, s, q, at_rest[0], at_rest[1])
-        path.sample_units_rad = units
+        path = cls(spline, duration, s, q, *at_rest, sample_units_rad=units)
         if units is None or path.jerk_jitter().max() <= JERK_JITTER_SHARE:
             return path
         smooth = _rounding_fit(s, q, conditions, at_rest, units)
         if smooth is None:
             return path
-        fitted = cls(smooth, duration, s, q, at_rest[0], at_rest[1])
-        fitted.sample_units_rad, fitted.rounding_fit = units, True
-        return fitted
+        return cls(smooth, duration, s, q, *at_rest, sample_units_rad=units, rounding_fit=True)
 
     def _derivative(self, order: int, s) -> np.ndarray:
         """d^order f / ds^order at s (clipped to [0, 1]), exactly 0 for the joints with constant samples."""
