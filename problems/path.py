@@ -4,7 +4,8 @@ Built from an original trajectory q_o(t), t in [0, T], as f(s) = q_o(s T) (the p
 docs/design.md, notation): the timing s(t) = t / T reproduces the original motion (exactly,
 or to the samples' last written decimal where f is the rounding fit below).
 f is a quintic interpolating B-spline through the samples (C4, so f', f'', f''' are
-continuous). An end that is at rest gets f' = f'' = 0 there exactly.
+continuous; the rounding fit below may be only C2 at a jerk step). An end that is at rest gets
+f' = f'' = 0 there exactly.
 
 Samples written with few decimals. The interpolant's third derivative amplifies the samples'
 rounding by about 1 / h^3 (h the sample spacing): 9 decimals at 500 Hz made a quintic's jerk
@@ -14,9 +15,10 @@ numbers of their last decimal (fixed decimals per joint, as %.9f writes them) an
 interpolant's jerk zigzags by more than JERK_JITTER_SHARE, f is instead the quintic
 least-squares spline with a knot every m-th sample, the largest m whose fit stays within one
 unit of that decimal of every sample, with the same end conditions (_rounding_fit): the same
-path to the file's own precision. Where no such fit exists (a genuine jump of the jerk, at a
-via point joining two quintics, needs the samples' own knots) or the noise is not rounding,
-the interpolant stays.
+path to the file's own precision. Where the motion's jerk jumps (a via point joining two
+quintics, the phases of an S-curve), the fit has a triple knot, so f is C2 there and f''' jumps
+as the motion's does (_jerk_steps; JointPath.jerk_steps_s). Where no such fit exists (noise
+larger than the rounding) or the noise is not rounding, the interpolant stays.
 Chain rule: qd = f'(s) sd,  qdd = f''(s) sd^2 + f'(s) sdd.
 
 Joints the path does not move. Samples from inverse kinematics carry noise: a joint the
@@ -33,12 +35,14 @@ per point: sign(f') counts as 0 where |f'_j| is at most STILL_SHARE of the joint
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Literal
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.interpolate import BSpline, make_interp_spline
+from scipy.optimize import minimize_scalar
 
 from ..models.errors import ProblemError
 
@@ -63,9 +67,13 @@ class JointPath:
 
     def __init__(self, spline: BSpline, original_duration_s: float, s_knots: np.ndarray,
                  q_knots: np.ndarray, starts_at_rest: bool, ends_at_rest: bool, *,
-                 sample_units_rad: np.ndarray | None = None, rounding_fit: bool = False):
+                 sample_units_rad: np.ndarray | None = None, rounding_fit: bool = False,
+                 jerk_steps_s=()):
         self._f = spline
-        self._derivatives = [spline.derivative(k) for k in (1, 2, 3, 4, 5)]
+        # at a triple knot (a jerk step) f is only C2, and BSpline.derivative refuses the higher
+        # orders' splines; evaluated with nu, each order is that of the piece on the point's right
+        self._derivatives = ([partial(spline, nu=order) for order in (1, 2, 3, 4, 5)] if len(jerk_steps_s)
+                             else [spline.derivative(order) for order in (1, 2, 3, 4, 5)])
         self.original_duration_s = float(original_duration_s)
         self.s_knots = s_knots
         self.q_knots = q_knots
@@ -76,6 +84,8 @@ class JointPath:
         #: (from_samples, module doc).
         self.sample_units_rad = sample_units_rad
         self.rounding_fit = rounding_fit
+        #: Where the rounding fit lets f''' jump (path parameters s; empty for the interpolant).
+        self.jerk_steps_s = np.asarray(jerk_steps_s, dtype=float)
         # joints with constant samples: their derivatives are exactly 0 (a spline through constant
         # data has f' of 1e-14, with a sign)
         self._constant = np.ptp(q_knots, axis=0) == 0.0
@@ -146,10 +156,10 @@ class JointPath:
         path = cls(spline, duration, s, q, *at_rest, sample_units_rad=units)
         if units is None or path.jerk_jitter().max() <= JERK_JITTER_SHARE:
             return path
-        smooth = _rounding_fit(s, q, conditions, at_rest, units)
-        if smooth is None:
+        fit = _rounding_fit(s, q, conditions, at_rest, units)
+        if fit is None:
             return path
-        return cls(smooth, duration, s, q, *at_rest, sample_units_rad=units, rounding_fit=True)
+        return cls(fit[0], duration, s, q, *at_rest, sample_units_rad=units, rounding_fit=True, jerk_steps_s=fit[1])
 
     def _derivative(self, order: int, s) -> np.ndarray:
         """d^order f / ds^order at s (clipped to [0, 1]), exactly 0 for the joints with constant samples."""
@@ -237,6 +247,9 @@ def _end_derivatives(s: np.ndarray, q: np.ndarray, end: int) -> tuple[np.ndarray
 JERK_JITTER_SHARE = 0.01
 #: Samples per knot interval the rounding fit tries (_rounding_fit); the largest that fits wins.
 SMOOTHING_SPANS = (2, 4, 8, 16, 32)
+#: The most jerk steps the rounding fit gives the path (_jerk_steps); samples missed in more
+#: stretches than this are noise, not a motion's phases.
+MAX_JERK_STEPS = 32
 #: The decimals looked for in the samples (_decimal_units): beyond 10 the float64 spacing of a
 #: few radians is no longer far below one unit.
 MAX_DECIMALS = 10
@@ -259,47 +272,137 @@ def _decimal_units(q: np.ndarray) -> np.ndarray | None:
     return units
 
 
-def _rounding_fit(s: np.ndarray, q: np.ndarray, conditions, at_rest, units: np.ndarray) -> BSpline | None:
-    """The quintic least-squares spline through samples rounded to `units` (per joint), with a
-    knot every m-th sample for the largest m of SMOOTHING_SPANS whose fit stays within one unit
-    of every sample (the rounding moved them by half a unit at most), meeting the same end
-    conditions as the interpolant; None if no span does.
-    Coefficients c = R x: at an end at rest the three outermost are one (R merges their
-    columns), so f' = f'' = 0 there exactly (at a clamped end f' depends on the two outermost
-    coefficients, f'' on three); a moving end's f', f'' are the rows C c = d. The least squares
-    on the basis B under them is one sparse KKT system, every joint a right-hand side."""
+def _rounding_fit(s: np.ndarray, q: np.ndarray, conditions, at_rest,
+                  units: np.ndarray) -> tuple[BSpline, np.ndarray] | None:
+    """(spline, jerk steps) of the quintic least-squares fit to samples rounded to `units` (per
+    joint), or None if none stays within one unit of every sample (the rounding moved them by
+    half a unit at most). Its knots: one every m-th sample, for the largest m of SMOOTHING_SPANS
+    that fits, and a triple knot at each of the motion's jerk steps (_jerk_steps), where f''' may
+    jump as the samples' own does; it meets the interpolant's end conditions. The rounding leaves
+    a step's place uncertain by a fraction of a sample (a step J moved by d changes f by about
+    J d^3 / 6), and a misplaced step bends the fit's jerk beside it; each span places the steps
+    again within a sample of where they were found, where its stiffer fit tells places apart."""
+    found = _jerk_steps(s, q, conditions, at_rest, units)
+    if found is None:
+        return None
+    h = (s[-1] - s[0]) / (s.size - 1)
+    for span in sorted(SMOOTHING_SPANS, reverse=True):
+        if s.size // span < 2 * SPLINE_DEGREE:
+            continue
+        steps = found.copy()
+        for i, step in enumerate(found):
+            steps[i] = _best_place(s, q, span, np.delete(steps, i), (step - h, step + h), conditions, at_rest, units)
+        spline, fitted = _lsq_spline(s, q, _fit_knots(s, span, np.sort(steps)), conditions, at_rest)
+        if np.all(np.abs(fitted - q) <= units):
+            return spline, np.sort(steps)
+    return None
+
+
+def _best_place(s: np.ndarray, q: np.ndarray, span: int, others: np.ndarray, bounds: tuple[float, float],
+                conditions, at_rest, units: np.ndarray, scanned: bool = False) -> float:
+    """The s in `bounds` for one more jerk step beside `others` whose fit (a knot every span-th
+    sample) misses the samples least, by a bounded search to a ten-thousandth of a sample;
+    scanned: the search is between the neighbours of the best of a scan at an eighth of a
+    sample, and `bounds` is kept free of the other knots (the misfit is then continuous in s)."""
+    h = (s[-1] - s[0]) / (s.size - 1)
+
+    def misfit(place):
+        knots = _fit_knots(s, span, np.sort(np.append(others, place)), clear=bounds if scanned else None)
+        return _misfit(s, q, knots, conditions, at_rest, units)
+
+    if scanned:
+        scan = np.arange(bounds[0] + h / 16, bounds[1], h / 8)
+        best = int(np.argmin([misfit(place) for place in scan]))
+        bounds = (scan[max(best - 1, 0)], scan[min(best + 1, scan.size - 1)])
+    return float(minimize_scalar(misfit, bounds=bounds, method="bounded", options={"xatol": 1e-4 * h}).x)
+
+
+def _misfit(s, q, knots, conditions, at_rest, units) -> float:
+    """The least-squares spline's sum of squared misses of the samples, in units of their rounding."""
+    return float(np.square((_lsq_spline(s, q, knots, conditions, at_rest)[1] - q) / units).sum())
+
+
+def _fit_knots(s: np.ndarray, span: int, steps: np.ndarray, clear: tuple[float, float] | None = None) -> np.ndarray:
+    """The fit's knots: every span-th sample, none within span / 2 samples of a jerk step (nor
+    inside `clear`, a stretch kept free while a step is located there), and three at each step."""
     k, n = SPLINE_DEGREE, s.size
-    best = None
-    for span in SMOOTHING_SPANS:
-        if n // span < 2 * k:
-            break
-        knots = np.concatenate([np.zeros(k + 1), s[np.arange(span, n - span, span)], np.ones(k + 1)])
-        n_coef = knots.size - k - 1
-        merged = np.arange(n_coef)
-        if at_rest[0]:
-            merged = np.maximum(merged - 2, 0)
-        if at_rest[1]:
-            merged = np.minimum(merged, merged[-1] - 2)
-        R = sp.csc_matrix((np.ones(n_coef), (np.arange(n_coef), merged)), shape=(n_coef, merged[-1] + 1))
-        rows, values = [], []
-        for end, rests, pair in zip((0.0, 1.0), at_rest, conditions, strict=True):
-            if rests:
-                continue
-            near = np.arange(3) if end == 0.0 else np.arange(n_coef - 3, n_coef)
-            for order, value in pair:
-                row = np.zeros(n_coef)
-                for i in near:
-                    unit_coef = np.zeros(n_coef)
-                    unit_coef[i] = 1.0
-                    row[i] = BSpline(knots, unit_coef, k).derivative(order)(end)
-                rows.append(row)
-                values.append(value)
-        basis = BSpline.design_matrix(s, knots, k).tocsc() @ R
-        kkt, rhs = (basis.T @ basis).tocsc(), basis.T @ q
-        if rows:
-            C = sp.csr_matrix(np.array(rows)) @ R
-            kkt, rhs = sp.bmat([[kkt, C.T], [C, None]], format="csc"), np.vstack([rhs, np.array(values)])
-        x = spla.splu(kkt).solve(rhs)[:R.shape[1]]
-        if np.all(np.abs(basis @ x - q) <= units):
-            best = BSpline(knots, R @ x, k)
-    return best
+    inner = s[np.arange(span, n - span, span)]
+    near = 0.5 * span * (s[-1] - s[0]) / (n - 1)
+    for step in steps:
+        inner = inner[np.abs(inner - step) > near]
+    if clear is not None:
+        inner = inner[(inner < clear[0]) | (inner > clear[1])]
+    inner = np.sort(np.concatenate([inner, np.repeat(steps, 3)]))
+    return np.concatenate([np.zeros(k + 1), inner, np.ones(k + 1)])
+
+
+def _jerk_steps(s: np.ndarray, q: np.ndarray, conditions, at_rest, units: np.ndarray) -> np.ndarray | None:
+    """Where the motion's jerk jumps (a via point joining two quintics, the phases of an S-curve),
+    as path parameters s, for the rounding fit; None where the samples fit no such spline.
+    The finest fit (a knot every other sample, SMOOTHING_SPANS[0]) follows any smooth motion
+    within the rounding, so the samples it misses by more than one unit sit around a jump of the
+    jerk, which a C4 spline cannot make. Greedily, the stretch of misses with the largest one gets
+    a triple knot (f''' free to jump there) at the s that fits best, found by a scan at an eighth
+    of a sample and a bounded search between the scan's neighbours, the stretch kept free of
+    other knots so that the fit is continuous in s; until nothing is missed. More than
+    MAX_JERK_STEPS stretches, a step that does not make its stretch fit, or one within a sample
+    of another, is noise the fit cannot take (None)."""
+    span, h = SMOOTHING_SPANS[0], (s[-1] - s[0]) / (s.size - 1)
+    steps = np.zeros(0)
+    for _ in range(MAX_JERK_STEPS + 1):
+        _, fitted = _lsq_spline(s, q, _fit_knots(s, span, steps), conditions, at_rest)
+        miss = (np.abs(fitted - q) / units).max(axis=1)
+        missed = np.flatnonzero(miss > 1.0)
+        if not missed.size:
+            return steps
+        stretches = np.split(missed, np.flatnonzero(np.diff(missed) > 2 * SPLINE_DEGREE) + 1)
+        if steps.size + len(stretches) > MAX_JERK_STEPS:
+            return None
+        worst = max(stretches, key=lambda stretch: miss[stretch].max())
+        stretch = (s[max(worst[0] - 1, 0)], s[min(worst[-1] + 1, s.size - 1)])
+
+        found = _best_place(s, q, span, steps, stretch, conditions, at_rest, units, scanned=True)
+        if np.any(np.abs(steps - found) < h):   # a second step within a sample: not a phase of a motion
+            return None
+        _, fitted = _lsq_spline(s, q, _fit_knots(s, span, np.append(steps, found)), conditions, at_rest)
+        if (np.abs(fitted - q) / units).max(axis=1)[worst].max() > 1.0:
+            return None
+        steps = np.sort(np.append(steps, found))
+    return None
+
+
+def _lsq_spline(s: np.ndarray, q: np.ndarray, knots: np.ndarray, conditions, at_rest) -> tuple[BSpline, np.ndarray]:
+    """(spline, its values at s) of the quintic least-squares spline on `knots` through the
+    samples, meeting the interpolant's end conditions. Coefficients c = R x: at an end at rest
+    the three outermost are one (R merges their columns), so f' = f'' = 0 there exactly (at a
+    clamped end f' depends on the two outermost coefficients, f'' on three); a moving end's f',
+    f'' are the rows C c = d. The least squares on the basis B under them is one sparse KKT
+    system, every joint a right-hand side."""
+    k = SPLINE_DEGREE
+    n_coef = knots.size - k - 1
+    merged = np.arange(n_coef)
+    if at_rest[0]:
+        merged = np.maximum(merged - 2, 0)
+    if at_rest[1]:
+        merged = np.minimum(merged, merged[-1] - 2)
+    R = sp.csc_matrix((np.ones(n_coef), (np.arange(n_coef), merged)), shape=(n_coef, merged[-1] + 1))
+    rows, values = [], []
+    for end, rests, pair in zip((0.0, 1.0), at_rest, conditions, strict=True):
+        if rests:
+            continue
+        near = np.arange(3) if end == 0.0 else np.arange(n_coef - 3, n_coef)
+        for order, value in pair:
+            row = np.zeros(n_coef)
+            for i in near:
+                unit_coef = np.zeros(n_coef)
+                unit_coef[i] = 1.0
+                row[i] = BSpline(knots, unit_coef, k).derivative(order)(end)
+            rows.append(row)
+            values.append(value)
+    basis = BSpline.design_matrix(s, knots, k).tocsc() @ R
+    kkt, rhs = (basis.T @ basis).tocsc(), basis.T @ q
+    if rows:
+        C = sp.csr_matrix(np.array(rows)) @ R
+        kkt, rhs = sp.bmat([[kkt, C.T], [C, None]], format="csc"), np.vstack([rhs, np.array(values)])
+    x = spla.splu(kkt).solve(rhs)[:R.shape[1]]
+    return BSpline(knots, R @ x, k), basis @ x

@@ -137,8 +137,8 @@ def jerk_jitter_note(problem: Problem) -> str:
     worst = int(np.argmax(jitter))
     if jitter[worst] <= JERK_JITTER_SHARE:
         return ""
-    advice = ("the samples are rounded and no spline within their last decimal fits them (a jump of the "
-              "jerk?): write them with all their digits" if path.sample_units_rad is not None
+    advice = ("the samples are rounded and no spline within their last decimal fits them (noise larger than "
+              "the rounding?): write them with all their digits" if path.sample_units_rad is not None
               else "smooth the samples or give them from their source")
     return (f"{robot.joint_names[worst]}'s jerk zigzags between the motion's samples by {jitter[worst]:.1%} of its "
             f"peak (median over the samples): the jerk and torque-rate limits follow that noise and the time-grid "
@@ -146,14 +146,19 @@ def jerk_jitter_note(problem: Problem) -> str:
 
 
 def rounding_fit_note(problem: Problem) -> str:
-    """'' or, where the path is the rounding fit (problems/path.py), what that did."""
+    """'' or, where the path is the rounding fit (problems/path.py), what that did, with the
+    jerk steps it kept (path parameter s and the original's time)."""
     path = problem.path
     if not path.rounding_fit:
         return ""
     unit = float(path.sample_units_rad.max())
+    steps = ""
+    if path.jerk_steps_s.size:
+        where = ", ".join(f"s = {s:.4f} (t = {s * path.original_duration_s:.4f} s)" for s in path.jerk_steps_s)
+        steps = f"; it keeps the motion's jump of the jerk at {where}"
     return (f"the motion's samples are rounded (to {unit:g} rad at the coarsest), which made the spline's jerk "
             f"zigzag from sample to sample; the path is the quintic spline with the fewest knots tried that "
-            f"stays within that rounding of every sample (docs/inputs.md)")
+            f"stays within that rounding of every sample{steps} (docs/inputs.md)")
 
 
 def check_factor(factor, what: str) -> float:

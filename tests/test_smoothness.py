@@ -290,20 +290,33 @@ def _quintic_samples(noise_rad: float = 0.0, still_second: bool = False) -> tupl
     return t, q
 
 
-def _via_samples() -> tuple[np.ndarray, np.ndarray]:
-    """Two quintics joined at a via point passed at speed with no acceleration, where the
-    jerk jumps (planar2's joints, 2 s at 500 Hz)."""
-    def quintic(qa, va, qb, vb, T, tau):
-        A = np.array([[1, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0], [0, 0, 2, 0, 0, 0],
-                      [1, T, T ** 2, T ** 3, T ** 4, T ** 5], [0, 1, 2 * T, 3 * T ** 2, 4 * T ** 3, 5 * T ** 4],
-                      [0, 0, 2, 6 * T, 12 * T ** 2, 20 * T ** 3]])
-        return np.column_stack([np.polyval(np.linalg.solve(A, [qa[j], va[j], 0, qb[j], vb[j], 0])[::-1], tau)
-                                for j in range(len(qa))])
-    t = np.linspace(0.0, 2.0, 1001)
+def _quintic_coefficients(qa, va, qb, vb, T) -> np.ndarray:
+    """Per joint (columns), the coefficients c0..c5 of the quintic in tau from (qa, va, 0 accel)
+    to (qb, vb, 0 accel) over T."""
+    A = np.array([[1, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0], [0, 0, 2, 0, 0, 0],
+                  [1, T, T ** 2, T ** 3, T ** 4, T ** 5], [0, 1, 2 * T, 3 * T ** 2, 4 * T ** 3, 5 * T ** 4],
+                  [0, 0, 2, 6 * T, 12 * T ** 2, 20 * T ** 3]])
+    return np.linalg.solve(A, np.array([qa, va, np.zeros_like(qa), qb, vb, np.zeros_like(qa)]))
+
+
+def _via_motion(via_s: float = 1.0, derivative: int = 0):
+    """Two quintics joined at a via point passed at speed with no acceleration at t = via_s
+    (2 s at 500 Hz, planar2's joints), where the jerk jumps: (t, q) of the samples, or with
+    derivative = 3 the exact jerk as a function of t."""
     q0, qv, q1, zero = np.array([0.0, 0.0]), np.array([0.2, -0.1]), np.array([0.4, 0.1]), np.zeros(2)
     v = (q1 - q0) / 2.0
-    first = quintic(q0, zero, qv, v, 1.0, np.minimum(t, 1.0))
-    return t, np.where((t <= 1.0)[:, None], first, quintic(qv, v, q1, zero, 1.0, np.maximum(t - 1.0, 0.0)))
+    pieces = (_quintic_coefficients(q0, zero, qv, v, via_s), _quintic_coefficients(qv, v, q1, zero, 2.0 - via_s))
+
+    def value(t):
+        first = t <= via_s
+        local = np.where(first, t, t - via_s)
+        polyval, polyder = np.polynomial.polynomial.polyval, np.polynomial.polynomial.polyder
+        return np.column_stack([np.where(first, polyval(local, polyder(pieces[0][:, j], derivative)),
+                                         polyval(local, polyder(pieces[1][:, j], derivative))) for j in range(2)])
+    if derivative:
+        return value
+    t = np.linspace(0.0, 2.0, 1001)
+    return t, value(t)
 
 
 def _planar_problem(folder: Path, name: str, samples, digits_format: str):
@@ -342,15 +355,42 @@ def test_a_still_joint_does_not_keep_the_rounding_fit_away(tmp_path):
     assert not np.any(rounded.path.dq_ds(np.linspace(0.0, 1.0, 101))[:, 1])
 
 
+@pytest.mark.parametrize("via_s", [1.0, 0.9871])
+def test_a_rounded_via_point_gets_a_fit_whose_jerk_jumps_there(tmp_path, via_s):
+    """A via point joining two quintics, at a sample and between two, written with 9 decimals:
+    the fit finds the one jerk step (within a tenth of a sample of the via point), lets the
+    jerk jump there by the motion's own jump, stays within one unit of every sample and follows
+    the exact jerk elsewhere, so the jitter that stalled the time-grid back-ends is gone."""
+    from pathlife.problems.path import JERK_JITTER_SHARE
+    from pathlife.problems.smoothness import jerk_jitter_note, rounding_fit_note
+    problem = _planar_problem(tmp_path, f"via{via_s}", _via_motion(via_s), "%.9f")
+    path, T, h = problem.path, 2.0, 1.0 / 1000
+    assert path.rounding_fit and path.jerk_steps_s.size == 1
+    step = float(path.jerk_steps_s[0])
+    assert abs(step - via_s / T) <= 0.1 * h
+    assert np.abs(path.q(path.s_knots) - path.q_knots).max() <= 1e-9
+    assert path.jerk_jitter().max() < 0.1 * JERK_JITTER_SHARE
+    exact = _via_motion(via_s, derivative=3)
+    s = np.linspace(0.0, 1.0, 8001)
+    away = np.abs(s - step) > 2 * h
+    jerk_exact = exact(s * T) * T ** 3
+    assert np.abs(path.d3q_ds3(s[away]) - jerk_exact[away]).max() <= 1e-3 * np.abs(jerk_exact).max()
+    jump = path.d3q_ds3(step + 1e-9) - path.d3q_ds3(step - 1e-9)
+    true_jump = (exact(np.array([via_s + 1e-9])) - exact(np.array([via_s - 1e-9])))[0] * T ** 3
+    assert np.abs(jump - true_jump).max() <= 0.01 * np.abs(true_jump).max()
+    assert "jump of the jerk at s = " in rounding_fit_note(problem)
+    assert jerk_jitter_note(limited_to_original(problem, jerk_factor=1.0)) == ""
+
+
 def test_where_no_fit_exists_the_jitter_is_named_where_jerk_is_limited(tmp_path):
-    """Two cases keep the interpolant: a via point where the jerk jumps (no coarser spline stays
-    within the last decimal there) and noise written with all its digits (no last decimal). A
-    solve with jerk limits hears which joint's jerk zigzags, with advice for each; without them
-    it hears nothing."""
+    """Two cases keep the interpolant: noise larger than the samples' last decimal (no spline
+    within it fits them, even with jerk steps) and noise written with all its digits (no last
+    decimal). A solve with jerk limits hears which joint's jerk zigzags, with advice for each;
+    without them it hears nothing."""
     from pathlife.problems.smoothness import jerk_jitter_note
-    via = _planar_problem(tmp_path, "via", _via_samples(), "%.9f")
+    coarse = _planar_problem(tmp_path, "coarse", _quintic_samples(noise_rad=2e-8), "%.9f")
     noisy = _planar_problem(tmp_path, "noisy", _quintic_samples(noise_rad=1e-9), "%.17g")
-    for problem, advice in ((via, "write them with all their digits"), (noisy, "smooth the samples")):
+    for problem, advice in ((coarse, "write them with all their digits"), (noisy, "smooth the samples")):
         assert not problem.path.rounding_fit and jerk_jitter_note(problem) == ""
         note = jerk_jitter_note(limited_to_original(problem, jerk_factor=1.0))
         worst = problem.robot.joint_names[int(np.argmax(problem.path.jerk_jitter()))]
