@@ -16,9 +16,10 @@ interpolant's jerk zigzags by more than JERK_JITTER_SHARE, f is instead the quin
 least-squares spline with a knot every m-th sample, the largest m whose fit stays within one
 unit of that decimal of every sample, with the same end conditions (_rounding_fit): the same
 path to the file's own precision. Where the motion's jerk jumps (a via point joining two
-quintics, the phases of an S-curve), the fit has a triple knot, so f is C2 there and f''' jumps
-as the motion's does (_jerk_steps; JointPath.jerk_steps_s). Where no such fit exists (noise
-larger than the rounding) or the noise is not rounding, the interpolant stays.
+quintics), the fit has a triple knot, so f is C2 there and f''' jumps as the motion's does
+(_jerk_steps; JointPath.jerk_steps_s). Where no such fit exists (noise larger than the
+rounding), where the fit would jerk more than the interpolant (a jump too small to be found,
+overshot by a coarser fit) or where the noise is not rounding, the interpolant stays.
 Chain rule: qd = f'(s) sd,  qdd = f''(s) sd^2 + f'(s) sdd.
 
 Joints the path does not move. Samples from inverse kinematics carry noise: a joint the
@@ -159,7 +160,10 @@ class JointPath:
         fit = _rounding_fit(s, q, conditions, at_rest, units)
         if fit is None:
             return path
-        return cls(fit[0], duration, s, q, *at_rest, sample_units_rad=units, rounding_fit=True, jerk_steps_s=fit[1])
+        fitted = cls(fit[0], duration, s, q, *at_rest, sample_units_rad=units, rounding_fit=True, jerk_steps_s=fit[1])
+        # a jump of the jerk too small for the finest fit to miss (_jerk_steps) gets no step, and
+        # a coarser fit may overshoot there (the phases of an S-curve: 60 % over the peak)
+        return fitted if np.all(fitted.peak_jerk() <= path.peak_jerk()) else path
 
     def _derivative(self, order: int, s) -> np.ndarray:
         """d^order f / ds^order at s (clipped to [0, 1]), exactly 0 for the joints with constant samples."""
@@ -201,6 +205,11 @@ class JointPath:
         """Fifth derivative of f [rad per unit s^5] (piecewise constant)."""
         return self._derivative(5, s)
 
+    def peak_jerk(self) -> np.ndarray:
+        """Per joint, the largest |f'''| at the samples and midway between them."""
+        s = self.s_knots
+        return np.abs(np.concatenate([self.d3q_ds3(s), self.d3q_ds3(0.5 * (s[:-1] + s[1:]))])).max(axis=0)
+
     def jerk_jitter(self) -> np.ndarray:
         """Per joint, how much the third derivative zigzags between the samples: the median over
         the sample intervals [s_k, s_k+1] of |f3(middle) - (f3(s_k) + f3(s_k+1)) / 2|, f3 = f''',
@@ -214,7 +223,7 @@ class JointPath:
         middle = 0.5 * (s[:-1] + s[1:])
         at_samples, at_middles = self.d3q_ds3(s), self.d3q_ds3(middle)
         deviation = np.median(np.abs(at_middles - 0.5 * (at_samples[:-1] + at_samples[1:])), axis=0)
-        peak = np.maximum(np.abs(at_samples).max(axis=0), np.abs(at_middles).max(axis=0))
+        peak = self.peak_jerk()
         return np.divide(deviation, peak, out=np.zeros_like(deviation), where=peak > 0.0)
 
 
@@ -337,8 +346,8 @@ def _fit_knots(s: np.ndarray, span: int, steps: np.ndarray, clear: tuple[float, 
 
 
 def _jerk_steps(s: np.ndarray, q: np.ndarray, conditions, at_rest, units: np.ndarray) -> np.ndarray | None:
-    """Where the motion's jerk jumps (a via point joining two quintics, the phases of an S-curve),
-    as path parameters s, for the rounding fit; None where the samples fit no such spline.
+    """Where the motion's jerk jumps (a via point joining two quintics), as path parameters s,
+    for the rounding fit; None where the samples fit no such spline.
     The finest fit (a knot every other sample, SMOOTHING_SPANS[0]) follows any smooth motion
     within the rounding, so the samples it misses by more than one unit sit around a jump of the
     jerk, which a C4 spline cannot make. Greedily, the stretch of misses with the largest one gets

@@ -395,3 +395,23 @@ def test_where_no_fit_exists_the_jitter_is_named_where_jerk_is_limited(tmp_path)
         note = jerk_jitter_note(limited_to_original(problem, jerk_factor=1.0))
         worst = problem.robot.joint_names[int(np.argmax(problem.path.jerk_jitter()))]
         assert note.startswith(f"{worst}'s jerk zigzags") and advice in note
+
+
+def test_a_fit_that_would_jerk_more_than_the_interpolant_is_not_taken(monkeypatch):
+    """An S-curve's jerk jumps at every phase, by too little for the finest fit to miss the
+    samples written with 9 decimals at some of them; a coarser fit without a step there
+    overshoots the jerk. Tried on such samples (the jitter threshold lowered so that the fit
+    is tried), the path never jerks more than the interpolant through the samples."""
+    from scipy.interpolate import make_interp_spline
+
+    import pathlife.problems.path as path_module
+    from pathlife.problems.cartesian import scurve
+    arc = scurve(1.0, 0.8, 2.0, 10.0)
+    t = np.append(np.arange(0.0, arc.x[-1], 1 / 500.0), arc.x[-1])
+    q = np.round(np.column_stack([0.3 + 0.8 * arc(t), -0.2 + 0.5 * arc(t)]), 9)
+    monkeypatch.setattr(path_module, "JERK_JITTER_SHARE", 0.0)
+    path = path_module.JointPath.from_samples(t, q)
+    rest = [(1, np.zeros(2)), (2, np.zeros(2))]
+    through = path_module.JointPath(make_interp_spline(path.s_knots, path.q_knots, k=5, bc_type=(rest, rest), axis=0),
+                                    path.original_duration_s, path.s_knots, path.q_knots, True, True)
+    assert np.all(path.peak_jerk() <= through.peak_jerk())
