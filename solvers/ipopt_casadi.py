@@ -124,11 +124,12 @@ def ipopt_version() -> str:
 
 
 class _DeadlineCallback(ca.Callback):
-    """IPOPT's iteration callback under time_limit_s: it asks IPOPT to stop (a nonzero return,
-    IPOPT's User_Requested_Stop) once the back-end's deadline has passed, and counts each
-    iteration on it (Deadline.tick, IPOPT's objective the note). It reads the deadline of the
-    solve under way, so the solvers built in setup need not be rebuilt for each solve. Built
-    only under a time limit: the peer's timed solves carry no callback."""
+    """IPOPT's iteration callback: it counts each iteration on the back-end's deadline
+    (Deadline.tick, IPOPT's objective the note), so a long solve is heard from inside an IPOPT
+    call and a TIME_LIMIT result says where it stopped, and asks IPOPT to stop (a nonzero
+    return, IPOPT's User_Requested_Stop) once the deadline has passed. It reads the deadline of
+    the solve under way, so the solvers built in setup need not be rebuilt for each solve. On
+    every solve: its cost was within the noise of the peer's solve time (docs/solvers.md)."""
 
     def __init__(self, backend: IpoptCasadi, n_z: int, n_g: int, n_p: int):
         ca.Callback.__init__(self)
@@ -348,8 +349,7 @@ class IpoptCasadi(StartedBackend):
         self._model = {"x": z, "f": objective, "g": g, "p": coulomb}
         self._solvers = {}
         # one per model, shared by its warm and cold solvers, and kept alive here as CasADi requires
-        self._callback = (_DeadlineCallback(self, self._lbz.size, self._lbg.size, coulomb.numel())
-                          if self.options["time_limit_s"] is not None else None)
+        self._callback = _DeadlineCallback(self, self._lbz.size, self._lbg.size, coulomb.numel())
         self._built_for = (n_p, pin_step.copy())
         self._blocks = [nlp.E_x.shape[0] + L * K, n_pin, n_epigraph + nlp.G.shape[0], n_limits, n_rate_rows]  # of g
 
@@ -373,9 +373,7 @@ class IpoptCasadi(StartedBackend):
         """IPOPT on the current model, cold or warm (_ipopt_options), each made once per model."""
         if warm not in self._solvers:
             options = {"expand": self.options["expand"], "print_time": False,
-                       "ipopt": self._ipopt_options(self.options, warm)}
-            if self._callback is not None:
-                options["iteration_callback"] = self._callback
+                       "ipopt": self._ipopt_options(self.options, warm), "iteration_callback": self._callback}
             self._solvers[warm] = ca.nlpsol("ipopt_time_grid", "ipopt", self._model, options)
         return self._solvers[warm]
 

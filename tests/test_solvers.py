@@ -122,6 +122,19 @@ def test_a_long_solve_reports_its_progress_with_its_start_labelled(monkeypatch):
     assert [heard[k][1] for k in sqp] == list(range(1, len(sqp) + 1)) and len(sqp) >= solution.nit
 
 
+def test_ipopt_is_heard_from_inside_an_ipopt_call_without_a_time_limit(monkeypatch):
+    """The peer's iteration callback is on every solve: with the interval at 0, `progress`
+    hears each IPOPT iteration, counted from 1, though no time_limit_s is set."""
+    if "ipopt" not in available_solvers():
+        pytest.skip("casadi is not installed")
+    monkeypatch.setattr(base, "PROGRESS_INTERVAL_S", 0.0)
+    heard = []
+    solution = solve(load_problem("planar2-swing"), "ipopt", K=20, progress=lambda *report: heard.append(report))
+    assert solution.status is Status.OPTIMAL
+    ipopt = [count for _, count, note in heard if note.startswith("IPOPT iteration: objective")]
+    assert ipopt == list(range(1, len(ipopt) + 1)) and len(ipopt) >= 2
+
+
 def test_progress_is_heard_at_most_every_interval(monkeypatch):
     """Ticks 3 s apart on a fake clock reach `progress` only once PROGRESS_INTERVAL_S (10 s)
     have passed since the last report, with the count and note of that tick."""
