@@ -259,6 +259,8 @@ SMOOTHING_SPANS = (2, 4, 8, 16, 32)
 #: The most jerk steps the rounding fit gives the path (_jerk_steps); samples missed in more
 #: stretches than this are noise, not a motion's phases.
 MAX_JERK_STEPS = 32
+#: Knot intervals beside a stretch whose samples the search for a jerk step's place fits (_best_place).
+LOCATE_MARGIN = 6
 #: The decimals looked for in the samples (_decimal_units): beyond 10 the float64 spacing of a
 #: few radians is no longer far below one unit.
 MAX_DECIMALS = 10
@@ -311,16 +313,25 @@ def _best_place(s: np.ndarray, q: np.ndarray, span: int, others: np.ndarray, bou
                 conditions, at_rest, units: np.ndarray, scanned: bool = False) -> float:
     """The s in `bounds` for one more jerk step beside `others` whose fit (a knot every span-th
     sample) misses the samples least, by a bounded search to a ten-thousandth of a sample;
-    scanned: the search is between the neighbours of the best of a scan at an eighth of a
-    sample, and `bounds` is kept free of the other knots (the misfit is then continuous in s)."""
+    scanned: the search is between the neighbours of the best of a scan at half a
+    sample, and `bounds` is kept free of the other knots (the misfit is then continuous in s).
+    The fit is that of the samples within LOCATE_MARGIN knot intervals of `bounds`, its ends free
+    (a step moves the fit only near it), unless that reaches an end of the path: the whole fit
+    cost a 10 000-sample move with 12 steps over a minute."""
     h = (s[-1] - s[0]) / (s.size - 1)
+    near = np.abs(s - np.clip(s, *bounds)) <= LOCATE_MARGIN * span * h
+    window = None if near[0] or near[-1] else (s[near][0], s[near][-1])
+    s_fit, q_fit = (s, q) if window is None else (s[near], q[near])
+    if window is not None:
+        conditions, at_rest = ([], []), (False, False)
 
     def misfit(place):
-        knots = _fit_knots(s, span, np.sort(np.append(others, place)), clear=bounds if scanned else None)
-        return _misfit(s, q, knots, conditions, at_rest, units)
+        knots = _fit_knots(s, span, np.sort(np.append(others, place)), clear=bounds if scanned else None,
+                           window=window)
+        return _misfit(s_fit, q_fit, knots, conditions, at_rest, units)
 
     if scanned:
-        scan = np.arange(bounds[0] + h / 16, bounds[1], h / 8)
+        scan = np.arange(bounds[0] + h / 4, bounds[1], h / 2)
         best = int(np.argmin([misfit(place) for place in scan]))
         bounds = (scan[max(best - 1, 0)], scan[min(best + 1, scan.size - 1)])
     return float(minimize_scalar(misfit, bounds=bounds, method="bounded", options={"xatol": 1e-4 * h}).x)
@@ -331,9 +342,11 @@ def _misfit(s, q, knots, conditions, at_rest, units) -> float:
     return float(np.square((_lsq_spline(s, q, knots, conditions, at_rest)[1] - q) / units).sum())
 
 
-def _fit_knots(s: np.ndarray, span: int, steps: np.ndarray, clear: tuple[float, float] | None = None) -> np.ndarray:
+def _fit_knots(s: np.ndarray, span: int, steps: np.ndarray, clear: tuple[float, float] | None = None,
+               window: tuple[float, float] | None = None) -> np.ndarray:
     """The fit's knots: every span-th sample, none within span / 2 samples of a jerk step (nor
-    inside `clear`, a stretch kept free while a step is located there), and three at each step."""
+    inside `clear`, a stretch kept free while a step is located there), and three at each step;
+    on [0, 1], or only those inside `window` with its ends as the end knots."""
     k, n = SPLINE_DEGREE, s.size
     inner = s[np.arange(span, n - span, span)]
     near = 0.5 * span * (s[-1] - s[0]) / (n - 1)
@@ -341,8 +354,11 @@ def _fit_knots(s: np.ndarray, span: int, steps: np.ndarray, clear: tuple[float, 
         inner = inner[np.abs(inner - step) > near]
     if clear is not None:
         inner = inner[(inner < clear[0]) | (inner > clear[1])]
+    start, end = window or (0.0, 1.0)
+    if window is not None:
+        inner, steps = inner[(inner > start) & (inner < end)], steps[(steps > start) & (steps < end)]
     inner = np.sort(np.concatenate([inner, np.repeat(steps, 3)]))
-    return np.concatenate([np.zeros(k + 1), inner, np.ones(k + 1)])
+    return np.concatenate([np.full(k + 1, start), inner, np.full(k + 1, end)])
 
 
 def _jerk_steps(s: np.ndarray, q: np.ndarray, conditions, at_rest, units: np.ndarray) -> np.ndarray | None:
@@ -351,16 +367,15 @@ def _jerk_steps(s: np.ndarray, q: np.ndarray, conditions, at_rest, units: np.nda
     The finest fit (a knot every other sample, SMOOTHING_SPANS[0]) follows any smooth motion
     within the rounding, so the samples it misses by more than one unit sit around a jump of the
     jerk, which a C4 spline cannot make. Greedily, the stretch of misses with the largest one gets
-    a triple knot (f''' free to jump there) at the s that fits best, found by a scan at an eighth
-    of a sample and a bounded search between the scan's neighbours, the stretch kept free of
+    a triple knot (f''' free to jump there) at the s that fits best, found by a scan at half a
+    sample and a bounded search between the scan's neighbours, the stretch kept free of
     other knots so that the fit is continuous in s; until nothing is missed. More than
     MAX_JERK_STEPS stretches, a step that does not make its stretch fit, or one within a sample
     of another, is noise the fit cannot take (None)."""
     span, h = SMOOTHING_SPANS[0], (s[-1] - s[0]) / (s.size - 1)
     steps = np.zeros(0)
+    miss = (np.abs(_lsq_spline(s, q, _fit_knots(s, span, steps), conditions, at_rest)[1] - q) / units).max(axis=1)
     for _ in range(MAX_JERK_STEPS + 1):
-        _, fitted = _lsq_spline(s, q, _fit_knots(s, span, steps), conditions, at_rest)
-        miss = (np.abs(fitted - q) / units).max(axis=1)
         missed = np.flatnonzero(miss > 1.0)
         if not missed.size:
             return steps
@@ -369,14 +384,14 @@ def _jerk_steps(s: np.ndarray, q: np.ndarray, conditions, at_rest, units: np.nda
             return None
         worst = max(stretches, key=lambda stretch: miss[stretch].max())
         stretch = (s[max(worst[0] - 1, 0)], s[min(worst[-1] + 1, s.size - 1)])
-
         found = _best_place(s, q, span, steps, stretch, conditions, at_rest, units, scanned=True)
         if np.any(np.abs(steps - found) < h):   # a second step within a sample: not a phase of a motion
             return None
-        _, fitted = _lsq_spline(s, q, _fit_knots(s, span, np.append(steps, found)), conditions, at_rest)
-        if (np.abs(fitted - q) / units).max(axis=1)[worst].max() > 1.0:
-            return None
         steps = np.sort(np.append(steps, found))
+        fitted = _lsq_spline(s, q, _fit_knots(s, span, steps), conditions, at_rest)[1]
+        miss = (np.abs(fitted - q) / units).max(axis=1)
+        if miss[worst].max() > 1.0:
+            return None
     return None
 
 
