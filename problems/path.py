@@ -343,12 +343,12 @@ def _misfit(s, q, knots, conditions, at_rest, units) -> float:
 
 
 def _fit_knots(s: np.ndarray, span: int, steps: np.ndarray, clear: tuple[float, float] | None = None,
-               window: tuple[float, float] | None = None) -> np.ndarray:
+               window: tuple[float, float] | None = None, offset: int = 0) -> np.ndarray:
     """The fit's knots: every span-th sample, none within span / 2 samples of a jerk step (nor
     inside `clear`, a stretch kept free while a step is located there), and three at each step;
     on [0, 1], or only those inside `window` with its ends as the end knots."""
     k, n = SPLINE_DEGREE, s.size
-    inner = s[np.arange(span, n - span, span)]
+    inner = s[np.arange(span + offset, n - span, span)]
     near = 0.5 * span * (s[-1] - s[0]) / (n - 1)
     for step in steps:
         inner = inner[np.abs(inner - step) > near]
@@ -364,9 +364,11 @@ def _fit_knots(s: np.ndarray, span: int, steps: np.ndarray, clear: tuple[float, 
 def _jerk_steps(s: np.ndarray, q: np.ndarray, conditions, at_rest, units: np.ndarray) -> np.ndarray | None:
     """Where the motion's jerk jumps (a via point joining two quintics), as path parameters s,
     for the rounding fit; None where the samples fit no such spline.
-    The finest fit (a knot every other sample, SMOOTHING_SPANS[0]) follows any smooth motion
-    within the rounding, so the samples it misses by more than one unit sit around a jump of the
-    jerk, which a C4 spline cannot make. Greedily, the stretch of misses with the largest one gets
+    The finest fits (a knot every other sample, SMOOTHING_SPANS[0], on the even and on the odd
+    samples) follow any smooth motion within the rounding, so the samples one of them misses by
+    more than one unit sit around a jump of the jerk, which a C4 spline cannot make (one fit
+    alone follows a jump at one of its knots closely enough: an S-curve's phases at whole
+    samples, half of which it missed). Greedily, the stretch of misses with the largest one gets
     a triple knot (f''' free to jump there) at the s that fits best, found by a scan at half a
     sample and a bounded search between the scan's neighbours, the stretch kept free of
     other knots so that the fit is continuous in s; until nothing is missed. More than
@@ -374,7 +376,11 @@ def _jerk_steps(s: np.ndarray, q: np.ndarray, conditions, at_rest, units: np.nda
     of another, is noise the fit cannot take (None)."""
     span, h = SMOOTHING_SPANS[0], (s[-1] - s[0]) / (s.size - 1)
     steps = np.zeros(0)
-    miss = (np.abs(_lsq_spline(s, q, _fit_knots(s, span, steps), conditions, at_rest)[1] - q) / units).max(axis=1)
+    def misses(steps):
+        return np.max([(np.abs(_lsq_spline(s, q, _fit_knots(s, span, steps, offset=offset), conditions, at_rest)[1]
+                                - q) / units).max(axis=1) for offset in range(span)], axis=0)
+
+    miss = misses(steps)
     for _ in range(MAX_JERK_STEPS + 1):
         missed = np.flatnonzero(miss > 1.0)
         if not missed.size:
@@ -388,8 +394,7 @@ def _jerk_steps(s: np.ndarray, q: np.ndarray, conditions, at_rest, units: np.nda
         if np.any(np.abs(steps - found) < h):   # a second step within a sample: not a phase of a motion
             return None
         steps = np.sort(np.append(steps, found))
-        fitted = _lsq_spline(s, q, _fit_knots(s, span, steps), conditions, at_rest)[1]
-        miss = (np.abs(fitted - q) / units).max(axis=1)
+        miss = misses(steps)
         if miss[worst].max() > 1.0:
             return None
     return None

@@ -147,15 +147,16 @@ def jerk_jitter_note(problem: Problem) -> str:
 
 def rounding_fit_note(problem: Problem) -> str:
     """'' or, where the path is the rounding fit (problems/path.py), what that did, with the
-    jerk steps it kept (path parameter s and the original's time)."""
+    jerk steps it kept (at the original's times)."""
     path = problem.path
     if not path.rounding_fit:
         return ""
     unit = float(path.sample_units_rad.max())
     steps = ""
     if path.jerk_steps_s.size:
-        where = ", ".join(f"s = {s:.4f} (t = {s * path.original_duration_s:.4f} s)" for s in path.jerk_steps_s)
-        steps = f"; it keeps the motion's jump of the jerk at {where}"
+        times = ", ".join(f"{s * path.original_duration_s:.4f}" for s in path.jerk_steps_s)
+        jumps = "jump" if path.jerk_steps_s.size == 1 else "jumps"
+        steps = f"; it keeps the motion's {jumps} of the jerk at t = {times} s of the original"
     return (f"the motion's samples are rounded (to {unit:g} rad at the coarsest), which made the spline's jerk "
             f"zigzag from sample to sample; the path is the quintic spline with the fewest knots tried that "
             f"stays within that rounding of every sample{steps} (docs/inputs.md)")

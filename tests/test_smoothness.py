@@ -378,7 +378,7 @@ def test_a_rounded_via_point_gets_a_fit_whose_jerk_jumps_there(tmp_path, via_s):
     jump = path.d3q_ds3(step + 1e-9) - path.d3q_ds3(step - 1e-9)
     true_jump = (exact(np.array([via_s + 1e-9])) - exact(np.array([via_s - 1e-9])))[0] * T ** 3
     assert np.abs(jump - true_jump).max() <= 0.01 * np.abs(true_jump).max()
-    assert "jump of the jerk at s = " in rounding_fit_note(problem)
+    assert f"jump of the jerk at t = {step * T:.4f} s of the original" in rounding_fit_note(problem)
     assert jerk_jitter_note(limited_to_original(problem, jerk_factor=1.0)) == ""
 
 
@@ -397,21 +397,29 @@ def test_where_no_fit_exists_the_jitter_is_named_where_jerk_is_limited(tmp_path)
         assert note.startswith(f"{worst}'s jerk zigzags") and advice in note
 
 
-def test_a_fit_that_would_jerk_more_than_the_interpolant_is_not_taken(monkeypatch):
-    """An S-curve's jerk jumps at every phase, by too little for the finest fit to miss the
-    samples written with 9 decimals at some of them; a coarser fit without a step there
-    overshoots the jerk. Tried on such samples (the jitter threshold lowered so that the fit
-    is tried), the path never jerks more than the interpolant through the samples."""
+def test_a_rounded_s_curve_keeps_every_phase_and_jerks_no_more_than_the_interpolant(monkeypatch):
+    """An S-curve's jerk jumps at each of its six inner phase boundaries, several of them at
+    whole samples, where a finest fit with a knot there follows the jump closely enough not to
+    miss the samples written with 9 decimals; with the finest fits on the even and on the odd
+    samples every boundary gets its step, and the fit's peak jerk is the exact one, never
+    above the interpolant's (a fit that is, from a missed step, is not taken). The jitter
+    threshold is lowered so that the fit is tried on these samples."""
     from scipy.interpolate import make_interp_spline
 
     import pathlife.problems.path as path_module
     from pathlife.problems.cartesian import scurve
     arc = scurve(1.0, 0.8, 2.0, 10.0)
-    t = np.append(np.arange(0.0, arc.x[-1], 1 / 500.0), arc.x[-1])
+    T, rate = arc.x[-1], 500.0
+    t = np.append(np.arange(0.0, T, 1 / rate), T)
     q = np.round(np.column_stack([0.3 + 0.8 * arc(t), -0.2 + 0.5 * arc(t)]), 9)
     monkeypatch.setattr(path_module, "JERK_JITTER_SHARE", 0.0)
     path = path_module.JointPath.from_samples(t, q)
+    assert path.rounding_fit
+    assert path.jerk_steps_s.size == arc.x.size - 2
+    assert np.abs(path.jerk_steps_s * T - arc.x[1:-1]).max() <= 0.01 / rate
+    exact_peak = np.abs(arc.derivative(3)(arc.x[:-1])).max() * np.array([0.8, 0.5]) * T ** 3
+    assert np.allclose(path.peak_jerk(), exact_peak, rtol=1e-3)
     rest = [(1, np.zeros(2)), (2, np.zeros(2))]
     through = path_module.JointPath(make_interp_spline(path.s_knots, path.q_knots, k=5, bc_type=(rest, rest), axis=0),
-                                    path.original_duration_s, path.s_knots, path.q_knots, True, True)
+                                    T, path.s_knots, path.q_knots, True, True)
     assert np.all(path.peak_jerk() <= through.peak_jerk())
