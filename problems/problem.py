@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import CubicSpline, PPoly
 
 from ..models.errors import ProblemError
 from ..models.robot import RobotModel
@@ -70,19 +70,22 @@ class PathCoefficients:
 
 
 class ProjectedDynamics:
-    """m(s), c(s), g(s) splined from RNEA on n_nodes uniform s nodes."""
+    """m(s), c(s), g(s) splined from RNEA on n_nodes uniform s nodes. Where the path's jerk
+    jumps (JointPath.jerk_steps_s) c has a kink (it carries f''), and a spline across it rings
+    in its slopes, which the torque-rate rows carry: there the nodes include each step and each
+    stretch between steps has its own spline, so the slopes jump at the step as the path's do."""
 
     def __init__(self, robot: RobotModel, path: JointPath, n_nodes: int = DEFAULT_DYNAMICS_NODES):
         if n_nodes < 4:
             raise ProblemError(f"projected dynamics need at least 4 nodes, got {n_nodes}")
         self.robot, self.path = robot, path
-        self.s_nodes = np.linspace(0.0, 1.0, n_nodes)
+        self.s_nodes = np.union1d(np.linspace(0.0, 1.0, n_nodes), path.jerk_steps_s)
         q, d1, d2 = path.q(self.s_nodes), path.dq_ds(self.s_nodes), path.d2q_ds2(self.s_nodes)
         zero = np.zeros_like(q)
         g = robot.rnea(q, zero, zero)
         m = robot.rnea(q, zero, d1) - g
         c = robot.rnea(q, d1, d2) - g
-        self._spline = CubicSpline(self.s_nodes, np.stack([m, c, g], axis=1), axis=0)
+        self._spline = _stretch_splines(self.s_nodes, np.stack([m, c, g], axis=1), path.jerk_steps_s)
         self._spline_ds = tuple(self._spline.derivative(k) for k in (1, 2, 3))
 
     def slopes_at(self, s, order: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -118,6 +121,17 @@ class ProjectedDynamics:
             m_drv=m + r.reflected_inertia_kgm2 * d1, c_drv=c + r.reflected_inertia_kgm2 * d2,
             dq_ds=d1, coulomb_nm=r.coulomb_friction_nm * self.path.coulomb_sign(s),
             viscous_nm_s=r.viscous_friction_nm_s_per_rad * d1)
+
+
+def _stretch_splines(nodes: np.ndarray, values: np.ndarray, breaks: np.ndarray) -> PPoly:
+    """One cubic spline (scipy's not-a-knot) through `values` at `nodes` on each stretch between
+    the `breaks` (which are nodes), joined as one piecewise polynomial: continuous at a break,
+    its slopes free to jump there."""
+    ends = np.searchsorted(nodes, breaks)
+    pieces = [CubicSpline(nodes[a:b + 1], values[a:b + 1], axis=0)
+              for a, b in zip(np.r_[0, ends], np.r_[ends, nodes.size - 1], strict=True)]
+    return PPoly(np.concatenate([piece.c for piece in pieces], axis=1),
+                 np.concatenate([piece.x[:-1] for piece in pieces] + [nodes[-1:]]))
 
 
 class Problem:

@@ -423,3 +423,23 @@ def test_a_rounded_s_curve_keeps_every_phase_and_jerks_no_more_than_the_interpol
     through = path_module.JointPath(make_interp_spline(path.s_knots, path.q_knots, k=5, bc_type=(rest, rest), axis=0),
                                     T, path.s_knots, path.q_knots, True, True)
     assert np.all(path.peak_jerk() <= through.peak_jerk())
+
+
+def test_the_projected_dynamics_slopes_jump_at_a_jerk_step_without_ringing(tmp_path):
+    """Across the fit's jerk step c(s) has a kink (it carries f''); one spline across it rang in
+    its slope, which the torque-rate rows carry, by a tenth of its scale on the new user's arm.
+    Each stretch between steps has its own spline: near the step, on both sides, the slope of
+    c is that of RNEA's c along the path (central differences that do not cross the step)."""
+    problem = _planar_problem(tmp_path, "via", _via_motion(0.9871), "%.9f")
+    path, robot = problem.path, problem.robot
+    step = float(path.jerk_steps_s[0])
+    s = step + np.concatenate([-np.geomspace(2e-3, 2e-5, 25), np.geomspace(2e-5, 2e-3, 25)])
+
+    def c(s):
+        q, zero = path.q(s), np.zeros((s.size, path.n_joints))
+        return robot.rnea(q, path.dq_ds(s), path.d2q_ds2(s)) - robot.rnea(q, zero, zero)
+
+    delta = 1e-7
+    slope = (c(s + delta) - c(s - delta)) / (2 * delta)
+    _, dc, _ = problem.dynamics.slopes_at(s)
+    assert np.abs(dc - slope).max() <= 1e-4 * np.abs(slope).max()
