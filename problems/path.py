@@ -292,7 +292,8 @@ def _rounding_fit(s: np.ndarray, q: np.ndarray, conditions, at_rest,
     jump as the samples' own does; it meets the interpolant's end conditions. The rounding leaves
     a step's place uncertain by a fraction of a sample (a step J moved by d changes f by about
     J d^3 / 6), and a misplaced step bends the fit's jerk beside it; each span places the steps
-    again within a sample of where they were found, where its stiffer fit tells places apart."""
+    again within a sample of where they were found, and half a sample from the others (so
+    two steps cannot meet), where its stiffer fit tells places apart."""
     found = _jerk_steps(s, q, conditions, at_rest, units)
     if found is None:
         return None
@@ -302,7 +303,11 @@ def _rounding_fit(s: np.ndarray, q: np.ndarray, conditions, at_rest,
             continue
         steps = found.copy()
         for i, step in enumerate(found):
-            steps[i] = _best_place(s, q, span, np.delete(steps, i), (step - h, step + h), conditions, at_rest, units)
+            others = np.delete(steps, i)
+            below, above = others[others < step], others[others > step]
+            bounds = (max(step - h, s[SPLINE_DEGREE], below.max(initial=-np.inf) + h / 2),
+                      min(step + h, s[-1 - SPLINE_DEGREE], above.min(initial=np.inf) - h / 2))
+            steps[i] = _best_place(s, q, span, others, bounds, conditions, at_rest, units)
         spline, fitted = _lsq_spline(s, q, _fit_knots(s, span, np.sort(steps)), conditions, at_rest)
         if np.all(np.abs(fitted - q) <= units):
             return spline, np.sort(steps)
@@ -332,6 +337,8 @@ def _best_place(s: np.ndarray, q: np.ndarray, span: int, others: np.ndarray, bou
 
     if scanned:
         scan = np.arange(bounds[0] + h / 4, bounds[1], h / 2)
+        if not scan.size:
+            scan = np.array([0.5 * (bounds[0] + bounds[1])])
         best = int(np.argmin([misfit(place) for place in scan]))
         bounds = (scan[max(best - 1, 0)], scan[min(best + 1, scan.size - 1)])
     return float(minimize_scalar(misfit, bounds=bounds, method="bounded", options={"xatol": 1e-4 * h}).x)
@@ -389,7 +396,12 @@ def _jerk_steps(s: np.ndarray, q: np.ndarray, conditions, at_rest, units: np.nda
         if steps.size + len(stretches) > MAX_JERK_STEPS:
             return None
         worst = max(stretches, key=lambda stretch: miss[stretch].max())
-        stretch = (s[max(worst[0] - 1, 0)], s[min(worst[-1] + 1, s.size - 1)])
+        # a step keeps SPLINE_DEGREE samples from either end: nearer, it would share the end's
+        # coefficients (merged at a rest end) and leave the knots unordered past the end
+        stretch = (max(s[max(worst[0] - 1, 0)], s[SPLINE_DEGREE]), min(s[min(worst[-1] + 1, s.size - 1)],
+                                                                       s[-1 - SPLINE_DEGREE]))
+        if stretch[0] >= stretch[1]:
+            return None
         found = _best_place(s, q, span, steps, stretch, conditions, at_rest, units, scanned=True)
         if np.any(np.abs(steps - found) < h):   # a second step within a sample: not a phase of a motion
             return None

@@ -220,8 +220,9 @@ def _objection(problem: Problem, judged: Evaluation, original: Evaluation) -> st
     measure = "sum_life_kh" if problem.objective == "sum" else "worst_life_kh"
     new, old = getattr(judged, measure), getattr(original, measure)
     if new < old * (1.0 - 1e-9):
-        return (f"judged at 1 kHz its {measure[:-3].replace('_', ' ')} {new:.4g} kh is below the original "
-                f"timing's {old:.4g} kh: the grid is too coarse for this case (raise K, or the back-end's levels)")
+        return (f"judged at 1 kHz its {measure[:-3].replace('_', ' ')} {new:.7g} kh is below the original "
+                f"timing's {old:.7g} kh ({1.0 - new / old:.1e} lower): the grid is too coarse for this case "
+                f"(raise K, or the back-end's levels)")
     return ""
 
 

@@ -119,7 +119,8 @@ def solved_from_start(nlp: TimeGridNLP, start_backend: Backend | None, start: st
         start_backend = s_grid_start(nlp.problem, "dp")
     if start_backend is None:
         return _started(solve_from(original), "original", f"started from the original timing (start={start!r})")
-    why = f"the original timing breaks the limits by {breach:.2g}; " if broken else ""
+    why = (f"on this time grid the original timing breaks the limits by {breach:.2g} (the grid's cubic "
+           f"between its points, not the 1 kHz verdict); " if broken else "")
     nit, failures, backend = 0, [], start_backend
     while backend is not None:
         found = backend.solve(deadline=None if deadline is None else deadline.child(f"the {backend.name} start"))
